@@ -1,0 +1,28 @@
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+namespace simip {
+
+using Json = nlohmann::ordered_json;
+
+/// Creates `dir` and its parents. Throws std::runtime_error on failure.
+void MakeDirs(const std::string& dir);
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
+/// Parent folders are created. Throws std::runtime_error on failure.
+void WriteFileAtomic(const std::string& path, std::string_view bytes);
+/// PNG (8- or 16-bit, 1 or 3 channels), written atomically with fixed compression so the
+/// bytes are reproducible.
+void WritePngAtomic(const std::string& path, const cv::Mat& image);
+/// JSON with two-space indent and a final newline, written atomically.
+void WriteJsonAtomic(const std::string& path, const Json& json);
+/// Reads a whole file; throws InputError (missing / unreadable).
+std::string ReadFile(const std::string& path);
+/// Lower-case hex SHA-256 of `bytes`.
+std::string Sha256Hex(std::string_view bytes);
+
+}  // namespace simip

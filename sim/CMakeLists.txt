@@ -1,0 +1,26 @@
+# simip::spec — what a scene is (assets, scene files, random scenes); no Bullet, no GL.
+add_library(simip_spec
+  spec/asset.cc
+  spec/random_scene.cc
+  spec/scene_spec.cc
+)
+add_library(simip::spec ALIAS simip_spec)
+target_link_libraries(simip_spec PUBLIC simip::core)
+target_compile_definitions(simip_spec PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+simip_target_defaults(simip_spec)
+
+if(SIMIP_FUZZ_ONLY)
+  return()
+endif()
+
+# simip::sim — the Bullet world and the OSMesa renderer.
+add_library(simip_sim
+  physics/world.cc
+  render/mesh.cc
+  render/renderer.cc
+)
+add_library(simip::sim ALIAS simip_sim)
+target_link_libraries(simip_sim PUBLIC simip::spec PRIVATE PkgConfig::OSMESA ${BULLET_LIBRARIES})
+target_include_directories(simip_sim SYSTEM PUBLIC ${BULLET_INCLUDE_DIRS})
+target_compile_definitions(simip_sim PRIVATE GL_GLEXT_PROTOTYPES)
+simip_target_defaults(simip_sim)
