@@ -44,7 +44,9 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(sim)
-add_subdirectory(planner)
+if(EXISTS ${PROJECT_SOURCE_DIR}/planner/CMakeLists.txt)
+  add_subdirectory(planner)
+endif()
 add_subdirectory(app)
 
 enable_testing()

@@ -18,9 +18,9 @@ std::string Join(const std::vector<InputProblem>& problems) {
 
 std::string InputProblem::ToString() const {
   std::string out = file;
-  if (line > 0) out += ":" + std::to_string(line);
-  if (!field.empty()) out += ": " + field;
-  out += ": " + what;
+  if (line > 0) out.append(":").append(std::to_string(line));
+  if (!field.empty()) out.append(": ").append(field);
+  out.append(": ").append(what);
   return out;
 }
 

@@ -1,5 +1,7 @@
 #include "core/labels.h"
 
+#include "core/errors.h"
+
 namespace simip {
 namespace {
 

@@ -1,6 +1,7 @@
 # simip::spec — what a scene is (assets, scene files, random scenes); no Bullet, no GL.
 add_library(simip_spec
   spec/asset.cc
+  spec/box_geometry.cc
   spec/random_scene.cc
   spec/scene_spec.cc
 )
@@ -16,6 +17,7 @@ endif()
 # simip::sim — the Bullet world and the OSMesa renderer.
 add_library(simip_sim
   physics/world.cc
+  render/capture.cc
   render/mesh.cc
   render/renderer.cc
 )

@@ -1,0 +1,42 @@
+#include "app/cli_common.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+
+#include "core/errors.h"
+
+namespace simip::app {
+
+const sim::AssetCatalogue& Catalogue(const CommonOptions& o) {
+  if (o.assets.empty()) return sim::AssetCatalogue::Default();
+  static std::unique_ptr<sim::AssetCatalogue> custom;
+  if (!custom) custom = std::make_unique<sim::AssetCatalogue>(sim::AssetCatalogue::LoadDir(o.assets));
+  return *custom;
+}
+
+sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
+                             bool random_scene) {
+  if (random_scene) return sim::RandomScene(o.seed, Catalogue(o));
+  if (scene_path.empty()) throw InputError("SCENE", 0, "", "a scene file or --random-scene is required");
+  return sim::LoadScene(scene_path, Catalogue(o));
+}
+
+Progress::Progress(std::string what, int total, bool quiet)
+    : what_(std::move(what)), total_(total), enabled_(!quiet && isatty(STDERR_FILENO)) {}
+
+void Progress::Tick(int done) {
+  if (!enabled_) return;
+  const int width = 30;
+  const int filled = total_ > 0 ? width * done / total_ : width;
+  std::fprintf(stderr, "\r%s [%.*s%*s] %d/%d", what_.c_str(), filled,
+               "##############################", width - filled, "", done, total_);
+  std::fflush(stderr);
+}
+
+void Progress::Done() {
+  if (enabled_) std::fprintf(stderr, "\n");
+}
+
+}  // namespace simip::app

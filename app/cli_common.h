@@ -1,0 +1,39 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "sim/spec/scene_spec.h"
+
+namespace simip::app {
+
+/// Options every command shares.
+struct CommonOptions {
+  std::string out;
+  uint64_t seed = 0;
+  bool quiet = false;
+  std::string assets;  ///< empty = bundled catalogue
+};
+
+/// The catalogue named by --assets, or the bundled one.
+const sim::AssetCatalogue& Catalogue(const CommonOptions& o);
+
+/// SCENE file, or a random scene for --random-scene with the seed.
+sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
+                             bool random_scene);
+
+/// Progress line on stderr, only when stderr is a terminal and not --quiet.
+class Progress {
+ public:
+  Progress(std::string what, int total, bool quiet);
+  void Tick(int done);
+  void Done();
+
+ private:
+  std::string what_;
+  int total_;
+  bool enabled_;
+};
+
+}  // namespace simip::app

@@ -1,0 +1,80 @@
+// Renderer and physics micro benchmarks. Run: build/bench/render_bench
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+
+#include "app/runtime.h"
+#include "sim/physics/world.h"
+#include "sim/render/capture.h"
+#include "sim/render/renderer.h"
+
+namespace simip::sim {
+namespace {
+
+constexpr uint64_t kSeed = 11;
+
+/// A random scene with all eight objects plus the box (the "full 11-object scene" of the
+/// issue has 8 objects + 1 box on the table; the other two boxes are alternatives).
+SceneSpec FullScene(uint64_t seed) {
+  RandomSceneOptions o;
+  o.min_objects = 8;
+  o.max_objects = 8;
+  return RandomScene(seed, AssetCatalogue::Default(), o);
+}
+
+std::vector<BodyState> Settled(uint64_t seed) {
+  World w(FullScene(seed), AssetCatalogue::Default());
+  w.Settle();
+  return w.State();
+}
+
+void BM_RenderTop(benchmark::State& state) {
+  const auto& cat = AssetCatalogue::Default();
+  Renderer r(cat);
+  r.SetScene(DrawablesFromState(Settled(kSeed)));
+  const Camera cam = CameraRig::Default(state.range(0) / 1024.0).top;
+  RenderFlags flags;
+  flags.amodal = state.range(1) != 0;
+  r.Render(cam, flags);  // warm-up: shader compile, FBO allocation
+  for (auto _ : state) benchmark::DoNotOptimize(r.Render(cam, flags));
+  state.counters["triangles"] = static_cast<double>(r.triangles());
+  state.SetLabel("seed " + std::to_string(kSeed));
+}
+BENCHMARK(BM_RenderTop)->ArgsProduct({{512, 1024}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_RenderAllFive(benchmark::State& state) {
+  const auto& cat = AssetCatalogue::Default();
+  Renderer r(cat);
+  const auto states = Settled(kSeed);
+  const CameraRig rig = CameraRig::Default();
+  CaptureState(states, cat, r, rig, true);
+  for (auto _ : state) benchmark::DoNotOptimize(CaptureState(states, cat, r, rig, true));
+  state.SetLabel("seed " + std::to_string(kSeed));
+}
+BENCHMARK(BM_RenderAllFive)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_DropAndSettle(benchmark::State& state) {
+  const auto& cat = AssetCatalogue::Default();
+  uint64_t seed = kSeed;
+  int steps = 0, scenes = 0;
+  for (auto _ : state) {
+    World w(FullScene(seed++), cat);
+    steps += w.Settle().steps;
+    ++scenes;
+  }
+  state.counters["steps_per_scene"] = static_cast<double>(steps) / scenes;
+  state.counters["steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
+  state.SetLabel("seeds from " + std::to_string(kSeed));
+}
+BENCHMARK(BM_DropAndSettle)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(20);
+
+}  // namespace
+}  // namespace simip::sim
+
+int main(int argc, char** argv) {
+  simip::app::ConfigureRuntime();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,117 @@
+#include "sim/render/capture.h"
+
+#include <cmath>
+#include <exception>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/io.h"
+
+namespace simip::sim {
+
+std::vector<Drawable> DrawablesFromState(const std::vector<BodyState>& states) {
+  std::vector<Drawable> out;
+  for (const auto& s : states) {
+    if (!s.on_table && s.X_WO.translation().z() < -0.5) continue;
+    out.push_back({s.asset, s.X_WO, s.id, s.cls});
+  }
+  return out;
+}
+
+SceneLabels MakeLabels(const std::vector<BodyState>& states, const AssetCatalogue& catalogue,
+                       const std::vector<View>& views) {
+  SceneLabels labels;
+  for (const auto& v : views) labels.cameras.push_back(v.camera);
+  const View* top = views.empty() ? nullptr : &views[0];
+  for (const auto& s : states) {
+    ObjectLabel o;
+    o.id = s.id;
+    o.name = s.name;
+    o.cls = s.cls;
+    o.vertical = s.vertical;
+    o.X_WO = s.X_WO;
+    o.inside_box = s.inside_box;
+    o.container = s.container;
+    if (top && !top->instance.empty()) {
+      cv::Mat mask = top->instance == s.id;
+      o.visible_px = cv::countNonZero(mask);
+      if (o.visible_px > 0) {
+        const cv::Rect r = cv::boundingRect(mask);
+        o.bbox[0] = r.x;
+        o.bbox[1] = r.y;
+        o.bbox[2] = r.width;
+        o.bbox[3] = r.height;
+      }
+    }
+    labels.objects.push_back(o);
+    if (s.is_box) {
+      const AssetDef& box = catalogue.Get(s.asset);
+      for (size_t i = 0; i < box.compartments.size(); ++i) {
+        labels.compartments.push_back(
+            {static_cast<int>(i + 1), s.name + "/" + box.compartments[i].name});
+      }
+    }
+  }
+  return labels;
+}
+
+Capture CaptureState(const std::vector<BodyState>& states, const AssetCatalogue& catalogue,
+                     Renderer& renderer, const CameraRig& rig, bool all_cameras,
+                     const Appearance& appearance, const RenderFlags& flags) {
+  Capture c;
+  renderer.SetScene(DrawablesFromState(states), appearance);
+  c.views.push_back(renderer.Render(rig.top, flags));
+  if (all_cameras) {
+    for (const auto& cam : rig.side) c.views.push_back(renderer.Render(cam, flags));
+  }
+  c.labels = MakeLabels(states, catalogue, c.views);
+  return c;
+}
+
+void WriteView(const std::string& dir, const View& view) {
+  WritePngAtomic(dir + "/rgb.png", view.rgb);
+  if (!view.depth.empty()) {
+    cv::Mat mm;
+    view.depth.convertTo(mm, CV_16UC1, 1000.0);
+    WritePngAtomic(dir + "/depth.png", mm);
+    WritePngAtomic(dir + "/instance.png", view.instance);
+    WritePngAtomic(dir + "/class.png", view.class_id);
+    WritePngAtomic(dir + "/affordance.png", view.affordance);
+    WritePngAtomic(dir + "/part.png", view.part);
+  }
+  for (const auto& [id, mask] : view.amodal) {
+    WritePngAtomic(dir + "/amodal/" + std::to_string(id) + ".png", mask);
+  }
+}
+
+void WriteCapture(const std::string& dir, const Capture& capture) {
+  MakeDirs(dir);
+  // PNG encoding dominates; two writers keep both cores busy. Each file is independent, so
+  // the bytes do not depend on the order.
+  const size_t n = capture.views.size();
+  auto write_every_other = [&](size_t first) {
+    for (size_t i = first; i < n; i += 2) {
+      WriteView(dir + "/" + capture.views[i].camera.name, capture.views[i]);
+    }
+  };
+  std::exception_ptr failure;
+  std::thread helper([&] {
+    try {
+      write_every_other(1);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  });
+  try {
+    write_every_other(0);
+  } catch (...) {
+    helper.join();
+    throw;
+  }
+  helper.join();
+  if (failure) std::rethrow_exception(failure);
+  WriteJsonAtomic(dir + "/labels.json", LabelsToJson(capture.labels));
+}
+
+}  // namespace simip::sim

@@ -1,0 +1,427 @@
+#include "sim/render/renderer.h"
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <map>
+#include <stdexcept>
+
+#include "core/rng.h"
+#include "sim/physics/world.h"
+#include "sim/render/mesh.h"
+
+namespace simip::sim {
+namespace {
+
+constexpr int kMaxAmodalObjects = 32;
+
+const char* kVertexShader = R"(#version 450 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_nrm;
+layout(location = 2) in vec3 a_col;
+layout(location = 3) in uint a_label;
+uniform mat4 u_M;
+uniform mat4 u_V;
+uniform mat4 u_P;
+out vec3 v_nrm;
+out vec3 v_col;
+out vec3 v_posW;
+out float v_depth;
+flat out uint v_label;
+void main() {
+  vec4 pw = u_M * vec4(a_pos, 1.0);
+  vec4 pc = u_V * pw;
+  v_posW = pw.xyz;
+  v_nrm = mat3(u_M) * a_nrm;
+  v_col = a_col;
+  v_label = a_label;
+  v_depth = pc.z;
+  gl_Position = u_P * pc;
+}
+)";
+
+const char* kShadeShader = R"(#version 450 core
+in vec3 v_nrm;
+in vec3 v_col;
+in vec3 v_posW;
+in float v_depth;
+flat in uint v_label;
+uniform uint u_instance;
+uniform uint u_class;
+uniform vec3 u_light;
+uniform vec3 u_cam;
+uniform float u_ambient;
+uniform float u_diffuse;
+uniform vec3 u_tint;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out uint o_label;
+layout(location = 2) out float o_depth;
+void main() {
+  vec3 n = normalize(v_nrm);
+  if (dot(n, u_cam - v_posW) < 0.0) n = -n;
+  float d = max(dot(n, u_light), 0.0);
+  vec3 c = v_col * u_tint * (u_ambient + u_diffuse * d);
+  o_color = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+  o_label = u_instance | (u_class << 16) | ((v_label & 15u) << 20) | (((v_label >> 8) & 255u) << 24);
+  o_depth = v_depth;
+}
+)";
+
+const char* kAmodalShader = R"(#version 450 core
+uniform uint u_bit;
+layout(location = 3) out uint o_bits;
+void main() { o_bits = u_bit; }
+)";
+
+GLuint Compile(GLenum type, const char* src) {
+  GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("shader compile failed: ") + log);
+  }
+  return s;
+}
+
+GLuint Link(const char* vs, const char* fs) {
+  GLuint p = glCreateProgram();
+  GLuint v = Compile(GL_VERTEX_SHADER, vs), f = Compile(GL_FRAGMENT_SHADER, fs);
+  glAttachShader(p, v);
+  glAttachShader(p, f);
+  glLinkProgram(p);
+  GLint ok = 0;
+  glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetProgramInfoLog(p, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("shader link failed: ") + log);
+  }
+  glDeleteShader(v);
+  glDeleteShader(f);
+  return p;
+}
+
+/// OpenGL projection from pinhole intrinsics. Pixel row v maps to window row v (no y flip),
+/// so glReadPixels returns the image top row first; the mirror this implies is harmless
+/// because face culling is off.
+Eigen::Matrix4f Projection(const Camera& c) {
+  const double W = c.width, H = c.height, n = c.near_m, f = c.far_m;
+  const double fx = c.K(0, 0), fy = c.K(1, 1), cx = c.K(0, 2), cy = c.K(1, 2), s = c.K(0, 1);
+  Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
+  P(0, 0) = 2 * fx / W;
+  P(0, 1) = 2 * s / W;
+  P(0, 2) = 2 * (cx + 0.5) / W - 1;
+  P(1, 1) = 2 * fy / H;
+  P(1, 2) = 2 * (cy + 0.5) / H - 1;
+  P(2, 2) = (f + n) / (f - n);
+  P(2, 3) = -2 * f * n / (f - n);
+  P(3, 2) = 1;
+  return P.cast<float>();
+}
+
+struct GpuMesh {
+  GLuint vao = 0, vbo = 0, ebo = 0;
+  GLsizei count = 0;
+  size_t triangles = 0;
+};
+
+}  // namespace
+
+Appearance Appearance::Random(uint64_t seed) {
+  Rng rng(Rng::Derive(seed, 0xA99E));
+  Appearance a;
+  const float base = static_cast<float>(rng.Uniform(0.55, 0.88));
+  a.table_color = Eigen::Vector3f(base * static_cast<float>(rng.Uniform(0.92, 1.08)),
+                                  base * static_cast<float>(rng.Uniform(0.92, 1.04)),
+                                  base * static_cast<float>(rng.Uniform(0.85, 1.0)));
+  a.light_dir_W = Eigen::Vector3d(rng.Uniform(-0.6, 0.6), rng.Uniform(-0.6, 0.6), 1.0);
+  a.ambient = static_cast<float>(rng.Uniform(0.35, 0.55));
+  a.diffuse = static_cast<float>(rng.Uniform(0.45, 0.7));
+  return a;
+}
+
+struct Renderer::Impl {
+  const AssetCatalogue* catalogue = nullptr;
+  OSMesaContext ctx = nullptr;
+  unsigned char dummy[4 * 4 * 4] = {};
+  GLuint shade = 0, amodal = 0;
+  GLuint fbo = 0, tex[4] = {}, depth_rb = 0;
+  int fbo_w = 0, fbo_h = 0;
+  std::map<std::string, GpuMesh> meshes;
+  GpuMesh table;
+  std::vector<Drawable> drawables;
+  Appearance appearance;
+
+  void MakeCurrent() {
+    if (!OSMesaMakeCurrent(ctx, dummy, GL_UNSIGNED_BYTE, 4, 4)) {
+      throw std::runtime_error("OSMesaMakeCurrent failed");
+    }
+  }
+
+  GpuMesh Upload(const Mesh& m) {
+    GpuMesh g;
+    glGenVertexArrays(1, &g.vao);
+    glBindVertexArray(g.vao);
+    glGenBuffers(1, &g.vbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+    glBufferData(GL_ARRAY_BUFFER, m.vertices.size() * sizeof(MeshVertex), m.vertices.data(),
+                 GL_STATIC_DRAW);
+    glGenBuffers(1, &g.ebo);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, m.indices.size() * sizeof(uint32_t), m.indices.data(),
+                 GL_STATIC_DRAW);
+    const GLsizei stride = sizeof(MeshVertex);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(MeshVertex, p)));
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(MeshVertex, n)));
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(MeshVertex, c)));
+    glEnableVertexAttribArray(3);
+    glVertexAttribIPointer(3, 1, GL_UNSIGNED_INT, stride,
+                           reinterpret_cast<void*>(offsetof(MeshVertex, label)));
+    glBindVertexArray(0);
+    g.count = static_cast<GLsizei>(m.indices.size());
+    g.triangles = m.triangles();
+    return g;
+  }
+
+  const GpuMesh& MeshFor(const std::string& asset) {
+    auto it = meshes.find(asset);
+    if (it != meshes.end()) return it->second;
+    return meshes.emplace(asset, Upload(BuildAssetMesh(catalogue->Get(asset)))).first->second;
+  }
+
+  void EnsureFbo(int w, int h) {
+    if (fbo && w == fbo_w && h == fbo_h) return;
+    if (fbo) {
+      glDeleteFramebuffers(1, &fbo);
+      glDeleteTextures(4, tex);
+      glDeleteRenderbuffers(1, &depth_rb);
+    }
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glGenTextures(4, tex);
+    const GLenum formats[4] = {GL_RGBA8, GL_R32UI, GL_R32F, GL_R32UI};
+    for (int i = 0; i < 4; ++i) {
+      glBindTexture(GL_TEXTURE_2D, tex[i]);
+      glTexStorage2D(GL_TEXTURE_2D, 1, formats[i], w, h);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D, tex[i], 0);
+    }
+    glGenRenderbuffers(1, &depth_rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      throw std::runtime_error("framebuffer incomplete");
+    }
+    fbo_w = w;
+    fbo_h = h;
+  }
+};
+
+Renderer::Renderer(const AssetCatalogue& catalogue) : impl_(std::make_unique<Impl>()) {
+  impl_->catalogue = &catalogue;
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         24,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         4,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         5,
+                         0};
+  impl_->ctx = OSMesaCreateContextAttribs(attribs, nullptr);
+  if (!impl_->ctx) throw std::runtime_error("cannot create an OSMesa OpenGL 4.5 core context");
+  impl_->MakeCurrent();
+  impl_->shade = Link(kVertexShader, kShadeShader);
+  impl_->amodal = Link(kVertexShader, kAmodalShader);
+  impl_->table = impl_->Upload(
+      BuildTableMesh(kTableHalfXPhys, kTableHalfYPhys, Eigen::Vector3f(1.0f, 1.0f, 1.0f)));
+}
+
+Renderer::~Renderer() {
+  if (impl_->ctx) OSMesaDestroyContext(impl_->ctx);
+}
+
+std::string Renderer::GlInfo() {
+  impl_->MakeCurrent();
+  auto str = [](GLenum e) {
+    const GLubyte* s = glGetString(e);
+    return s ? std::string(reinterpret_cast<const char*>(s)) : std::string("?");
+  };
+  return str(GL_VENDOR) + " | " + str(GL_RENDERER) + " | " + str(GL_VERSION);
+}
+
+size_t Renderer::triangles() const {
+  size_t n = impl_->table.triangles;
+  for (const auto& d : impl_->drawables) {
+    auto it = impl_->meshes.find(d.asset);
+    if (it != impl_->meshes.end()) n += it->second.triangles;
+  }
+  return n;
+}
+
+void Renderer::SetScene(std::vector<Drawable> drawables, const Appearance& appearance) {
+  impl_->MakeCurrent();
+  for (const auto& d : drawables) {
+    if (d.instance < 1 || d.instance > 65535) throw std::invalid_argument("bad instance id");
+    impl_->MeshFor(d.asset);
+  }
+  impl_->drawables = std::move(drawables);
+  impl_->appearance = appearance;
+}
+
+View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
+  Impl& m = *impl_;
+  m.MakeCurrent();
+  const int w = camera.width, h = camera.height;
+  m.EnsureFbo(w, h);
+  glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
+  glViewport(0, 0, w, h);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_DITHER);
+
+  const Eigen::Matrix4f P = Projection(camera);
+  const Eigen::Matrix4f V = camera.X_WC.inverse().matrix().cast<float>();
+  const Eigen::Vector3f cam = camera.X_WC.translation().cast<float>();
+  const Eigen::Vector3f light = m.appearance.light_dir_W.normalized().cast<float>();
+
+  const GLenum pass1[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                           GL_NONE};
+  glDrawBuffers(4, pass1);
+  const Eigen::Vector3f bg = m.appearance.background_color;
+  const GLfloat bgc[4] = {std::pow(bg.x(), 1 / 2.2f), std::pow(bg.y(), 1 / 2.2f),
+                          std::pow(bg.z(), 1 / 2.2f), 1.0f};
+  const GLuint zero_u[4] = {0, 0, 0, 0};
+  const GLfloat zero_f[4] = {0, 0, 0, 0};
+  glClearBufferfv(GL_COLOR, 0, bgc);
+  glClearBufferuiv(GL_COLOR, 1, zero_u);
+  glClearBufferfv(GL_COLOR, 2, zero_f);
+  glClearDepth(1.0);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+
+  glUseProgram(m.shade);
+  const GLint loc_M = glGetUniformLocation(m.shade, "u_M");
+  glUniformMatrix4fv(glGetUniformLocation(m.shade, "u_V"), 1, GL_FALSE, V.data());
+  glUniformMatrix4fv(glGetUniformLocation(m.shade, "u_P"), 1, GL_FALSE, P.data());
+  glUniform3fv(glGetUniformLocation(m.shade, "u_light"), 1, light.data());
+  glUniform3fv(glGetUniformLocation(m.shade, "u_cam"), 1, cam.data());
+  glUniform1f(glGetUniformLocation(m.shade, "u_ambient"), m.appearance.ambient);
+  glUniform1f(glGetUniformLocation(m.shade, "u_diffuse"), m.appearance.diffuse);
+  const GLint loc_inst = glGetUniformLocation(m.shade, "u_instance");
+  const GLint loc_cls = glGetUniformLocation(m.shade, "u_class");
+
+  const GLint loc_tint = glGetUniformLocation(m.shade, "u_tint");
+  auto draw = [&](const GpuMesh& g, const Eigen::Isometry3d& X, GLint loc_model) {
+    const Eigen::Matrix4f M = X.matrix().cast<float>();
+    glUniformMatrix4fv(loc_model, 1, GL_FALSE, M.data());
+    glBindVertexArray(g.vao);
+    glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
+  };
+  // The table mesh is white and tinted by the appearance; objects are not tinted.
+  glUniform1ui(loc_inst, 0);
+  glUniform1ui(loc_cls, 0);
+  glUniform3fv(loc_tint, 1, m.appearance.table_color.data());
+  draw(m.table, Eigen::Isometry3d::Identity(), loc_M);
+  const Eigen::Vector3f one = Eigen::Vector3f::Ones();
+  glUniform3fv(loc_tint, 1, one.data());
+  for (const auto& d : m.drawables) {
+    glUniform1ui(loc_inst, static_cast<GLuint>(d.instance));
+    glUniform1ui(loc_cls, static_cast<GLuint>(d.cls));
+    draw(m.meshes.at(d.asset), d.X_WO, loc_M);
+  }
+
+  View view;
+  view.camera = camera;
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  view.rgb.create(h, w, CV_8UC3);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, w, h, GL_BGR, GL_UNSIGNED_BYTE, view.rgb.data);
+
+  if (flags.labels) {
+    cv::Mat packed(h, w, CV_32SC1);
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_INT, packed.data);
+    view.depth.create(h, w, CV_32FC1);
+    glReadBuffer(GL_COLOR_ATTACHMENT2);
+    glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, view.depth.data);
+    view.instance.create(h, w, CV_16UC1);
+    view.class_id.create(h, w, CV_8UC1);
+    view.affordance.create(h, w, CV_8UC1);
+    view.part.create(h, w, CV_8UC1);
+    const auto* src = reinterpret_cast<const uint32_t*>(packed.data);
+    auto* inst = reinterpret_cast<uint16_t*>(view.instance.data);
+    uint8_t* cls = view.class_id.data;
+    uint8_t* aff = view.affordance.data;
+    uint8_t* part = view.part.data;
+    const size_t n = static_cast<size_t>(w) * h;
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t v = src[i];
+      inst[i] = static_cast<uint16_t>(v & 0xFFFF);
+      cls[i] = static_cast<uint8_t>((v >> 16) & 0xF);
+      aff[i] = static_cast<uint8_t>((v >> 20) & 0xF);
+      part[i] = static_cast<uint8_t>(v >> 24);
+    }
+  }
+
+  if (flags.amodal && !m.drawables.empty()) {
+    const GLenum pass2[4] = {GL_NONE, GL_NONE, GL_NONE, GL_COLOR_ATTACHMENT3};
+    glDrawBuffers(4, pass2);
+    glClearBufferuiv(GL_COLOR, 3, zero_u);
+    glDisable(GL_DEPTH_TEST);
+    glEnable(GL_COLOR_LOGIC_OP);
+    glLogicOp(GL_OR);
+    glUseProgram(m.amodal);
+    const GLint loc_M2 = glGetUniformLocation(m.amodal, "u_M");
+    glUniformMatrix4fv(glGetUniformLocation(m.amodal, "u_V"), 1, GL_FALSE, V.data());
+    glUniformMatrix4fv(glGetUniformLocation(m.amodal, "u_P"), 1, GL_FALSE, P.data());
+    const GLint loc_bit = glGetUniformLocation(m.amodal, "u_bit");
+    const int count = std::min<int>(static_cast<int>(m.drawables.size()), kMaxAmodalObjects);
+    for (int i = 0; i < count; ++i) {
+      glUniform1ui(loc_bit, 1u << i);
+      draw(m.meshes.at(m.drawables[i].asset), m.drawables[i].X_WO, loc_M2);
+    }
+    glDisable(GL_COLOR_LOGIC_OP);
+    cv::Mat bits(h, w, CV_32SC1);
+    glReadBuffer(GL_COLOR_ATTACHMENT3);
+    glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_INT, bits.data);
+    std::vector<uint8_t*> dst(count);
+    for (int i = 0; i < count; ++i) {
+      cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
+      view.amodal[m.drawables[i].instance] = mask;
+      dst[i] = mask.data;
+    }
+    const auto* b = reinterpret_cast<const uint32_t*>(bits.data);
+    const size_t n = static_cast<size_t>(w) * h;
+    for (size_t p = 0; p < n; ++p) {
+      uint32_t v = b[p];
+      while (v) {
+        const int i = __builtin_ctz(v);
+        dst[i][p] = 255;
+        v &= v - 1;
+      }
+    }
+  }
+  glBindVertexArray(0);
+  if (glGetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL error while rendering");
+  return view;
+}
+
+}  // namespace simip::sim

@@ -1,0 +1,56 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/io.h"
+#include "core/rng.h"
+
+namespace simip {
+namespace {
+
+TEST(Io, Sha256KnownVectors) {
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256Hex(std::string(1000, 'a')),
+            "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+}
+
+TEST(Io, AtomicWriteLeavesNoTemporaryFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "simip_io_test";
+  std::filesystem::remove_all(dir);
+  WriteFileAtomic((dir / "a" / "b.txt").string(), "hello");
+  EXPECT_EQ(ReadFile((dir / "a" / "b.txt").string()), "hello");
+  WriteFileAtomic((dir / "a" / "b.txt").string(), "again");
+  EXPECT_EQ(ReadFile((dir / "a" / "b.txt").string()), "again");
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "a")) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Rng, SameSeedSameSequenceAndUniformInRange) {
+  Rng a(42), b(42), c(43);
+  bool differs = false;
+  for (int i = 0; i < 1000; ++i) {
+    const uint64_t x = a.Next();
+    EXPECT_EQ(x, b.Next());
+    differs |= x != c.Next();
+  }
+  EXPECT_TRUE(differs);
+  Rng r(7);
+  double sum = 0;
+  for (int i = 0; i < 10000; ++i) {
+    const double u = r.Uniform();
+    ASSERT_GE(u, 0.0);
+    ASSERT_LT(u, 1.0);
+    sum += u;
+    ASSERT_LT(r.Below(7), 7u);
+  }
+  EXPECT_NEAR(sum / 10000, 0.5, 0.02);
+}
+
+}  // namespace
+}  // namespace simip
