@@ -1,0 +1,275 @@
+#include "planner/imagination.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/rng.h"
+
+namespace simip::planner {
+namespace {
+
+constexpr uint8_t kPlaceBits = kPlaceOn | kHole;
+
+bool Contains(const std::vector<int>& v, int x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
+}  // namespace
+
+int ValidityOptions::ThresholdFor(int image_width) const {
+  if (!scale_with_resolution) return conflict_threshold_px;
+  const double s = image_width / 1024.0;
+  return std::max(1, static_cast<int>(std::lround(conflict_threshold_px * s * s)));
+}
+
+const char* VerdictName(Verdict v) {
+  switch (v) {
+    case Verdict::kValid:
+      return "valid";
+    case Verdict::kOutsideImage:
+      return "outside_image";
+    case Verdict::kNotOnPlace:
+      return "not_on_place";
+    case Verdict::kConflict:
+      return "conflict";
+    case Verdict::kOutsideBox:
+      return "outside_box";
+    case Verdict::kCannotFlip:
+      return "cannot_flip";
+  }
+  return "?";
+}
+
+int CountConflict(const cv::Mat& mask, cv::Point tl, const cv::Mat& aff, int limit) {
+  const cv::Rect placed(tl, mask.size());
+  const cv::Rect inter = placed & cv::Rect(0, 0, aff.cols, aff.rows);
+  int count = 0;
+  for (int y = inter.y; y < inter.y + inter.height; ++y) {
+    const uchar* m = mask.ptr<uchar>(y - tl.y) + (inter.x - tl.x);
+    const uchar* a = aff.ptr<uchar>(y) + inter.x;
+    int row = 0;
+    for (int x = 0; x < inter.width; ++x) row += (m[x] != 0) & ((a[x] >> 2) & 1);
+    count += row;
+    if (limit >= 0 && count > limit) return count;
+  }
+  return count;
+}
+
+Imagination::Imagination(const ParsedScene& scene, const PoseDictionary* dictionary,
+                         ValidityOptions options, uint64_t seed, int jitter_points,
+                         PoseCache* cache)
+    : scene_(scene),
+      dictionary_(dictionary),
+      options_(options),
+      threshold_(options.ThresholdFor(scene.width())),
+      seed_(seed),
+      jitter_points_(jitter_points),
+      cache_(cache ? cache : &own_cache_) {}
+
+const Appearance& PoseCache::Get(const Appearance& base, double angle_deg) {
+  double a = std::fmod(angle_deg, 360.0);
+  if (a < 0) a += 360.0;
+  const auto key = std::make_pair(static_cast<const void*>(base.mask.data), std::lround(a * 100));
+  auto it = poses_.find(key);
+  if (it != poses_.end()) return it->second;
+  return poses_.emplace(key, RotateAppearance(base, a, nullptr)).first->second;
+}
+
+bool Imagination::CanFlip(int id) const {
+  const Layer* l = scene_.Find(id);
+  return l && l->children.empty() && dictionary_ && dictionary_->Find(l->name, !l->vertical);
+}
+
+const Appearance& Imagination::Pose(int id, bool flip, int rotate_deg) {
+  const Layer* l = scene_.Find(id);
+  CV_Assert(l);
+  if (flip) {
+    const PoseEntry* e = dictionary_ ? dictionary_->Find(l->name, !l->vertical) : nullptr;
+    CV_Assert(e);
+    return cache_->Get(e->appearance, rotate_deg);
+  }
+  return cache_->Get(l->base, l->angle_deg + rotate_deg);
+}
+
+const cv::Mat& Imagination::AffordanceWithout(int id) {
+  auto it = aff_without_.find(id);
+  if (it != aff_without_.end()) return it->second;
+  const std::vector<int> sub = scene_.Subtree(id);
+  cv::Rect roi;
+  for (int s : sub) {
+    if (const Layer* l = scene_.Find(s)) roi = roi.area() ? (roi | l->bbox) : l->bbox;
+  }
+  roi &= cv::Rect(0, 0, scene_.width(), scene_.height());
+  cv::Mat aff = scene_.affordance.clone();
+  if (roi.area() > 0) {
+    cv::Mat patch;
+    scene_.ComposeRoi(roi, sub, nullptr, &patch, nullptr, nullptr, nullptr);
+    patch.copyTo(aff(roi));
+  }
+  return aff_without_.emplace(id, std::move(aff)).first->second;
+}
+
+double Imagination::DepthWithout(int id, cv::Point p) const {
+  cv::Mat d;
+  scene_.ComposeRoi(cv::Rect(p, cv::Size(1, 1)), scene_.Subtree(id), nullptr, nullptr, nullptr,
+                    nullptr, &d);
+  return d.empty() ? 0.0 : d.at<float>(0, 0);
+}
+
+ActionCheck Imagination::Check(const Action& a, bool exact) {
+  ActionCheck c;
+  const Layer* l = scene_.Find(a.object_id);
+  CV_Assert(l);
+  if (a.flip && !CanFlip(a.object_id)) {
+    c.verdict = Verdict::kCannotFlip;
+    return c;
+  }
+  const Appearance& pose = Pose(a.object_id, a.flip, a.rotate_deg);
+  c.placed_bbox = PlacedBox(pose.mask.size(), a.target_px);
+  const cv::Rect image(0, 0, scene_.width(), scene_.height());
+  if (!image.contains(a.target_px) || (c.placed_bbox & image) != c.placed_bbox) {
+    c.verdict = Verdict::kOutsideImage;
+    return c;
+  }
+  const std::vector<int> sub = scene_.Subtree(a.object_id);
+  const cv::Mat& aff = AffordanceWithout(a.object_id);
+  const uchar v = aff.at<uchar>(a.target_px);
+  cv::Mat inst;
+  scene_.ComposeRoi(cv::Rect(a.target_px, cv::Size(1, 1)), sub, nullptr, nullptr, nullptr, &inst,
+                    nullptr);
+  c.target_layer = inst.at<uint16_t>(0, 0);
+  c.target_part = c.target_layer ? 0 : scene_.background_part.at<uchar>(a.target_px);
+  c.into_hole = c.target_layer != 0 && (v & kHole);
+  c.conflict_px = CountConflict(pose.mask, c.placed_bbox.tl(), aff, exact ? -1 : threshold_);
+  if (!(v & kPlaceBits) || (v & kObstruct)) {
+    c.verdict = Verdict::kNotOnPlace;
+    return c;
+  }
+  if (c.conflict_px >= threshold_) {
+    c.verdict = Verdict::kConflict;
+    return c;
+  }
+  if (!c.into_hole) {
+    const cv::Moments m = cv::moments(pose.mask, true);
+    const cv::Point2d centroid =
+        m.m00 > 0 ? cv::Point2d(m.m10 / m.m00, m.m01 / m.m00)
+                  : cv::Point2d((pose.mask.cols - 1) / 2.0, (pose.mask.rows - 1) / 2.0);
+    if (!scene_.InBox(centroid + cv::Point2d(c.placed_bbox.tl()))) {
+      c.verdict = Verdict::kOutsideBox;
+      return c;
+    }
+  }
+  return c;
+}
+
+ParsedScene Imagination::Apply(const Action& a) const {
+  ParsedScene s = scene_;
+  Layer* l = s.Find(a.object_id);
+  CV_Assert(l);
+  cv::Mat inst;
+  s.ComposeRoi(cv::Rect(a.target_px, cv::Size(1, 1)), s.Subtree(a.object_id), nullptr, nullptr,
+               nullptr, &inst, nullptr);
+  const int parent = inst.empty() ? 0 : inst.at<uint16_t>(0, 0);
+  if (a.flip && CanFlip(a.object_id)) {
+    const PoseEntry* e = dictionary_->Find(l->name, !l->vertical);
+    l->base = e->appearance;
+    l->vertical = !l->vertical;
+    l->angle_deg = 0.0;
+    l->Update();
+  }
+  s.MoveSubtree(a.object_id, a.rotate_deg, cv::Point2d(a.target_px));
+  s.SetParent(a.object_id, parent);
+  s.UpdateInsideBox();
+  s.Recompose();
+  return s;
+}
+
+void Imagination::BuildRegions() {
+  regions_built_ = true;
+  const int W = scene_.width(), H = scene_.height();
+  const cv::Mat inst = scene_.ComposeInstance();
+  const cv::Mat& aff = scene_.affordance;
+  const cv::Mat& part = scene_.background_part;
+  auto key = [&](int x, int y) {
+    const int id = inst.at<uint16_t>(y, x);
+    const int hole = (aff.at<uchar>(y, x) & kHole) ? 1 : 0;
+    return (id ? id : 100000 + part.at<uchar>(y, x)) * 2 + hole;
+  };
+  cv::Mat placeable(H, W, CV_8UC1);
+  for (int y = 0; y < H; ++y) {
+    const uchar* a = aff.ptr<uchar>(y);
+    uchar* p = placeable.ptr<uchar>(y);
+    for (int x = 0; x < W; ++x) p[x] = ((a[x] & kPlaceBits) && !(a[x] & kObstruct)) ? 255 : 0;
+  }
+  // One-pixel seams where the owner changes, so that each region has one owner.
+  cv::Mat seamed = placeable.clone();
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      if (!placeable.at<uchar>(y, x)) continue;
+      const int k = key(x, y);
+      if ((x > 0 && placeable.at<uchar>(y, x - 1) && key(x - 1, y) != k) ||
+          (y > 0 && placeable.at<uchar>(y - 1, x) && key(x, y - 1) != k)) {
+        seamed.at<uchar>(y, x) = 0;
+      }
+    }
+  }
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(seamed, labels, stats, centroids, 4, CV_32S);
+  const double s = W / 1024.0;
+  const int min_area = std::max(4, static_cast<int>(std::lround(20 * s * s)));
+  for (int k = 1; k < n; ++k) {
+    const int area = stats.at<int>(k, cv::CC_STAT_AREA);
+    if (area < min_area) continue;
+    const cv::Rect bb(stats.at<int>(k, cv::CC_STAT_LEFT), stats.at<int>(k, cv::CC_STAT_TOP),
+                      stats.at<int>(k, cv::CC_STAT_WIDTH), stats.at<int>(k, cv::CC_STAT_HEIGHT));
+    cv::Mat m;
+    cv::copyMakeBorder(labels(bb) == k, m, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+    cv::Mat dist;
+    cv::distanceTransform(m, dist, cv::DIST_L2, 3);
+    double maxv = 0;
+    cv::Point maxp;
+    cv::minMaxLoc(dist, nullptr, &maxv, nullptr, &maxp);
+    PlaceRegion r;
+    r.area_px = area;
+    r.bbox = bb;
+    r.inscribed_px = maxv;
+    const cv::Point centre = maxp - cv::Point(1, 1) + bb.tl();
+    r.points.push_back(centre);
+    r.owner_layer = inst.at<uint16_t>(centre);
+    r.part = r.owner_layer ? 0 : part.at<uchar>(centre);
+    r.hole = (aff.at<uchar>(centre) & kHole) != 0;
+    if (jitter_points_ > 0) {
+      std::vector<cv::Point> pool;
+      for (int y = 0; y < dist.rows; ++y) {
+        const float* d = dist.ptr<float>(y);
+        for (int x = 0; x < dist.cols; ++x) {
+          if (d[x] >= 0.5 * maxv && d[x] > 0 && cv::Point(x, y) != maxp) {
+            pool.emplace_back(x - 1 + bb.x, y - 1 + bb.y);
+          }
+        }
+      }
+      Rng rng(Rng::Derive(seed_, static_cast<uint64_t>(k)));
+      for (int j = 0; j < jitter_points_ && !pool.empty(); ++j) {
+        const size_t pick = rng.Below(pool.size());
+        r.points.push_back(pool[pick]);
+        pool[pick] = pool.back();
+        pool.pop_back();
+      }
+    }
+    regions_.push_back(std::move(r));
+  }
+}
+
+std::vector<PlaceRegion> Imagination::RegionsFor(int id) {
+  if (!regions_built_) BuildRegions();
+  const std::vector<int> sub = scene_.Subtree(id);
+  std::vector<PlaceRegion> out;
+  for (const PlaceRegion& r : regions_) {
+    if (r.owner_layer && Contains(sub, r.owner_layer)) continue;
+    out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace simip::planner

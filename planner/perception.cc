@@ -1,0 +1,346 @@
+#include "planner/perception.h"
+
+#include <algorithm>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/photo.hpp>
+#include <queue>
+
+namespace simip::planner {
+namespace {
+
+struct Extent {
+  int x0 = INT32_MAX, y0 = INT32_MAX, x1 = -1, y1 = -1;
+  int count = 0;
+  cv::Rect rect() const { return cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1); }
+};
+
+// The dictionary entry rotated so that its mask best overlaps `target` (mask IoU, 5° steps),
+// rendered into a patch of target's size. Empty when the entry overlaps nothing.
+Appearance AlignEntry(const PoseEntry& entry, const cv::Mat& target) {
+  const cv::Rect tt = cv::boundingRect(target);
+  const cv::Point2d tc(tt.x + (tt.width - 1) / 2.0, tt.y + (tt.height - 1) / 2.0);
+  Appearance mask_only;
+  mask_only.mask = entry.appearance.mask;
+  double best_iou = -1.0;
+  double best_angle = 0.0;
+  for (int angle = 0; angle < 360; angle += 5) {
+    cv::Point2d pv;
+    const Appearance r = RotateAppearance(mask_only, angle, &pv);
+    const cv::Point off(static_cast<int>(std::lround(tc.x - (r.mask.cols - 1) / 2.0)),
+                        static_cast<int>(std::lround(tc.y - (r.mask.rows - 1) / 2.0)));
+    const cv::Rect placed(off, r.mask.size());
+    const cv::Rect inter = placed & cv::Rect(0, 0, target.cols, target.rows);
+    int both = 0;
+    if (inter.area() > 0) {
+      cv::Mat a = r.mask(inter - off) & target(inter);
+      both = cv::countNonZero(a);
+    }
+    const double uni = cv::countNonZero(r.mask) + cv::countNonZero(target) - both;
+    const double iou = uni > 0 ? both / uni : 0.0;
+    if (iou > best_iou + 1e-9) {
+      best_iou = iou;
+      best_angle = angle;
+    }
+  }
+  Appearance out;
+  out.mask = cv::Mat::zeros(target.size(), CV_8UC1);
+  out.rgb = cv::Mat::zeros(target.size(), CV_8UC3);
+  out.affordance = cv::Mat::zeros(target.size(), CV_8UC1);
+  out.depth = cv::Mat::zeros(target.size(), CV_32FC1);
+  if (best_iou <= 0) return out;
+  cv::Point2d pv;
+  const Appearance r = RotateAppearance(entry.appearance, best_angle, &pv);
+  const cv::Point off(static_cast<int>(std::lround(tc.x - (r.mask.cols - 1) / 2.0)),
+                      static_cast<int>(std::lround(tc.y - (r.mask.rows - 1) / 2.0)));
+  const cv::Rect placed(off, r.mask.size());
+  const cv::Rect inter = placed & cv::Rect(0, 0, target.cols, target.rows);
+  if (inter.area() == 0) return out;
+  const cv::Rect src = inter - off;
+  r.mask(src).copyTo(out.mask(inter));
+  r.rgb(src).copyTo(out.rgb(inter));
+  r.affordance(src).copyTo(out.affordance(inter));
+  if (!r.depth.empty()) r.depth(src).copyTo(out.depth(inter));
+  return out;
+}
+
+// Fills the hidden pixels of an object patch (`hidden` = amodal minus visible).
+void Complete(Appearance& a, const cv::Mat& visible, const cv::Mat& hidden, const PoseEntry* entry,
+              double inpaint_radius) {
+  cv::Mat todo = hidden.clone();
+  if (entry) {
+    const Appearance al = AlignEntry(*entry, a.mask);
+    const cv::Mat use = hidden & al.mask;
+    // The dictionary was seen on the table; shift its depth to where the object is.
+    std::vector<float> diffs;
+    for (int y = 0; y < a.mask.rows; ++y) {
+      for (int x = 0; x < a.mask.cols; ++x) {
+        if (visible.at<uchar>(y, x) && al.mask.at<uchar>(y, x) && al.depth.at<float>(y, x) > 0) {
+          diffs.push_back(a.depth.at<float>(y, x) - al.depth.at<float>(y, x));
+        }
+      }
+    }
+    float offset = 0.f;
+    if (!diffs.empty()) {
+      std::nth_element(diffs.begin(), diffs.begin() + diffs.size() / 2, diffs.end());
+      offset = diffs[diffs.size() / 2];
+    }
+    al.rgb.copyTo(a.rgb, use);
+    al.affordance.copyTo(a.affordance, use);
+    cv::Mat d = al.depth + offset;
+    d.copyTo(a.depth, use);
+    todo.setTo(0, use);
+  }
+  if (cv::countNonZero(todo) == 0) return;
+  // Pixels the dictionary could not supply: inpaint from the visible part of the object.
+  cv::Mat outside = ~a.mask;
+  cv::Mat inpaint_mask = todo | outside;
+  cv::Mat filled;
+  cv::inpaint(a.rgb, inpaint_mask, filled, inpaint_radius, cv::INPAINT_TELEA);
+  filled.copyTo(a.rgb, todo);
+  cv::Mat aff = a.affordance.clone(), depth = a.depth.clone();
+  FillNearest({&aff, &depth}, inpaint_mask);
+  aff.copyTo(a.affordance, todo);
+  depth.copyTo(a.depth, todo);
+}
+
+}  // namespace
+
+void DeriveStructure(ParsedScene& scene, const std::map<int, cv::Mat>& visible_in_bbox) {
+  const size_t n = scene.layers.size();
+  // below[i] holds the layers that layer i is drawn above.
+  std::vector<std::vector<size_t>> above_of(n);
+  std::vector<int> indegree(n, 0);
+  std::vector<std::vector<bool>> over(n, std::vector<bool>(n, false));
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      const Layer& a = scene.layers[i];
+      const Layer& b = scene.layers[j];
+      const cv::Rect inter = a.bbox & b.bbox;
+      if (inter.area() == 0) continue;
+      const cv::Mat& va = visible_in_bbox.at(a.id);
+      const cv::Mat& vb = visible_in_bbox.at(b.id);
+      // Pixels of b hidden by a, and of a hidden by b.
+      const int a_over_b =
+          cv::countNonZero(va(inter - a.bbox.tl()) & b.rendered.mask(inter - b.bbox.tl()));
+      const int b_over_a =
+          cv::countNonZero(vb(inter - b.bbox.tl()) & a.rendered.mask(inter - a.bbox.tl()));
+      if (a_over_b == 0 && b_over_a == 0) continue;
+      if (a_over_b >= b_over_a) {
+        over[i][j] = true;
+        above_of[j].push_back(i);
+        ++indegree[i];
+      } else {
+        over[j][i] = true;
+        above_of[i].push_back(j);
+        ++indegree[j];
+      }
+    }
+  }
+  // Kahn's algorithm, smallest id first among the ready ones; cycles broken by id.
+  auto cmp = [&](size_t a, size_t b) { return scene.layers[a].id > scene.layers[b].id; };
+  std::priority_queue<size_t, std::vector<size_t>, decltype(cmp)> ready(cmp);
+  for (size_t i = 0; i < n; ++i) {
+    if (indegree[i] == 0) ready.push(i);
+  }
+  std::vector<size_t> order;
+  std::vector<bool> done(n, false);
+  while (order.size() < n) {
+    if (ready.empty()) {
+      size_t pick = n;
+      for (size_t i = 0; i < n; ++i) {
+        if (!done[i] && (pick == n || scene.layers[i].id < scene.layers[pick].id)) pick = i;
+      }
+      indegree[pick] = 0;
+      ready.push(pick);
+    }
+    const size_t i = ready.top();
+    ready.pop();
+    if (done[i]) continue;
+    done[i] = true;
+    order.push_back(i);
+    for (size_t k : above_of[i]) {
+      if (!done[k] && --indegree[k] == 0) ready.push(k);
+    }
+  }
+  std::vector<int> rank(n);
+  for (size_t r = 0; r < n; ++r) rank[order[r]] = static_cast<int>(r);
+  for (Layer& l : scene.layers) {
+    l.parent = 0;
+    l.children.clear();
+  }
+  scene.root_order.clear();
+  for (size_t r = 0; r < n; ++r) {
+    const size_t i = order[r];
+    Layer& a = scene.layers[i];
+    // Parent: the highest layer below a whose mask holds a's centroid.
+    int best = -1;
+    for (size_t j = 0; j < n; ++j) {
+      if (!over[i][j]) continue;
+      const Layer& b = scene.layers[j];
+      const cv::Point c(static_cast<int>(std::lround(a.centroid.x)) - b.bbox.x,
+                        static_cast<int>(std::lround(a.centroid.y)) - b.bbox.y);
+      if (c.x < 0 || c.y < 0 || c.x >= b.bbox.width || c.y >= b.bbox.height) continue;
+      if (!b.rendered.mask.at<uchar>(c)) continue;
+      if (best < 0 || rank[j] > rank[static_cast<size_t>(best)]) best = static_cast<int>(j);
+    }
+    if (best >= 0) {
+      a.parent = scene.layers[static_cast<size_t>(best)].id;
+      scene.layers[static_cast<size_t>(best)].children.push_back(a.id);
+    } else {
+      scene.root_order.push_back(a.id);
+    }
+  }
+}
+
+ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels) const {
+  CV_Assert(!view.rgb.empty() && view.rgb.type() == CV_8UC3);
+  CV_Assert(view.instance.type() == CV_16UC1 && view.class_id.type() == CV_8UC1);
+  const int W = view.rgb.cols, H = view.rgb.rows;
+  const cv::Rect full(0, 0, W, H);
+  ParsedScene scene;
+  scene.camera = view.camera;
+  if (labels) scene.compartments = labels->compartments;
+
+  // One pass: extent of every instance id and the box id (most pixels of class box).
+  std::map<int, Extent> extents;
+  std::map<int, int> box_votes;
+  for (int y = 0; y < H; ++y) {
+    const uint16_t* inst = view.instance.ptr<uint16_t>(y);
+    const uchar* cls = view.class_id.ptr<uchar>(y);
+    for (int x = 0; x < W; ++x) {
+      if (!inst[x]) continue;
+      if (cls[x] == static_cast<uchar>(ObjectClass::kBox)) {
+        ++box_votes[inst[x]];
+        continue;
+      }
+      Extent& e = extents[inst[x]];
+      e.x0 = std::min(e.x0, x);
+      e.y0 = std::min(e.y0, y);
+      e.x1 = std::max(e.x1, x);
+      e.y1 = std::max(e.y1, y);
+      ++e.count;
+    }
+  }
+  for (const auto& [id, votes] : box_votes) {
+    if (scene.box_id == 0 || votes > box_votes[scene.box_id]) scene.box_id = id;
+  }
+  extents.erase(scene.box_id);
+  scene.box_name = "box";
+  if (labels && scene.box_id) {
+    if (const ObjectLabel* b = labels->FindById(scene.box_id)) scene.box_name = b->name;
+  }
+  scene.box_region = cv::Mat::zeros(H, W, CV_8UC1);
+  {
+    std::vector<cv::Point> pts;
+    cv::findNonZero(view.class_id == static_cast<uchar>(ObjectClass::kBox), pts);
+    if (pts.size() >= 3) {
+      std::vector<cv::Point> hull;
+      cv::convexHull(pts, hull);
+      cv::fillConvexPoly(scene.box_region, hull, 255);
+    }
+  }
+
+  // Background: the scene with its movable objects removed.
+  cv::Mat removed = cv::Mat::zeros(H, W, CV_8UC1);
+  for (const auto& [id, e] : extents) {
+    const cv::Rect r = e.rect();
+    removed(r).setTo(255, view.instance(r) == id);
+  }
+  cv::Mat removed_dilated;
+  cv::dilate(removed, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1);
+  const cv::Rect hole_box = cv::boundingRect(removed_dilated);
+  const int margin = static_cast<int>(options_.inpaint_radius_px) + 8;
+  const cv::Rect roi = cv::Rect(hole_box.x - margin, hole_box.y - margin,
+                                hole_box.width + 2 * margin, hole_box.height + 2 * margin) &
+                       full;
+  if (!options_.empty_background.empty() && options_.empty_background.size() == view.rgb.size()) {
+    scene.background = options_.empty_background.clone();
+  } else {
+    // Inpainting (Telea) rather than an empty-table render: it needs no extra data and works on
+    // real images too; the table is plain so the fill is faithful, and only the bounding box of
+    // the removed pixels is processed.
+    scene.background = view.rgb.clone();
+    if (hole_box.area() > 0) {
+      cv::Mat patch;
+      cv::inpaint(view.rgb(roi), removed_dilated(roi), patch, options_.inpaint_radius_px,
+                  cv::INPAINT_TELEA);
+      patch.copyTo(scene.background(roi));
+    }
+  }
+  scene.background_affordance =
+      view.affordance.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : view.affordance.clone();
+  scene.background_part = view.part.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : view.part.clone();
+  scene.background_depth = view.depth.empty() ? cv::Mat::zeros(H, W, CV_32FC1) : view.depth.clone();
+  if (hole_box.area() > 0) {
+    cv::Mat a = scene.background_affordance(roi), p = scene.background_part(roi),
+            d = scene.background_depth(roi);
+    FillNearest({&a, &p, &d}, removed(roi));
+  }
+
+  // Object layers.
+  std::map<int, cv::Mat> visible_in_bbox;
+  for (const auto& [id, e] : extents) {
+    const cv::Rect vis_box = e.rect();
+    cv::Rect box = vis_box;
+    const cv::Mat* amodal = nullptr;
+    if (options_.completion) {
+      if (auto it = view.amodal.find(id);
+          it != view.amodal.end() && !it->second.empty() && it->second.size() == view.rgb.size()) {
+        amodal = &it->second;
+        box |= cv::boundingRect(*amodal);
+      }
+    }
+    Layer l;
+    l.id = id;
+    const ObjectLabel* label = labels ? labels->FindById(id) : nullptr;
+    if (label) {
+      l.name = label->name;
+      l.cls = label->cls;
+      l.vertical = label->vertical;
+    } else {
+      // Majority class of the visible pixels.
+      int votes[kNumClasses] = {};
+      for (int y = vis_box.y; y < vis_box.y + vis_box.height; ++y) {
+        for (int x = vis_box.x; x < vis_box.x + vis_box.width; ++x) {
+          if (view.instance.at<uint16_t>(y, x) == id) {
+            const int c = view.class_id.at<uchar>(y, x);
+            if (c < kNumClasses) ++votes[c];
+          }
+        }
+      }
+      l.cls = static_cast<ObjectClass>(std::max_element(votes, votes + kNumClasses) - votes);
+      l.name = std::string(ClassName(l.cls)) + "_" + std::to_string(id);
+    }
+    const cv::Mat visible = view.instance(box) == id;
+    Appearance& a = l.base;
+    a.mask = visible.clone();
+    if (amodal) a.mask |= (*amodal)(box);
+    a.rgb = cv::Mat::zeros(box.size(), CV_8UC3);
+    view.rgb(box).copyTo(a.rgb, visible);
+    a.affordance = cv::Mat::zeros(box.size(), CV_8UC1);
+    if (!view.affordance.empty()) view.affordance(box).copyTo(a.affordance, visible);
+    a.depth = cv::Mat::zeros(box.size(), CV_32FC1);
+    if (!view.depth.empty()) view.depth(box).copyTo(a.depth, visible);
+    const cv::Mat hidden = a.mask & ~visible;
+    if (cv::countNonZero(hidden) > 0) {
+      const PoseEntry* entry =
+          options_.dictionary ? options_.dictionary->Find(l.name, l.vertical) : nullptr;
+      Complete(a, visible, hidden, entry, options_.inpaint_radius_px);
+    }
+    l.pivot = cv::Point2d(box.x + (box.width - 1) / 2.0, box.y + (box.height - 1) / 2.0);
+    l.Update();
+    cv::Mat vis_patch = cv::Mat::zeros(l.bbox.size(), CV_8UC1);
+    const cv::Rect inter = l.bbox & full;
+    cv::Mat vis_inter = view.instance(inter) == id;
+    vis_inter.copyTo(vis_patch(inter - l.bbox.tl()));
+    visible_in_bbox[id] = vis_patch;
+    scene.layers.push_back(std::move(l));
+  }
+  DeriveStructure(scene, visible_in_bbox);
+  scene.UpdateInsideBox();
+  scene.Recompose();
+  return scene;
+}
+
+}  // namespace simip::planner

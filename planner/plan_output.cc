@@ -1,0 +1,239 @@
+#include "planner/plan_output.h"
+
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+namespace simip::planner {
+namespace {
+
+Json Box(const cv::Rect& r) { return Json::array({r.x, r.y, r.width, r.height}); }
+
+double Round(double v, double unit) { return std::round(v / unit) * unit; }
+
+std::string ShortTarget(const PlanStep& s) {
+  if (s.target_class == "compartment") {
+    const size_t slash = s.target.rfind('/');
+    return slash == std::string::npos ? s.target : s.target.substr(slash + 1);
+  }
+  return s.target;
+}
+
+std::string Mm(double metres) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.0f", metres * 1000.0);
+  return std::string(buf) == "-0" ? "0" : buf;
+}
+
+void DrawDashedRect(cv::Mat& img, cv::Rect r, cv::Scalar color, int thickness) {
+  const int dash = 8;
+  auto line = [&](cv::Point a, cv::Point b) {
+    const double len = cv::norm(b - a);
+    const int n = std::max(1, static_cast<int>(len / dash));
+    for (int i = 0; i < n; i += 2) {
+      const cv::Point p = a + (b - a) * (static_cast<double>(i) / n);
+      const cv::Point q = a + (b - a) * (std::min(1.0, static_cast<double>(i + 1) / n));
+      cv::line(img, p, q, color, thickness, cv::LINE_AA);
+    }
+  };
+  const cv::Point tl = r.tl(), br = r.br() - cv::Point(1, 1);
+  line(tl, {br.x, tl.y});
+  line({br.x, tl.y}, br);
+  line(br, {tl.x, br.y});
+  line({tl.x, br.y}, tl);
+}
+
+void Annotate(cv::Mat& img, const cv::Rect& placed, cv::Point target, double scale) {
+  const cv::Point c(placed.x + placed.width / 2, placed.y + placed.height / 2);
+  const int radius = static_cast<int>(0.5 * std::hypot(placed.width, placed.height) * scale) + 4;
+  const int th = std::max(1, static_cast<int>(std::lround(3 * scale)));
+  const cv::Point cs(static_cast<int>(c.x * scale), static_cast<int>(c.y * scale));
+  cv::circle(img, cs, radius, cv::Scalar(0, 0, 255), th, cv::LINE_AA);
+  const cv::Point t(static_cast<int>(target.x * scale), static_cast<int>(target.y * scale));
+  const int len = std::max(12, static_cast<int>(60 * scale));
+  cv::arrowedLine(img, t + cv::Point(len, -len), t, cv::Scalar(0, 200, 0), th + 1, cv::LINE_AA, 0,
+                  0.3);
+}
+
+}  // namespace
+
+Json PlanToJson(const Plan& plan, bool extras) {
+  Json j;
+  j["status"] = PlanStatusName(plan.status);
+  j["method"] = plan.method;
+  j["perception"] = plan.perception;
+  j["seed"] = plan.seed;
+  j["objects_outside"] = plan.objects_outside;
+  Json steps = Json::array();
+  for (const PlanStep& s : plan.steps) {
+    Json st;
+    st["action"] = s.action;
+    st["object"] = s.object;
+    st["class"] = ClassName(s.cls);
+    st["rotate_deg"] = s.rotate_deg;
+    st["flip"] = s.flip;
+    st["target"] = s.target;
+    st["grasp_bbox"] = Box(s.grasp_bbox);
+    st["place_bbox"] = Box(s.place_bbox);
+    st["place_px"] = Json::array({s.place_px.x, s.place_px.y});
+    st["place_world"] = Json::array({Round(s.place_world.x(), 1e-4), Round(s.place_world.y(), 1e-4),
+                                     Round(s.place_world.z(), 1e-4)});
+    st["conflict_px"] = s.conflict_px;
+    st["image"] = s.image;
+    if (extras) {
+      st["target_class"] = s.target_class;
+      st["placed_bbox"] = Box(s.placed_bbox);
+      st["valid"] = s.valid;
+      st["verdict"] = s.verdict;
+    }
+    steps.push_back(st);
+  }
+  j["steps"] = steps;
+  j["timing_ms"] = {{"perception", Round(plan.timing_ms.perception, 0.01)},
+                    {"search", Round(plan.timing_ms.search, 0.01)},
+                    {"total", Round(plan.timing_ms.total, 0.01)}};
+  if (extras) {
+    j["objects_remaining"] = plan.remaining;
+    j["imagined_success"] = plan.imagined_success();
+    j["checks"] = plan.checks;
+    j["nodes"] = plan.nodes;
+    j["conflict_threshold_px"] = plan.threshold_px;
+  }
+  return j;
+}
+
+std::string PlanToText(const Plan& plan) {
+  std::ostringstream out;
+  for (size_t k = 0; k < plan.steps.size(); ++k) {
+    const PlanStep& s = plan.steps[k];
+    const std::string image = "image_" + std::to_string(k + 1);
+    out << "Grasp(\"" << ClassName(s.cls) << "\", Bbox(\"" << s.object << "\", \"" << image
+        << "\"))\n";
+    if (s.flip) out << "Flip(\"" << s.object << "\")\n";
+    if (s.rotate_deg != 0) out << "Rotate(\"" << s.object << "\", " << s.rotate_deg << ")\n";
+    out << "Place_at(\"" << s.target_class << "\", Bbox(\"" << ShortTarget(s) << "\", \"" << image
+        << "\"))\n";
+  }
+  if (!plan.steps.empty()) out << "\n";
+  for (size_t k = 0; k < plan.steps.size(); ++k) {
+    const PlanStep& s = plan.steps[k];
+    out << "Step " << (k + 1) << ": pick up " << s.object << " (" << ClassName(s.cls) << ", "
+        << Mm(s.size_mm.x() / 1000.0) << " x " << Mm(s.size_mm.y() / 1000.0) << " mm) at ("
+        << Mm(s.grasp_world.x()) << ", " << Mm(s.grasp_world.y()) << ") mm";
+    if (s.flip) out << ", flip it onto its other side";
+    if (s.rotate_deg != 0) out << ", rotate it by " << s.rotate_deg << " degrees counter-clockwise";
+    const bool into =
+        s.target_class != "compartment" && s.target_class != "table" && s.target_class != "plate";
+    out << " and place it " << (into ? "into " : "in ") << s.target << " at ("
+        << Mm(s.place_world.x()) << ", " << Mm(s.place_world.y()) << ") mm";
+    if (!s.valid) out << " (invalid: " << s.verdict << ", conflict " << s.conflict_px << " px)";
+    out << ".\n";
+  }
+  switch (plan.status) {
+    case PlanStatus::kSolved:
+      out << "Status: solved, no object is left outside the box.\n";
+      break;
+    case PlanStatus::kAlreadyPacked:
+      out << "Status: already packed, no object is outside the box; nothing to do.\n";
+      break;
+    case PlanStatus::kNoValidAction:
+    case PlanStatus::kTimeout: {
+      out << "Status: " << PlanStatusName(plan.status) << "; objects remaining outside the box:";
+      for (size_t i = 0; i < plan.remaining.size(); ++i) {
+        out << (i ? ", " : " ") << plan.remaining[i];
+      }
+      out << ".\n";
+      break;
+    }
+  }
+  return out.str();
+}
+
+cv::Mat RenderStepImage(const Plan& plan, size_t k) {
+  if (k == 0 || k >= plan.scenes.size() || k > plan.steps.size()) return {};
+  cv::Mat img = plan.scenes[k]->ComposeRgb();
+  const PlanStep& s = plan.steps[k - 1];
+  Annotate(img, s.placed_bbox, s.place_px, 1.0);
+  return img;
+}
+
+cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step) {
+  if (plan.scenes.empty()) return {};
+  const ParsedScene& s0 = *plan.scenes.front();
+  const double scale = static_cast<double>(thumb_width) / s0.width();
+  const int tw = thumb_width, th = static_cast<int>(std::lround(s0.height() * scale));
+  const int gap = 14, header = 24, label = 16;
+  int columns = 1;
+  for (const TreeBranch& b : plan.tree) columns = std::max(columns, b.step + 2);
+  std::vector<std::vector<const TreeBranch*>> cols(static_cast<size_t>(columns));
+  for (const TreeBranch& b : plan.tree) {
+    auto& c = cols[static_cast<size_t>(b.step + 1)];
+    if (b.chosen || static_cast<int>(c.size()) < max_branches_per_step - 1) c.push_back(&b);
+  }
+  size_t rows = 1;
+  for (const auto& c : cols) rows = std::max(rows, c.size());
+  cv::Mat canvas(header + static_cast<int>(rows) * (th + label + gap) + gap,
+                 gap + columns * (tw + gap), CV_8UC3, cv::Scalar(255, 255, 255));
+  auto put = [&](const cv::Mat& img, int col, int row, const std::string& text) {
+    cv::Mat t;
+    cv::resize(img, t, cv::Size(tw, th), 0, 0, cv::INTER_AREA);
+    const cv::Rect r(gap + col * (tw + gap), header + row * (th + label + gap), tw, th);
+    t.copyTo(canvas(r));
+    cv::putText(canvas, text, cv::Point(r.x, r.y + th + 12), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    return r;
+  };
+  for (int c = 0; c < columns; ++c) {
+    cv::putText(canvas, c == 0 ? "initial" : "step " + std::to_string(c),
+                cv::Point(gap + c * (tw + gap), 16), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  const cv::Rect r0 = put(s0.ComposeRgb(), 0, 0, "image_1");
+  DrawDashedRect(canvas, cv::Rect(r0.x - 3, r0.y - 3, r0.width + 6, r0.height + 6),
+                 cv::Scalar(0, 0, 255), 2);
+  for (int c = 1; c < columns; ++c) {
+    int row = 0;
+    for (const TreeBranch* b : cols[static_cast<size_t>(c)]) {
+      Imagination im(*b->before, plan.dictionary, ValidityOptions{}, 0, 0);
+      cv::Mat img = im.Apply(b->action).ComposeRgb();
+      const ActionCheck chk = im.Check(b->action);
+      cv::Mat small;
+      cv::resize(img, small, cv::Size(tw, th), 0, 0, cv::INTER_AREA);
+      Annotate(small, chk.placed_bbox, b->action.target_px, scale);
+      std::string text = b->object;
+      if (b->action.rotate_deg) text += " r" + std::to_string(b->action.rotate_deg);
+      if (b->action.flip) text += " flip";
+      const cv::Rect r = put(small, c, row++, text);
+      if (!b->valid) {
+        cv::line(canvas, r.tl(), r.br(), cv::Scalar(0, 0, 255), 3, cv::LINE_AA);
+        cv::line(canvas, cv::Point(r.x + r.width, r.y), cv::Point(r.x, r.y + r.height),
+                 cv::Scalar(0, 0, 255), 3, cv::LINE_AA);
+      }
+      if (b->chosen && b->valid) {
+        DrawDashedRect(canvas, cv::Rect(r.x - 3, r.y - 3, r.width + 6, r.height + 6),
+                       cv::Scalar(0, 0, 255), 2);
+      }
+    }
+  }
+  return canvas;
+}
+
+void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& initial_rgb,
+                      bool json_extras) {
+  MakeDirs(dir);
+  WriteJsonAtomic(dir + "/plan.json", PlanToJson(plan, json_extras));
+  WriteFileAtomic(dir + "/plan.txt", PlanToText(plan));
+  if (!initial_rgb.empty()) {
+    WritePngAtomic(dir + "/step_00.png", initial_rgb);
+  } else if (!plan.scenes.empty()) {
+    WritePngAtomic(dir + "/step_00.png", plan.scenes.front()->ComposeRgb());
+  }
+  for (size_t k = 1; k <= plan.steps.size() && k < plan.scenes.size(); ++k) {
+    WritePngAtomic(dir + "/" + plan.steps[k - 1].image, RenderStepImage(plan, k));
+  }
+  const cv::Mat tree = RenderTree(plan);
+  if (!tree.empty()) WritePngAtomic(dir + "/tree.png", tree);
+}
+
+}  // namespace simip::planner

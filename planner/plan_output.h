@@ -1,0 +1,37 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "core/io.h"
+#include "planner/search.h"
+
+namespace simip::planner {
+
+/// plan.json (DESIGN.md §4): status, method, perception, seed, objects_outside, steps[]
+/// (action, object, class, rotate_deg, flip, target, grasp_bbox, place_bbox, place_px,
+/// place_world, conflict_px, image), timing_ms {perception, search, total}. With `extras` it
+/// also has objects_remaining, imagined_success, checks, nodes, conflict_threshold_px and per
+/// step target_class, placed_bbox, valid, verdict.
+Json PlanToJson(const Plan& plan, bool extras = false);
+
+/// The symbolic plan as in the paper's Algorithm 1 (Grasp / Flip / Rotate / Place_at lines with
+/// Bbox(name, image_k)), then one English sentence per step with centres in mm (world/table
+/// frame) and the object's size in mm, then the status.
+std::string PlanToText(const Plan& plan);
+
+/// The imagined scene after step k (k ≥ 1) with the moved object circled in red and its target
+/// marked by a green pointer (the paper's Fig. 5).
+cv::Mat RenderStepImage(const Plan& plan, size_t k);
+
+/// The planning tree: one column per step, tried branches as thumbnails, failed ones crossed
+/// in red, the chosen path in red dashed boxes (the paper's Fig. 5).
+cv::Mat RenderTree(const Plan& plan, int thumb_width = 192, int max_branches_per_step = 8);
+
+/// Writes plan.json, plan.txt, step_00.png (`initial_rgb`, the real render; the parsed scene
+/// when empty), step_01.png… and tree.png into `dir`, each atomically. Throws
+/// std::runtime_error when a file cannot be written.
+void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& initial_rgb = {},
+                      bool json_extras = false);
+
+}  // namespace simip::planner

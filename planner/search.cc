@@ -1,0 +1,494 @@
+#include "planner/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <opencv2/imgproc.hpp>
+
+#include "core/rng.h"
+
+namespace simip::planner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Rotations that give distinct masks (a disc needs one, a rectangle twelve of 24).
+class AngleSets {
+ public:
+  explicit AngleSets(int step) : step_(std::max(1, step)) {}
+
+  const std::vector<int>& For(Imagination& im, int id, bool flip) {
+    const Appearance& a0 = im.Pose(id, flip, 0);
+    const auto key = std::make_pair(static_cast<const void*>(a0.mask.data), flip);
+    auto it = sets_.find(key);
+    if (it != sets_.end()) return it->second;
+    std::vector<int> angles;
+    std::vector<const cv::Mat*> kept;
+    for (int ang = 0; ang < 360; ang += step_) {
+      const cv::Mat& m = im.Pose(id, flip, ang).mask;
+      bool dup = false;
+      for (const cv::Mat* k : kept) {
+        if (std::abs(k->cols - m.cols) > 1 || std::abs(k->rows - m.rows) > 1) continue;
+        const cv::Rect common(0, 0, std::min(k->cols, m.cols), std::min(k->rows, m.rows));
+        const int x = cv::countNonZero((*k)(common) ^ m(common));
+        const int area = std::max(1, cv::countNonZero(m));
+        if (x <= 0.03 * area) {
+          dup = true;
+          break;
+        }
+      }
+      if (dup) continue;
+      angles.push_back(ang);
+      kept.push_back(&m);
+    }
+    return sets_.emplace(key, std::move(angles)).first->second;
+  }
+
+ private:
+  int step_;
+  std::map<std::pair<const void*, bool>, std::vector<int>> sets_;
+};
+
+struct Context {
+  const PoseDictionary* dict;
+  const PlannerOptions& opt;
+  PoseCache cache;
+  AngleSets angles;
+  std::map<int, cv::Rect> part_boxes;
+  int64_t checks = 0;
+  int nodes = 0;
+  bool timed_out = false;
+
+  Context(const PoseDictionary* d, const PlannerOptions& o)
+      : dict(d), opt(o), angles(o.rotation_step_deg) {}
+
+  bool Spend() {
+    if (++checks > opt.max_checks) timed_out = true;
+    return !timed_out;
+  }
+};
+
+std::vector<bool> Flips(Imagination& im, const PlannerOptions& opt, int id) {
+  std::vector<bool> f = {false};
+  if (opt.allow_flip && im.CanFlip(id)) f.push_back(true);
+  return f;
+}
+
+std::map<int, cv::Rect> PartBoxes(const ParsedScene& s) {
+  std::map<int, std::vector<cv::Point>> pts;
+  for (int y = 0; y < s.height(); ++y) {
+    const uchar* p = s.background_part.ptr<uchar>(y);
+    for (int x = 0; x < s.width(); ++x) {
+      if (p[x]) pts[p[x]].emplace_back(x, y);
+    }
+  }
+  std::map<int, cv::Rect> out;
+  for (auto& [k, v] : pts) out[k] = cv::boundingRect(v);
+  return out;
+}
+
+Eigen::Vector3d WorldAt(const Camera& cam, cv::Point2d p, double depth) {
+  if (depth > 0) return cam.Unproject(p.x, p.y, depth);
+  if (auto q = cam.IntersectPlaneZ(p.x, p.y, 0.0)) return *q;
+  return Eigen::Vector3d::Zero();
+}
+
+PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCheck& c,
+                  size_t index) {
+  const ParsedScene& s = im.scene();
+  const Layer* l = s.Find(a.object_id);
+  PlanStep st;
+  st.object_id = a.object_id;
+  st.object = l->name;
+  st.cls = l->cls;
+  st.rotate_deg = a.rotate_deg;
+  st.flip = a.flip;
+  st.grasp_bbox = l->bbox;
+  st.placed_bbox = c.placed_bbox;
+  st.place_px = a.target_px;
+  st.target_layer = c.target_layer;
+  if (const Layer* t = c.target_layer ? s.Find(c.target_layer) : nullptr) {
+    st.target = t->name;
+    st.target_class = ClassName(t->cls);
+    st.place_bbox = t->bbox;
+  } else if (c.target_part) {
+    st.target = s.CompartmentName(c.target_part);
+    st.target_class = "compartment";
+    if (ctx.part_boxes.empty()) ctx.part_boxes = PartBoxes(s);
+    st.place_bbox = ctx.part_boxes[c.target_part];
+  } else {
+    st.target = "table";
+    st.target_class = "table";
+  }
+  const cv::Rect img(0, 0, s.width(), s.height());
+  st.conflict_px = img.contains(a.target_px) && (c.placed_bbox & img).area() > 0
+                       ? CountConflict(im.Pose(a.object_id, a.flip, a.rotate_deg).mask,
+                                       c.placed_bbox.tl(), im.AffordanceWithout(a.object_id), -1)
+                       : c.conflict_px;
+  st.valid = c.valid();
+  st.verdict = VerdictName(c.verdict);
+  const double dplace = img.contains(a.target_px) ? im.DepthWithout(a.object_id, a.target_px) : 0;
+  st.place_world = WorldAt(s.camera, a.target_px, dplace);
+  const cv::Point2d gc(l->bbox.x + (l->bbox.width - 1) / 2.0,
+                       l->bbox.y + (l->bbox.height - 1) / 2.0);
+  double dgrasp = 0;
+  const cv::Point gp(static_cast<int>(std::lround(gc.x)), static_cast<int>(std::lround(gc.y)));
+  if (img.contains(gp)) {
+    cv::Mat d;
+    s.ComposeRoi(cv::Rect(gp, cv::Size(1, 1)), {}, nullptr, nullptr, nullptr, nullptr, &d);
+    dgrasp = d.at<float>(0, 0);
+  }
+  st.grasp_world = WorldAt(s.camera, gc, dgrasp);
+  const double fx = s.camera.K(0, 0) > 0 ? s.camera.K(0, 0) : 1.0;
+  const double dz = dgrasp > 0 ? dgrasp : 1.0;
+  st.size_mm = Eigen::Vector2d(l->bbox.width * dz / fx * 1000.0, l->bbox.height * dz / fx * 1000.0);
+  char name[32];
+  std::snprintf(name, sizeof(name), "step_%02zu.png", index + 1);
+  st.image = name;
+  return st;
+}
+
+std::vector<std::string> Names(const ParsedScene& s, const std::vector<int>& ids) {
+  std::vector<std::string> out;
+  for (int id : ids) {
+    if (const Layer* l = s.Find(id)) out.push_back(l->name);
+  }
+  return out;
+}
+
+// First valid placement of `id` over regions (in the given order) × points × flips × angles.
+// `best_fail` receives the attempt with the smallest conflict.
+std::optional<std::pair<Action, ActionCheck>> FirstValid(
+    Context& ctx, Imagination& im, int id, const std::vector<PlaceRegion>& regions,
+    std::pair<Action, ActionCheck>* best_fail) {
+  const std::vector<bool> flips = Flips(im, ctx.opt, id);
+  int best_conflict = INT32_MAX;
+  for (const PlaceRegion& r : regions) {
+    for (const cv::Point& p : r.points) {
+      for (bool flip : flips) {
+        for (int ang : ctx.angles.For(im, id, flip)) {
+          if (!ctx.Spend()) return std::nullopt;
+          const Action a{id, ang, flip, p};
+          const ActionCheck c = im.Check(a);
+          if (c.valid()) return std::make_pair(a, c);
+          if (best_fail && c.verdict != Verdict::kOutsideImage && c.conflict_px < best_conflict) {
+            best_conflict = c.conflict_px;
+            *best_fail = {a, c};
+          }
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+void Record(Plan& plan, int step, const std::shared_ptr<const ParsedScene>& before, const Action& a,
+            const ActionCheck& c, bool chosen) {
+  TreeBranch b;
+  b.step = step;
+  b.action = a;
+  if (const Layer* l = before->Find(a.object_id)) b.object = l->name;
+  b.conflict_px = c.conflict_px;
+  b.valid = c.valid();
+  b.chosen = chosen;
+  b.verdict = VerdictName(c.verdict);
+  b.before = before;
+  plan.tree.push_back(std::move(b));
+}
+
+void Finish(Plan& plan, const ParsedScene& last) {
+  plan.remaining = Names(last, last.OutsideObjects());
+}
+
+void RunDfs(Context& ctx, Plan& plan) {
+  std::shared_ptr<const ParsedScene> state = plan.scenes.front();
+  for (int step = 0;; ++step) {
+    const std::vector<int> outside = state->OutsideObjects();
+    if (outside.empty()) {
+      plan.status = step == 0 ? PlanStatus::kAlreadyPacked : PlanStatus::kSolved;
+      break;
+    }
+    ++ctx.nodes;
+    Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.opt.seed, 2 * step + 1),
+                   ctx.opt.jitter_points, &ctx.cache);
+    Rng rng(Rng::Derive(ctx.opt.seed, 2 * step + 2));
+    std::vector<int> order = outside;
+    rng.Shuffle(order);
+    std::optional<std::pair<Action, ActionCheck>> chosen;
+    for (int id : order) {
+      std::vector<PlaceRegion> regions = im.RegionsFor(id);
+      rng.Shuffle(regions);
+      std::pair<Action, ActionCheck> fail{Action{id, 0, false, {}}, ActionCheck{}};
+      fail.second.verdict = Verdict::kNotOnPlace;
+      chosen = FirstValid(ctx, im, id, regions, &fail);
+      if (ctx.timed_out) break;
+      if (chosen) break;
+      if (!regions.empty()) Record(plan, step, state, fail.first, fail.second, false);
+    }
+    if (ctx.timed_out) {
+      plan.status = PlanStatus::kTimeout;
+      break;
+    }
+    if (!chosen) {
+      plan.status = PlanStatus::kNoValidAction;
+      break;
+    }
+    Record(plan, step, state, chosen->first, chosen->second, true);
+    plan.steps.push_back(MakeStep(ctx, im, chosen->first, chosen->second, plan.steps.size()));
+    state = std::make_shared<const ParsedScene>(im.Apply(chosen->first));
+    plan.scenes.push_back(state);
+  }
+  Finish(plan, *plan.scenes.back());
+}
+
+void RunRandom(Context& ctx, Plan& plan) {
+  std::shared_ptr<const ParsedScene> state = plan.scenes.front();
+  const size_t n = state->OutsideObjects().size();
+  if (n == 0) {
+    plan.status = PlanStatus::kAlreadyPacked;
+    Finish(plan, *state);
+    return;
+  }
+  Rng rng(Rng::Derive(ctx.opt.seed, 7));
+  bool all_valid = true;
+  bool stuck = false;
+  for (size_t step = 0; step < n; ++step) {
+    const std::vector<int> outside = state->OutsideObjects();
+    if (outside.empty()) break;
+    ++ctx.nodes;
+    Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.opt.seed, 2 * step + 1), 0,
+                   &ctx.cache);
+    const int id = outside[rng.Below(outside.size())];
+    const cv::Mat& aff = im.AffordanceWithout(id);
+    std::vector<cv::Point> pool;
+    for (int y = 0; y < aff.rows; ++y) {
+      const uchar* a = aff.ptr<uchar>(y);
+      for (int x = 0; x < aff.cols; ++x) {
+        if ((a[x] & (kPlaceOn | kHole)) && !(a[x] & kObstruct)) pool.emplace_back(x, y);
+      }
+    }
+    if (pool.empty()) {
+      stuck = true;
+      break;
+    }
+    const Action a{id, 0, false, pool[rng.Below(pool.size())]};
+    ++ctx.checks;
+    const ActionCheck c = im.Check(a, true);
+    all_valid = all_valid && c.valid();
+    Record(plan, static_cast<int>(step), state, a, c, true);
+    plan.steps.push_back(MakeStep(ctx, im, a, c, plan.steps.size()));
+    state = std::make_shared<const ParsedScene>(im.Apply(a));
+    plan.scenes.push_back(state);
+  }
+  const bool packed = state->OutsideObjects().empty();
+  plan.status = (packed && all_valid && !stuck) ? PlanStatus::kSolved : PlanStatus::kNoValidAction;
+  Finish(plan, *state);
+}
+
+// Best-first with backtracking: at each scene, every (object, region) pair gets its first valid
+// placement; objects with fewer options go first (most constrained), and within an object the
+// region that leaves the least free area (best fit) goes first, keeping large compartments for
+// large objects. A dead end (an object with no option left) backtracks.
+struct Option {
+  Action action;
+  ActionCheck check;
+  int object_options = 0;
+  int object_area = 0;
+  double leftover = 0;
+};
+
+bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& state, int depth,
+            std::vector<PlanStep>& steps, std::vector<std::shared_ptr<const ParsedScene>>& path,
+            std::vector<size_t>& chosen_branches) {
+  const std::vector<int> outside = state->OutsideObjects();
+  if (outside.empty()) return true;
+  if (++ctx.nodes > ctx.opt.max_nodes) {
+    ctx.timed_out = true;
+    return false;
+  }
+  Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.opt.seed, 2 * depth + 1),
+                 ctx.opt.jitter_points, &ctx.cache);
+  std::vector<Option> options;
+  for (int id : outside) {
+    const std::vector<PlaceRegion> regions = im.RegionsFor(id);
+    const int area = cv::countNonZero(im.Pose(id, false, 0).mask);
+    const size_t first = options.size();
+    std::pair<Action, ActionCheck> fail{Action{id, 0, false, {}}, ActionCheck{}};
+    fail.second.verdict = Verdict::kNotOnPlace;
+    for (const PlaceRegion& r : regions) {
+      auto found = FirstValid(ctx, im, id, {r}, &fail);
+      if (ctx.timed_out) return false;
+      if (!found) continue;
+      Option o;
+      o.action = found->first;
+      o.check = found->second;
+      o.object_area = area;
+      o.leftover = r.area_px - area;
+      options.push_back(o);
+    }
+    const int n = static_cast<int>(options.size() - first);
+    for (size_t k = first; k < options.size(); ++k) options[k].object_options = n;
+    if (n == 0) {
+      // Dead end: this object cannot go anywhere in this scene.
+      if (!regions.empty()) Record(plan, depth, state, fail.first, fail.second, false);
+      return false;
+    }
+  }
+  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) {
+    if (a.object_options != b.object_options) return a.object_options < b.object_options;
+    if (a.object_area != b.object_area) return a.object_area > b.object_area;
+    if (a.action.object_id != b.action.object_id) return a.action.object_id < b.action.object_id;
+    return a.leftover < b.leftover;
+  });
+  for (const Option& o : options) {
+    const size_t branch = plan.tree.size();
+    Record(plan, depth, state, o.action, o.check, false);
+    steps.push_back(MakeStep(ctx, im, o.action, o.check, steps.size()));
+    auto next = std::make_shared<const ParsedScene>(im.Apply(o.action));
+    path.push_back(next);
+    chosen_branches.push_back(branch);
+    if (Expand(ctx, plan, next, depth + 1, steps, path, chosen_branches)) return true;
+    if (ctx.timed_out) return false;
+    steps.pop_back();
+    path.pop_back();
+    chosen_branches.pop_back();
+  }
+  return false;
+}
+
+void RunBestFirst(Context& ctx, Plan& plan) {
+  std::shared_ptr<const ParsedScene> start = plan.scenes.front();
+  if (start->OutsideObjects().empty()) {
+    plan.status = PlanStatus::kAlreadyPacked;
+    Finish(plan, *start);
+    return;
+  }
+  std::vector<PlanStep> steps;
+  std::vector<std::shared_ptr<const ParsedScene>> path;
+  std::vector<size_t> chosen;
+  const bool ok = Expand(ctx, plan, start, 0, steps, path, chosen);
+  if (ok) {
+    plan.status = PlanStatus::kSolved;
+  } else {
+    plan.status = ctx.timed_out ? PlanStatus::kTimeout : PlanStatus::kNoValidAction;
+  }
+  // On failure keep the deepest partial path found last (may be empty).
+  plan.steps = steps;
+  for (auto& p : path) plan.scenes.push_back(p);
+  for (size_t b : chosen) plan.tree[b].chosen = true;
+  Finish(plan, *plan.scenes.back());
+}
+
+}  // namespace
+
+const char* SearchMethodName(SearchMethod m) {
+  switch (m) {
+    case SearchMethod::kDfs:
+      return "dfs";
+    case SearchMethod::kBestFirst:
+      return "best-first";
+    case SearchMethod::kRandom:
+      return "random";
+  }
+  return "?";
+}
+
+std::optional<SearchMethod> SearchMethodFromName(const std::string& name) {
+  for (SearchMethod m : {SearchMethod::kDfs, SearchMethod::kBestFirst, SearchMethod::kRandom}) {
+    if (name == SearchMethodName(m)) return m;
+  }
+  return std::nullopt;
+}
+
+const char* PlanStatusName(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kSolved:
+      return "solved";
+    case PlanStatus::kAlreadyPacked:
+      return "already_packed";
+    case PlanStatus::kNoValidAction:
+      return "no_valid_action";
+    case PlanStatus::kTimeout:
+      return "timeout";
+  }
+  return "?";
+}
+
+bool Plan::imagined_success() const {
+  if (scenes.empty() || !scenes.back()->OutsideObjects().empty()) return false;
+  return std::all_of(steps.begin(), steps.end(), [](const PlanStep& s) { return s.valid; });
+}
+
+Plan RunPlanner(const ParsedScene& scene, const PoseDictionary* dictionary,
+                const PlannerOptions& options) {
+  const auto t0 = Clock::now();
+  Plan plan;
+  plan.method = SearchMethodName(options.method);
+  plan.seed = options.seed;
+  plan.dictionary = dictionary;
+  plan.threshold_px = options.validity.ThresholdFor(scene.width());
+  auto start = std::make_shared<ParsedScene>(scene);
+  start->UpdateInsideBox();
+  if (start->affordance.empty()) start->Recompose();
+  plan.scenes.push_back(start);
+  plan.objects_outside = Names(*start, start->OutsideObjects());
+  Context ctx(dictionary, options);
+  switch (options.method) {
+    case SearchMethod::kDfs:
+      RunDfs(ctx, plan);
+      break;
+    case SearchMethod::kBestFirst:
+      RunBestFirst(ctx, plan);
+      break;
+    case SearchMethod::kRandom:
+      RunRandom(ctx, plan);
+      break;
+  }
+  plan.checks = ctx.checks;
+  plan.nodes = ctx.nodes;
+  plan.timing_ms.search = MsSince(t0);
+  plan.timing_ms.total = plan.timing_ms.search;
+  return plan;
+}
+
+Plan PlanView(const View& view, const SceneLabels* labels, const Perception& perception,
+              const PoseDictionary* dictionary, const PlannerOptions& options) {
+  const auto t0 = Clock::now();
+  const ParsedScene scene = perception.Parse(view, labels);
+  const double perception_ms = MsSince(t0);
+  Plan plan = RunPlanner(scene, dictionary, options);
+  plan.perception = perception.name();
+  plan.timing_ms.perception = perception_ms;
+  plan.timing_ms.total = MsSince(t0);
+  return plan;
+}
+
+int ImaginedOutsideCount(const Plan& plan) {
+  if (plan.scenes.empty()) return -1;
+  return static_cast<int>(plan.scenes.back()->OutsideObjects().size());
+}
+
+int FirstInvalidStep(const Plan& plan, const PlannerOptions& options) {
+  if (plan.scenes.empty()) return plan.steps.empty() ? -1 : 0;
+  ParsedScene state = *plan.scenes.front();
+  for (size_t k = 0; k < plan.steps.size(); ++k) {
+    const PlanStep& st = plan.steps[k];
+    Imagination im(state, plan.dictionary, options.validity, 0, 0);
+    const Action a{st.object_id, st.rotate_deg, st.flip, st.place_px};
+    if (!im.Check(a).valid()) return static_cast<int>(k);
+    state = im.Apply(a);
+  }
+  return -1;
+}
+
+cv::Mat ImaginedInstance(const Plan& plan, size_t k) {
+  if (k >= plan.scenes.size()) return {};
+  return plan.scenes[k]->ComposeInstance();
+}
+
+}  // namespace simip::planner

@@ -1,0 +1,126 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/labels.h"
+#include "core/view.h"
+#include "planner/imagination.h"
+#include "planner/perception.h"
+#include "planner/pose_dictionary.h"
+#include "planner/scene.h"
+
+namespace simip::planner {
+
+/// `dfs`: the paper's randomised greedy depth-first search. `best-first`: ours — most
+/// constrained object first, best-fitting region first, backtracking within a node budget.
+/// `random`: the paper's baseline.
+enum class SearchMethod { kDfs, kBestFirst, kRandom };
+const char* SearchMethodName(SearchMethod m);
+std::optional<SearchMethod> SearchMethodFromName(const std::string& name);
+
+/// Expected outcomes of planning (never exceptions).
+enum class PlanStatus { kSolved, kAlreadyPacked, kNoValidAction, kTimeout };
+const char* PlanStatusName(PlanStatus s);
+
+struct PlannerOptions {
+  SearchMethod method = SearchMethod::kDfs;
+  uint64_t seed = 0;
+  ValidityOptions validity;
+  int rotation_step_deg = 15;
+  bool allow_flip = true;
+  /// Extra target pixels per place region besides its most free point.
+  int jitter_points = 4;
+  /// Budget of validity checks over the whole search; exceeding it gives `timeout`.
+  int64_t max_checks = 400000;
+  /// best-first: budget of expanded scenes (backtracking).
+  int max_nodes = 400;
+};
+
+/// One step of the plan (DESIGN.md §4 plan.json steps[]).
+struct PlanStep {
+  std::string action = "pick_and_place";
+  int object_id = 0;
+  std::string object;
+  ObjectClass cls = ObjectClass::kNone;
+  int rotate_deg = 0;  ///< CCW seen from above, relative to the object's current orientation
+  bool flip = false;
+  std::string target;        ///< "box_a/compartment_2", an object name, or "table"
+  std::string target_class;  ///< "compartment" or the target object's class
+  int target_layer = 0;
+  cv::Rect grasp_bbox;   ///< object before the step, px
+  cv::Rect place_bbox;   ///< target (compartment or object) before the step, px
+  cv::Rect placed_bbox;  ///< object after the step, px
+  cv::Point place_px;    ///< where the object's bbox centre lands
+  Eigen::Vector3d place_world = Eigen::Vector3d::Zero();  ///< m, world frame, surface point
+  Eigen::Vector3d grasp_world = Eigen::Vector3d::Zero();  ///< m, object's bbox centre
+  Eigen::Vector2d size_mm = Eigen::Vector2d::Zero();      ///< object's bbox on the table
+  int conflict_px = 0;
+  bool valid = true;
+  std::string verdict = "valid";
+  std::string image;  ///< "step_01.png"
+};
+
+/// A tried branch of the planning tree (for tree.png and explanations).
+struct TreeBranch {
+  int step = 0;  ///< column: 0 = first action
+  Action action;
+  std::string object;
+  int conflict_px = 0;
+  bool valid = false;
+  bool chosen = false;  ///< on the returned plan
+  std::string verdict;
+  std::shared_ptr<const ParsedScene> before;  ///< the scene the action was imagined on
+};
+
+struct PlanTiming {
+  double perception = 0, search = 0, total = 0;  ///< ms
+};
+
+struct Plan {
+  PlanStatus status = PlanStatus::kNoValidAction;
+  std::string method;
+  std::string perception = "oracle";
+  uint64_t seed = 0;
+  std::vector<std::string> objects_outside;  ///< names, before planning
+  std::vector<std::string> remaining;        ///< names still outside at the end
+  std::vector<PlanStep> steps;
+  PlanTiming timing_ms;
+  int64_t checks = 0;  ///< validity checks spent
+  int nodes = 0;       ///< scenes expanded
+  /// Imagined scenes: scenes[0] the parsed initial scene, scenes[k] after step k. Per-object
+  /// masks: scenes[k]->ComposeInstance() or its layers.
+  std::vector<std::shared_ptr<const ParsedScene>> scenes;
+  std::vector<TreeBranch> tree;
+  const PoseDictionary* dictionary = nullptr;  ///< used to re-imagine tree branches
+  int threshold_px = 0;
+
+  /// Nothing outside in the final imagined scene and every step valid.
+  bool imagined_success() const;
+};
+
+/// Plans on a parsed scene. `dictionary` (flips) may be null and must outlive the plan.
+Plan RunPlanner(const ParsedScene& scene, const PoseDictionary* dictionary,
+                const PlannerOptions& options);
+
+/// Perception + planning, timed (`timing_ms.perception`, `search`, `total`).
+Plan PlanView(const View& view, const SceneLabels* labels, const Perception& perception,
+              const PoseDictionary* dictionary, const PlannerOptions& options);
+
+/// Objects outside the box in the plan's final imagined scene (top-level objects whose centroid
+/// is outside the box region).
+int ImaginedOutsideCount(const Plan& plan);
+
+/// Re-imagines the plan from scenes[0] and re-checks every step with the planner's validity
+/// rules; returns the index of the first invalid step, or -1 when all are valid.
+int FirstInvalidStep(const Plan& plan, const PlannerOptions& options);
+
+/// Instance map (CV_16U layer ids) of the imagined scene after step k (k = 0: initial).
+cv::Mat ImaginedInstance(const Plan& plan, size_t k);
+
+}  // namespace simip::planner
