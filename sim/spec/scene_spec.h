@@ -40,6 +40,7 @@ struct ExpectSpec {
 /// What a scene *is*: immutable, parsed and validated from `simip-scene/1` JSON.
 struct SceneSpec {
   std::string file;
+  std::string description;  ///< optional free text (`"description"`)
   BoxSpec box;
   std::vector<ObjectSpec> objects;  ///< file order
   ExpectSpec expect;
@@ -64,14 +65,49 @@ Json SceneToJson(const SceneSpec& scene);
 /// Table extent that objects must lie within (half sizes, metres).
 constexpr double kTableHalfX = 0.5;
 constexpr double kTableHalfY = 0.375;
+/// Smallest gap between footprints on the table, and between an object and the walls of the
+/// compartment or container it is `in` (metres, per side).
+constexpr double kClearance = 0.002;
+
+/// The outline of an object or box on the table seen from above: a circle (round assets) or a
+/// rectangle rotated by `yaw_rad` about its centre (cuboids and boxes), world frame, metres.
+struct Footprint {
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  bool round = false;
+  double radius = 0;                               ///< round only
+  Eigen::Vector2d half = Eigen::Vector2d::Zero();  ///< rectangle half extents
+  double yaw_rad = 0;                              ///< rectangle only
+  /// Half extents of the axis-aligned box that holds the footprint.
+  Eigen::Vector2d AabbHalf() const;
+};
+/// Footprint of `asset` at (x, y) with the given yaw and pose.
+Footprint FootprintOf(const AssetDef& asset, double x, double y, double yaw_deg, bool vertical);
+/// True if the two footprints are at least `clearance` apart (exact for circles, separating
+/// axis test for rectangles, so never more permissive than the true distance).
+bool FootprintsClear(const Footprint& a, const Footprint& b, double clearance);
+/// True if the footprint lies within |x| <= kTableHalfX and |y| <= kTableHalfY.
+bool FootprintOnTable(const Footprint& f);
+/// True if the object's footprint in the given pose, at yaw 0 or 90 in the box frame, fits in
+/// the compartment with `clearance` on every side. With `object_scale` and
+/// `compartment_scale` ≠ 1 it compares apparent (image) sizes instead.
+bool FitsInCompartment(const AssetDef& object, bool vertical, const Compartment& compartment,
+                       double clearance = kClearance, double object_scale = 1.0,
+                       double compartment_scale = 1.0);
+/// The rule ParseScene applies to `in` an object: the target is a container and its inner
+/// radius exceeds the object's FootprintRadius + kClearance.
+bool FitsInContainer(const AssetDef& object, bool vertical, const AssetDef& container);
+/// The stricter rule random scenes and EstimatePackable use for stacking: FitsInContainer, the
+/// object is round (apple, cup, can …, not a cuboid) and it is no taller than the container
+/// plus 1 cm (an apple in a cup or the bowl, a cup in the can; not the can in the bowl).
+bool CanStack(const AssetDef& object, const AssetDef& container);
 
 struct RandomSceneOptions {
   int min_objects = 1;
-  int max_objects = 9;          ///< of the 8 object assets (all 8 may be drawn)
-  double p_in_box = 0.25;       ///< chance that a drawn object starts in a compartment
-  double p_stacked = 0.1;       ///< chance that a drawn object starts inside a container
-  double p_vertical = 0.3;      ///< chance that a two-pose object starts vertical
-  std::string box_asset;        ///< empty = random box
+  int max_objects = 9;      ///< of the 8 object assets (all 8 may be drawn)
+  double p_in_box = 0.25;   ///< chance that a drawn object starts in a compartment
+  double p_stacked = 0.1;   ///< chance that a drawn object starts inside a container
+  double p_vertical = 0.3;  ///< chance that a two-pose object starts vertical
+  std::string box_asset;    ///< empty = random box
 };
 
 /// A scene drawn the way the paper collected its data: a box and a random subset of the
@@ -79,5 +115,23 @@ struct RandomSceneOptions {
 /// stacked. Deterministic in `seed`; always passes ParseScene validation.
 SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
                       const RandomSceneOptions& options = {});
+
+/// Top camera height used by EstimatePackable's perspective rule (DESIGN.md §3), metres.
+constexpr double kEstimateCameraHeight = 1.0;
+/// Apparent magnification of a compartment in the top view (its rim is about 7 cm up).
+constexpr double kEstimateCompartmentScale = 1.075;
+
+/// A quick, image-free estimate of whether the scene can be fully packed. Every object whose
+/// `in` chain does not end in a compartment must be put away; an object carries whatever is
+/// (transitively) inside it. A backtracking search assigns each such group either
+///  - to a free compartment (no object directly in it) where it fits: the group's footprint
+///    at yaw 0 or 90 in the box frame, in either pose for two-pose objects, scaled by the
+///    perspective magnification 1 / (1 − h) (h = the group's height above its base, camera at
+///    kEstimateCameraHeight), with kClearance per side, must fit inside the compartment
+///    scaled by kEstimateCompartmentScale — the sizes the planner sees in the top image; or
+///  - into a free container (nothing directly in it, in the box or not, not part of the
+///    group itself) by CanStack; the container's group then carries it.
+/// Returns true if every group finds a place (true for an already packed scene).
+bool EstimatePackable(const SceneSpec& scene, const AssetCatalogue& catalogue);
 
 }  // namespace simip::sim

@@ -1,0 +1,150 @@
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/rng.h"
+#include "sim/spec/scene_spec.h"
+
+namespace simip::sim {
+namespace {
+
+constexpr double kEdgeMargin = 0.01;  // metres kept free along the table edge
+constexpr double kObjectGap = 0.015;  // gap between random footprints on the table
+constexpr int kPlacementTries = 300;
+constexpr double kBoxYawJitterDeg = 10.0;
+
+// Rounded so that files are readable; every check runs on the rounded values.
+double RoundTo(double v, double step) { return std::round(v / step) * step; }
+double RoundM(double v) { return RoundTo(v, 1e-4); }
+double RoundDeg(double v) { return RoundTo(v, 0.1); }
+
+}  // namespace
+
+SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
+                      const RandomSceneOptions& options) {
+  Rng rng(seed);
+  SceneSpec scene;
+  scene.file = "random-scene:" + std::to_string(seed);
+  scene.description = "random scene, seed " + std::to_string(seed);
+
+  const std::vector<std::string> boxes = catalogue.BoxNames();
+  std::string box_name = options.box_asset;
+  if (box_name.empty()) {
+    if (boxes.empty()) throw InputError("random-scene", 0, "box_asset", "no box in the catalogue");
+    box_name = boxes[rng.Below(boxes.size())];
+  }
+  const AssetDef* box = catalogue.Find(box_name);
+  if (!box || !box->is_box()) {
+    throw InputError("random-scene", 0, "box_asset", "no box asset \"" + box_name + "\"");
+  }
+  scene.box.asset = box_name;
+  scene.box.yaw_deg = RoundDeg(90.0 * static_cast<double>(rng.Below(4)) +
+                               rng.Uniform(-kBoxYawJitterDeg, kBoxYawJitterDeg));
+  {
+    const Eigen::Vector2d h = FootprintOf(*box, 0, 0, scene.box.yaw_deg, false).AabbHalf();
+    const double rx = std::max(0.0, kTableHalfX - h.x() - kEdgeMargin);
+    const double ry = std::max(0.0, kTableHalfY - h.y() - kEdgeMargin);
+    scene.box.x = RoundM(rng.Uniform(-rx, rx));
+    scene.box.y = RoundM(rng.Uniform(-ry, ry));
+  }
+  std::vector<Footprint> on_table = {
+      FootprintOf(*box, scene.box.x, scene.box.y, scene.box.yaw_deg, false)};
+
+  std::vector<std::string> names = catalogue.ObjectNames();
+  rng.Shuffle(names);
+  const int total = static_cast<int>(names.size());
+  const int lo = std::clamp(options.min_objects, 0, total);
+  const int hi = std::clamp(options.max_objects, lo, total);
+  const int count = lo + static_cast<int>(rng.Below(static_cast<uint64_t>(hi - lo + 1)));
+  names.resize(static_cast<size_t>(count));
+
+  std::vector<bool> compartment_used(box->compartments.size(), false);
+  std::vector<bool> container_used;  // per scene.objects entry
+
+  for (const std::string& name : names) {
+    const AssetDef& def = catalogue.Get(name);
+    ObjectSpec o;
+    o.name = name;
+    o.asset = name;
+    o.vertical = def.has_vertical && rng.Chance(options.p_vertical);
+    const bool want_box = rng.Chance(options.p_in_box);
+    const bool want_stack = !want_box && rng.Chance(options.p_stacked);
+
+    auto try_box = [&]() {
+      std::vector<size_t> free;
+      for (size_t c = 0; c < box->compartments.size(); ++c) {
+        if (!compartment_used[c] && FitsInCompartment(def, o.vertical, box->compartments[c])) {
+          free.push_back(c);
+        }
+      }
+      if (free.empty()) return false;
+      const size_t c = free[rng.Below(free.size())];
+      compartment_used[c] = true;
+      o.placed_xy = false;
+      o.in = box_name + "/" + box->compartments[c].name;
+      // Aligned with the compartment: along it if the footprint fits that way, else across.
+      const Compartment& comp = box->compartments[c];
+      const Eigen::Vector2d size =
+          2.0 * def.FootprintHalfExtents(o.vertical) + Eigen::Vector2d::Constant(2 * kClearance);
+      const Eigen::Vector2d room = comp.max_m - comp.min_m;
+      const bool along = size.x() <= room.x() && size.y() <= room.y();
+      o.yaw_deg = def.round() ? RoundDeg(rng.Uniform(-180, 180))
+                              : RoundDeg(scene.box.yaw_deg + (along ? 0.0 : 90.0));
+      return true;
+    };
+    auto try_stack = [&]() {
+      std::vector<size_t> free;
+      for (size_t j = 0; j < scene.objects.size(); ++j) {
+        if (container_used[j]) continue;
+        const AssetDef& c = catalogue.Get(scene.objects[j].asset);
+        if (CanStack(def, c)) free.push_back(j);
+      }
+      if (free.empty()) return false;
+      const size_t j = free[rng.Below(free.size())];
+      container_used[j] = true;
+      o.placed_xy = false;
+      o.in = scene.objects[j].name;
+      o.yaw_deg = RoundDeg(rng.Uniform(-180, 180));
+      return true;
+    };
+    auto try_table = [&]() {
+      for (int t = 0; t < kPlacementTries; ++t) {
+        const double x = RoundM(rng.Uniform(-kTableHalfX, kTableHalfX));
+        const double y = RoundM(rng.Uniform(-kTableHalfY, kTableHalfY));
+        const double yaw = RoundDeg(rng.Uniform(-180, 180));
+        const Footprint f = FootprintOf(def, x, y, yaw, o.vertical);
+        Footprint shrunk = f;
+        // Keep a margin to the table edge: test a slightly larger footprint.
+        shrunk.radius += kEdgeMargin;
+        shrunk.half += Eigen::Vector2d::Constant(kEdgeMargin);
+        if (!FootprintOnTable(shrunk)) continue;
+        const bool clear = std::all_of(on_table.begin(), on_table.end(), [&](const Footprint& g) {
+          return FootprintsClear(f, g, kObjectGap);
+        });
+        if (!clear) continue;
+        o.placed_xy = true;
+        o.x = x;
+        o.y = y;
+        o.yaw_deg = yaw;
+        on_table.push_back(f);
+        return true;
+      }
+      return false;
+    };
+
+    bool placed = false;
+    if (want_box) placed = try_box();
+    if (!placed && want_stack) placed = try_stack();
+    if (!placed) placed = try_table();
+    // A crowded table: the object still joins the scene if it fits in the box or a container.
+    if (!placed) placed = try_box() || try_stack();
+    if (!placed) continue;
+    scene.objects.push_back(std::move(o));
+    container_used.push_back(false);
+  }
+  return scene;
+}
+
+}  // namespace simip::sim

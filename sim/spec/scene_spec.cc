@@ -1,0 +1,714 @@
+#include "sim/spec/scene_spec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <set>
+
+#include "core/errors.h"
+#include "core/json_doc.h"
+
+namespace simip::sim {
+namespace {
+
+constexpr double kMaxCoordinate = 10.0;  // metres; anything larger is a typo, not a table
+constexpr double kMaxYawDeg = 3600.0;
+constexpr int kMaxSteps = 100000;
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kStackHeightSlack = 0.01;
+
+std::string Mm(double metres) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.1f", metres * 1000.0);
+  return buf;
+}
+
+std::string Quote(const std::string& s) { return "\"" + s + "\""; }
+
+std::string ObjectField(size_t i) { return "objects[" + std::to_string(i) + "]"; }
+
+// Apparent size of a rectangle footprint in a compartment: yaw 0 or 90 (box frame).
+bool RectFits(const Eigen::Vector2d& size, const Eigen::Vector2d& room) {
+  return (size.x() <= room.x() && size.y() <= room.y()) ||
+         (size.y() <= room.x() && size.x() <= room.y());
+}
+
+// Resolved `in` target of one object.
+struct Target {
+  enum class Kind { kNone, kTable, kCompartment, kObject };
+  Kind kind = Kind::kNone;
+  size_t object = 0;        // kObject: index into objects
+  std::string compartment;  // kCompartment
+};
+
+}  // namespace
+
+Eigen::Vector2d Footprint::AabbHalf() const {
+  if (round) return Eigen::Vector2d::Constant(radius);
+  const double c = std::abs(std::cos(yaw_rad)), s = std::abs(std::sin(yaw_rad));
+  return {c * half.x() + s * half.y(), s * half.x() + c * half.y()};
+}
+
+Footprint FootprintOf(const AssetDef& asset, double x, double y, double yaw_deg, bool vertical) {
+  Footprint f;
+  f.center = Eigen::Vector2d(x, y);
+  f.yaw_rad = std::fmod(yaw_deg, 360.0) * kDeg;
+  if (asset.round() && !(vertical && asset.has_vertical)) {
+    f.round = true;
+    f.radius = asset.FootprintRadius(vertical);
+  } else {
+    f.half = asset.FootprintHalfExtents(vertical);
+  }
+  return f;
+}
+
+bool FootprintsClear(const Footprint& a, const Footprint& b, double clearance) {
+  if (a.round && b.round) {
+    return (a.center - b.center).norm() - a.radius - b.radius >= clearance;
+  }
+  if (a.round != b.round) {
+    const Footprint& c = a.round ? a : b;
+    const Footprint& r = a.round ? b : a;
+    const Eigen::Rotation2Dd R(r.yaw_rad);
+    const Eigen::Vector2d p = R.inverse() * (c.center - r.center);
+    const Eigen::Vector2d q = p.cwiseMax(-r.half).cwiseMin(r.half);
+    return (p - q).norm() - c.radius >= clearance;
+  }
+  // Separating axis test: the rectangles are clear if some face normal separates them by at
+  // least `clearance`.
+  const Eigen::Matrix2d Ra = Eigen::Rotation2Dd(a.yaw_rad).toRotationMatrix();
+  const Eigen::Matrix2d Rb = Eigen::Rotation2Dd(b.yaw_rad).toRotationMatrix();
+  const Eigen::Vector2d d = b.center - a.center;
+  const Eigen::Vector2d axes[4] = {Ra.col(0), Ra.col(1), Rb.col(0), Rb.col(1)};
+  for (const auto& n : axes) {
+    const double ra =
+        a.half.x() * std::abs(Ra.col(0).dot(n)) + a.half.y() * std::abs(Ra.col(1).dot(n));
+    const double rb =
+        b.half.x() * std::abs(Rb.col(0).dot(n)) + b.half.y() * std::abs(Rb.col(1).dot(n));
+    if (std::abs(d.dot(n)) - ra - rb >= clearance) return true;
+  }
+  return false;
+}
+
+bool FootprintOnTable(const Footprint& f) {
+  const Eigen::Vector2d h = f.AabbHalf();
+  return std::abs(f.center.x()) + h.x() <= kTableHalfX &&
+         std::abs(f.center.y()) + h.y() <= kTableHalfY;
+}
+
+bool FitsInCompartment(const AssetDef& object, bool vertical, const Compartment& compartment,
+                       double clearance, double object_scale, double compartment_scale) {
+  const Eigen::Vector2d size = 2.0 * object.FootprintHalfExtents(vertical) * object_scale +
+                               Eigen::Vector2d::Constant(2.0 * clearance);
+  const Eigen::Vector2d room = (compartment.max_m - compartment.min_m) * compartment_scale;
+  return RectFits(size, room);
+}
+
+bool FitsInContainer(const AssetDef& object, bool vertical, const AssetDef& container) {
+  return container.is_container() &&
+         container.inner_radius() > object.FootprintRadius(vertical) + kClearance;
+}
+
+bool CanStack(const AssetDef& object, const AssetDef& container) {
+  return object.round() && !object.is_box() && FitsInContainer(object, false, container) &&
+         object.RestingHeight(false) <= container.height + kStackHeightSlack;
+}
+
+const ObjectSpec* SceneSpec::FindObject(const std::string& name) const {
+  for (const auto& o : objects) {
+    if (o.name == name) return &o;
+  }
+  return nullptr;
+}
+
+std::vector<const ObjectSpec*> SceneSpec::PlacementOrder() const {
+  std::vector<const ObjectSpec*> order;
+  std::vector<int> state(objects.size(), 0);  // 0 new, 1 in progress, 2 done
+  std::function<void(size_t)> visit = [&](size_t i) {
+    if (state[i] != 0) return;  // done, or a cycle (ParseScene rejects those)
+    state[i] = 1;
+    const ObjectSpec& o = objects[i];
+    if (!o.placed_xy && o.in.find('/') == std::string::npos) {
+      for (size_t j = 0; j < objects.size(); ++j) {
+        if (objects[j].name == o.in) visit(j);
+      }
+    }
+    state[i] = 2;
+    order.push_back(&o);
+  };
+  for (size_t i = 0; i < objects.size(); ++i) visit(i);
+  return order;
+}
+
+namespace {
+
+class SceneParser {
+ public:
+  SceneParser(const JsonNode& root, const std::string& file, const AssetCatalogue& catalogue)
+      : root_(root), file_(file), cat_(catalogue) {}
+
+  SceneSpec Parse() {
+    scene_.file = file_;
+    JsonObjectReader r(root_, file_, "", problems_);
+    if (!r.ok()) problems_.ThrowIfAny();
+    if (auto format = r.String("format", true); format && *format != "simip-scene/1") {
+      r.Problem("format", "expected \"simip-scene/1\", got " + Quote(*format));
+    }
+    if (auto d = r.String("description", false)) scene_.description = *d;
+    if (const JsonNode* box = r.Node("box", true, JsonNode::Type::kObject)) ParseBox(*box);
+    if (const JsonNode* objs = r.Node("objects", true, JsonNode::Type::kArray)) {
+      for (size_t i = 0; i < objs->items.size(); ++i) ParseObject(objs->items[i], i);
+    }
+    if (const JsonNode* e = r.Node("expect", false, JsonNode::Type::kObject)) ParseExpect(*e);
+    r.Finish();
+    CheckDuplicates();
+    ResolveTargets();
+    CheckTable();
+    problems_.ThrowIfAny();
+    return std::move(scene_);
+  }
+
+ private:
+  void ParseBox(const JsonNode& node) {
+    JsonObjectReader r(node, file_, "box", problems_);
+    BoxSpec& b = scene_.box;
+    b.line = node.line;
+    if (auto asset = r.String("asset", true)) {
+      b.asset = *asset;
+      const AssetDef* def = cat_.Find(*asset);
+      if (!def) {
+        r.Problem("asset", "unknown asset " + Quote(*asset));
+      } else if (!def->is_box()) {
+        r.Problem("asset", Quote(*asset) + " is an object, not a box");
+      } else {
+        box_def_ = def;
+      }
+    }
+    auto x = r.Number("x", true, -kMaxCoordinate, kMaxCoordinate);
+    auto y = r.Number("y", true, -kMaxCoordinate, kMaxCoordinate);
+    auto yaw = r.Number("yaw_deg", false, -kMaxYawDeg, kMaxYawDeg);
+    b.x = x.value_or(0);
+    b.y = y.value_or(0);
+    b.yaw_deg = yaw.value_or(0);
+    box_pose_ok_ = x && y && (yaw || !r.Has("yaw_deg"));
+    r.Finish();
+  }
+
+  void ParseObject(const JsonNode& node, size_t i) {
+    const std::string field = ObjectField(i);
+    JsonObjectReader r(node, file_, field, problems_);
+    ObjectSpec o;
+    o.line = node.line;
+    const AssetDef* def = nullptr;
+    if (auto asset = r.String("asset", true)) {
+      o.asset = *asset;
+      def = cat_.Find(*asset);
+      if (!def) {
+        r.Problem("asset", "unknown asset " + Quote(*asset));
+      } else if (def->is_box()) {
+        r.Problem("asset", Quote(*asset) + " is a box; the box goes in \"box\"");
+        def = nullptr;
+      }
+    }
+    if (auto name = r.String("name", false)) {
+      o.name = *name;
+      if (name->empty()) r.Problem("name", "must not be empty");
+      if (name->find('/') != std::string::npos) r.Problem("name", "must not contain '/'");
+    } else if (!r.Has("name")) {
+      o.name = o.asset;
+    }
+    auto x = r.Number("x", false, -kMaxCoordinate, kMaxCoordinate);
+    auto y = r.Number("y", false, -kMaxCoordinate, kMaxCoordinate);
+    auto yaw = r.Number("yaw_deg", false, -kMaxYawDeg, kMaxYawDeg);
+    auto in = r.String("in", false);
+    auto lying = r.String("lying", false);
+    o.yaw_deg = yaw.value_or(0);
+    bool pose_ok = !r.Has("yaw_deg") || yaw.has_value();
+    if (lying) {
+      if (*lying == "vertical") {
+        o.vertical = true;
+        if (def && !def->has_vertical) {
+          r.Problem("lying", Quote(o.asset) + " has no vertical pose");
+        }
+      } else if (*lying != "horizontal") {
+        r.Problem("lying", "expected \"horizontal\" or \"vertical\", got " + Quote(*lying));
+      }
+    }
+    const bool has_x = r.Has("x"), has_y = r.Has("y");
+    if (r.Has("in")) {
+      o.placed_xy = false;
+      if (in) o.in = *in;
+      if (has_x || has_y) {
+        r.Problem("in", "cannot be combined with x/y: an object is either at x, y or in something");
+      } else if (in && in->empty()) {
+        r.Problem("in", "must not be empty");
+      }
+    } else if (!has_x && !has_y) {
+      r.Problem("", "needs either x and y or in");
+    } else if (!has_x || !has_y) {
+      r.Problem(has_x ? "y" : "x", "missing (x and y go together)");
+    } else {
+      o.x = x.value_or(0);
+      o.y = y.value_or(0);
+      pose_ok = pose_ok && x && y;
+    }
+    r.Finish();
+    scene_.objects.push_back(std::move(o));
+    defs_.push_back(def);
+    pose_ok_.push_back(pose_ok);
+  }
+
+  void ParseExpect(const JsonNode& node) {
+    JsonObjectReader r(node, file_, "expect", problems_);
+    ExpectSpec& e = scene_.expect;
+    scene_.has_expect = true;
+    if (auto s = r.String("plan_status", false)) {
+      static const std::set<std::string> kStatuses = {"solved", "already_packed", "no_valid_action",
+                                                      "timeout"};
+      if (kStatuses.count(*s) == 0) {
+        r.Problem("plan_status",
+                  "expected solved, already_packed, no_valid_action or timeout, got " + Quote(*s));
+      } else {
+        e.plan_status = *s;
+      }
+    }
+    e.max_steps = r.Int("max_steps", false, 0, kMaxSteps);
+    e.min_steps = r.Int("min_steps", false, 0, kMaxSteps);
+    e.executed_success = r.Bool("executed_success", false);
+    if (e.max_steps && e.min_steps && *e.min_steps > *e.max_steps) {
+      r.Problem("min_steps", "min_steps " + std::to_string(*e.min_steps) + " exceeds max_steps " +
+                                 std::to_string(*e.max_steps));
+    }
+    r.Finish();
+  }
+
+  int LineOfObjectKey(size_t i, std::string_view key) const {
+    const JsonNode* objs = root_.Find("objects");
+    if (!objs || i >= objs->items.size()) return scene_.objects[i].line;
+    const JsonNode& n = objs->items[i];
+    for (size_t k = 0; k < n.members.size(); ++k) {
+      if (n.members[k].first == key) return n.member_lines[k];
+    }
+    return n.line;
+  }
+
+  void ObjectProblem(size_t i, std::string_view key, std::string what) {
+    std::string field = ObjectField(i);
+    if (!key.empty()) field += "." + std::string(key);
+    problems_.Add(file_, key.empty() ? scene_.objects[i].line : LineOfObjectKey(i, key),
+                  std::move(field), std::move(what));
+  }
+
+  std::string Describe(size_t j) const {
+    return ObjectField(j) + " (" + Quote(scene_.objects[j].name) + ")";
+  }
+
+  void CheckDuplicates() {
+    std::map<std::string, size_t> names, assets;
+    for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      const ObjectSpec& o = scene_.objects[i];
+      if (!o.name.empty()) {
+        auto [it, fresh] = names.emplace(o.name, i);
+        if (!fresh) {
+          ObjectProblem(
+              i, "name",
+              "duplicate name " + Quote(o.name) + " (also " + ObjectField(it->second) + ")");
+        }
+      }
+      if (defs_[i]) {
+        auto [it, fresh] = assets.emplace(o.asset, i);
+        if (!fresh) {
+          ObjectProblem(i, "asset",
+                        "asset " + Quote(o.asset) + " is used twice (also " +
+                            ObjectField(it->second) + "); the catalogue holds one of each");
+        }
+      }
+    }
+  }
+
+  void ResolveTargets() {
+    const size_t n = scene_.objects.size();
+    targets_.assign(n, Target{});
+    std::map<std::string, size_t> holder;  // compartment or container → first object in it
+    for (size_t i = 0; i < n; ++i) {
+      const ObjectSpec& o = scene_.objects[i];
+      Target& t = targets_[i];
+      if (o.placed_xy) {
+        t.kind = Target::Kind::kTable;
+        continue;
+      }
+      if (o.in.empty()) continue;
+      const size_t slash = o.in.find('/');
+      if (slash != std::string::npos) {
+        const std::string box = o.in.substr(0, slash), comp = o.in.substr(slash + 1);
+        if (box != scene_.box.asset) {
+          ObjectProblem(i, "in",
+                        "no box " + Quote(box) + " in this scene (the box is " +
+                            Quote(scene_.box.asset) + ")");
+          continue;
+        }
+        if (!box_def_) continue;  // already reported
+        const Compartment* c = box_def_->FindCompartment(comp);
+        if (!c) {
+          ObjectProblem(i, "in",
+                        Quote(box) + " has no compartment " + Quote(comp) + " (it has " +
+                            "compartment_1 … compartment_" +
+                            std::to_string(box_def_->compartments.size()) + ")");
+          continue;
+        }
+        t.kind = Target::Kind::kCompartment;
+        t.compartment = comp;
+        if (defs_[i] && !FitsInCompartment(*defs_[i], o.vertical, *c)) {
+          const Eigen::Vector2d s = 2.0 * defs_[i]->FootprintHalfExtents(o.vertical);
+          ObjectProblem(i, "in",
+                        Quote(o.asset) + " (" + Mm(s.x()) + " x " + Mm(s.y()) +
+                            " mm) does not fit in " + o.in + " (" +
+                            Mm(c->max_m.x() - c->min_m.x()) + " x " +
+                            Mm(c->max_m.y() - c->min_m.y()) + " mm) with " + Mm(kClearance) +
+                            " mm clearance");
+        }
+      } else {
+        size_t j = n;
+        for (size_t k = 0; k < n; ++k) {
+          if (scene_.objects[k].name == o.in) {
+            j = k;
+            break;
+          }
+        }
+        if (j == n) {
+          ObjectProblem(i, "in", "no object named " + Quote(o.in));
+          continue;
+        }
+        if (j == i) {
+          ObjectProblem(i, "in", "an object cannot be in itself");
+          continue;
+        }
+        t.kind = Target::Kind::kObject;
+        t.object = j;
+        const AssetDef* c = defs_[j];
+        if (c && !c->is_container()) {
+          ObjectProblem(
+              i, "in",
+              Describe(j) + " is a " + ClassName(c->cls) + ", not a container (can, cup, bowl)");
+        } else if (c && defs_[i] && !FitsInContainer(*defs_[i], o.vertical, *c)) {
+          ObjectProblem(i, "in",
+                        Quote(o.asset) + " (footprint radius " +
+                            Mm(defs_[i]->FootprintRadius(o.vertical)) + " mm) does not fit in " +
+                            Describe(j) + " (inner radius " + Mm(c->inner_radius()) +
+                            " mm, needs " + Mm(kClearance) + " mm clearance)");
+        }
+      }
+      const std::string key =
+          t.kind == Target::Kind::kObject ? "#" + std::to_string(t.object) : t.compartment;
+      auto [it, fresh] = holder.emplace(key, i);
+      if (!fresh) {
+        const std::string what = t.kind == Target::Kind::kObject ? Describe(t.object) : o.in;
+        ObjectProblem(i, "in",
+                      what + " already holds " + Describe(it->second) +
+                          "; at most one object goes directly in each");
+      }
+    }
+    // Cycles: follow each chain; report a cycle once, at its first object in file order.
+    for (size_t i = 0; i < n; ++i) {
+      std::vector<size_t> chain{i};
+      size_t cur = i;
+      bool cycle = false;
+      while (targets_[cur].kind == Target::Kind::kObject) {
+        cur = targets_[cur].object;
+        if (std::find(chain.begin(), chain.end(), cur) != chain.end()) {
+          cycle = cur == i;
+          break;
+        }
+        chain.push_back(cur);
+      }
+      if (!cycle) continue;
+      if (*std::min_element(chain.begin(), chain.end()) != i) continue;
+      std::string path;
+      for (size_t k : chain) path += Quote(scene_.objects[k].name) + " -> ";
+      path += Quote(scene_.objects[i].name);
+      ObjectProblem(i, "in", "objects are inside each other in a cycle: " + path);
+    }
+  }
+
+  void CheckTable() {
+    std::optional<Footprint> box_fp;
+    if (box_def_ && box_pose_ok_) {
+      box_fp = FootprintOf(*box_def_, scene_.box.x, scene_.box.y, scene_.box.yaw_deg, false);
+      if (!FootprintOnTable(*box_fp)) {
+        problems_.Add(file_, scene_.box.line, "box",
+                      "the box's footprint leaves the table (|x| <= " + Mm(kTableHalfX) +
+                          " mm, |y| <= " + Mm(kTableHalfY) + " mm)");
+      }
+    }
+    std::vector<std::pair<size_t, Footprint>> placed;
+    for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      const ObjectSpec& o = scene_.objects[i];
+      if (!o.placed_xy || !defs_[i] || !pose_ok_[i]) continue;
+      const Footprint f = FootprintOf(*defs_[i], o.x, o.y, o.yaw_deg, o.vertical);
+      if (!FootprintOnTable(f)) {
+        ObjectProblem(i, "",
+                      "footprint leaves the table (|x| <= " + Mm(kTableHalfX) +
+                          " mm, |y| <= " + Mm(kTableHalfY) + " mm)");
+      }
+      if (box_fp && !FootprintsClear(f, *box_fp, kClearance)) {
+        ObjectProblem(i, "",
+                      "overlaps the box " + Quote(scene_.box.asset) + " (or is closer than " +
+                          Mm(kClearance) + " mm to it)");
+      }
+      for (const auto& [j, g] : placed) {
+        if (!FootprintsClear(f, g, kClearance)) {
+          ObjectProblem(
+              i, "",
+              "overlaps " + Describe(j) + " (or is closer than " + Mm(kClearance) + " mm to it)");
+        }
+      }
+      placed.emplace_back(i, f);
+    }
+  }
+
+  const JsonNode& root_;
+  const std::string& file_;
+  const AssetCatalogue& cat_;
+  ProblemList problems_;
+  SceneSpec scene_;
+  const AssetDef* box_def_ = nullptr;
+  bool box_pose_ok_ = false;
+  std::vector<const AssetDef*> defs_;  // nullptr when the asset is unknown or a box
+  std::vector<bool> pose_ok_;
+  std::vector<Target> targets_;
+};
+
+}  // namespace
+
+SceneSpec ParseScene(const std::string& text, const std::string& file,
+                     const AssetCatalogue& catalogue) {
+  const JsonNode root = ParseJson(text, file);
+  return SceneParser(root, file, catalogue).Parse();
+}
+
+SceneSpec LoadScene(const std::string& path, const AssetCatalogue& catalogue) {
+  const JsonNode root = LoadJsonFile(path);
+  return SceneParser(root, path, catalogue).Parse();
+}
+
+Json SceneToJson(const SceneSpec& scene) {
+  Json j;
+  j["format"] = "simip-scene/1";
+  if (!scene.description.empty()) j["description"] = scene.description;
+  j["box"] = {{"asset", scene.box.asset},
+              {"x", scene.box.x},
+              {"y", scene.box.y},
+              {"yaw_deg", scene.box.yaw_deg}};
+  Json objects = Json::array();
+  for (const auto& o : scene.objects) {
+    Json jo;
+    jo["name"] = o.name;
+    jo["asset"] = o.asset;
+    if (o.placed_xy) {
+      jo["x"] = o.x;
+      jo["y"] = o.y;
+    } else {
+      jo["in"] = o.in;
+    }
+    jo["yaw_deg"] = o.yaw_deg;
+    if (o.vertical) jo["lying"] = "vertical";
+    objects.push_back(std::move(jo));
+  }
+  j["objects"] = std::move(objects);
+  if (scene.has_expect) {
+    Json e = Json::object();
+    const ExpectSpec& x = scene.expect;
+    if (x.plan_status) e["plan_status"] = *x.plan_status;
+    if (x.max_steps) e["max_steps"] = *x.max_steps;
+    if (x.min_steps) e["min_steps"] = *x.min_steps;
+    if (x.executed_success) e["executed_success"] = *x.executed_success;
+    j["expect"] = std::move(e);
+  }
+  return j;
+}
+
+namespace {
+
+// Backtracking search of EstimatePackable; see the header for the rule.
+class PackEstimator {
+ public:
+  PackEstimator(const SceneSpec& scene, const AssetCatalogue& catalogue) {
+    const size_t n = scene.objects.size();
+    box_ = catalogue.Find(scene.box.asset);
+    ok_ = box_ && box_->is_box();
+    defs_.resize(n, nullptr);
+    parent_.assign(n, kTable);
+    vertical_.assign(n, false);
+    comp_of_.assign(n, -1);
+    if (!ok_) return;
+    comp_used_.assign(box_->compartments.size(), false);
+    for (size_t i = 0; i < n; ++i) {
+      const ObjectSpec& o = scene.objects[i];
+      defs_[i] = catalogue.Find(o.asset);
+      if (!defs_[i]) ok_ = false;
+      vertical_[i] = o.vertical;
+      if (o.placed_xy) continue;
+      const size_t slash = o.in.find('/');
+      if (slash != std::string::npos) {
+        parent_[i] = kInBox;
+        for (size_t c = 0; c < box_->compartments.size(); ++c) {
+          if (box_->compartments[c].name == o.in.substr(slash + 1)) comp_used_[c] = true;
+        }
+      } else {
+        parent_[i] = kTable;
+        for (size_t j = 0; j < n; ++j) {
+          if (scene.objects[j].name == o.in && j != i) parent_[i] = static_cast<int>(j);
+        }
+        if (parent_[i] == kTable) ok_ = false;  // dangling `in`: not a valid scene
+      }
+    }
+  }
+
+  bool Run() {
+    if (!ok_) return false;
+    const size_t n = parent_.size();
+    // Cycles (invalid scenes) cannot be packed.
+    for (size_t i = 0; i < n; ++i) {
+      if (Root(i) < 0) return false;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      if (parent_[i] == kTable) items_.push_back(i);
+    }
+    // Most constrained first: fewest compartments that could take the object alone.
+    std::stable_sort(items_.begin(), items_.end(),
+                     [&](size_t a, size_t b) { return StaticOptions(a) < StaticOptions(b); });
+    return Search(0);
+  }
+
+ private:
+  static constexpr int kTable = -1;
+  static constexpr int kInBox = -2;
+
+  // Root of i's chain, or -1 on a cycle.
+  int Root(size_t i) const {
+    size_t cur = i;
+    for (size_t steps = 0; steps <= parent_.size(); ++steps) {
+      if (parent_[cur] < 0) return static_cast<int>(cur);
+      cur = static_cast<size_t>(parent_[cur]);
+    }
+    return -1;
+  }
+
+  bool InGroupOf(size_t j, size_t i) const {
+    size_t cur = j;
+    for (size_t steps = 0; steps <= parent_.size(); ++steps) {
+      if (cur == i) return true;
+      if (parent_[cur] < 0) return false;
+      cur = static_cast<size_t>(parent_[cur]);
+    }
+    return true;
+  }
+
+  bool HasChild(size_t j) const {
+    for (int p : parent_) {
+      if (p == static_cast<int>(j)) return true;
+    }
+    return false;
+  }
+
+  // Height of i and everything inside it above i's base.
+  double GroupHeight(size_t i, bool vertical, int depth = 0) const {
+    double h = defs_[i]->RestingHeight(vertical);
+    if (depth > static_cast<int>(parent_.size())) return h;
+    for (size_t c = 0; c < parent_.size(); ++c) {
+      if (parent_[c] == static_cast<int>(i)) {
+        h = std::max(h, defs_[i]->bottom + GroupHeight(c, vertical_[c], depth + 1));
+      }
+    }
+    return h;
+  }
+
+  bool FitsCompartment(size_t i, bool vertical, size_t c) const {
+    const double h = GroupHeight(i, vertical);
+    if (h >= kEstimateCameraHeight) return false;
+    const double m = kEstimateCameraHeight / (kEstimateCameraHeight - h);
+    return FitsInCompartment(*defs_[i], vertical, box_->compartments[c], kClearance, m,
+                             kEstimateCompartmentScale);
+  }
+
+  std::vector<bool> Poses(size_t i) const {
+    if (defs_[i]->has_vertical) return {vertical_[i], !vertical_[i]};
+    return {vertical_[i]};
+  }
+
+  int StaticOptions(size_t i) const {
+    int count = 0;
+    for (size_t c = 0; c < box_->compartments.size(); ++c) {
+      if (comp_used_[c]) continue;
+      for (bool v : Poses(i)) {
+        if (FitsCompartment(i, v, c)) {
+          ++count;
+          break;
+        }
+      }
+    }
+    return count;
+  }
+
+  // With every group placed, the groups that went into compartments may have grown taller
+  // (something was stacked into them later): check them again.
+  bool Verify() const {
+    for (size_t i = 0; i < parent_.size(); ++i) {
+      if (comp_of_[i] >= 0 && !FitsCompartment(i, vertical_[i], static_cast<size_t>(comp_of_[i]))) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  bool Search(size_t k) {
+    if (k == items_.size()) return Verify();
+    const size_t i = items_[k];
+    for (size_t c = 0; c < comp_used_.size(); ++c) {
+      if (comp_used_[c]) continue;
+      const bool original = vertical_[i];
+      for (bool v : Poses(i)) {
+        if (!FitsCompartment(i, v, c)) continue;
+        comp_used_[c] = true;
+        comp_of_[i] = static_cast<int>(c);
+        parent_[i] = kInBox;
+        vertical_[i] = v;
+        const bool found = Search(k + 1);
+        comp_used_[c] = false;
+        comp_of_[i] = -1;
+        parent_[i] = kTable;
+        vertical_[i] = original;
+        if (found) return true;
+      }
+    }
+    for (size_t j = 0; j < parent_.size(); ++j) {
+      if (j == i || !defs_[j]->is_container() || HasChild(j) || InGroupOf(j, i)) continue;
+      if (!CanStack(*defs_[i], *defs_[j])) continue;
+      parent_[i] = static_cast<int>(j);
+      const bool found = Search(k + 1);
+      parent_[i] = kTable;
+      if (found) return true;
+    }
+    return false;
+  }
+
+  const AssetDef* box_ = nullptr;
+  bool ok_ = true;
+  std::vector<const AssetDef*> defs_;
+  std::vector<int> parent_;  // object index, kTable or kInBox
+  std::vector<bool> vertical_;
+  std::vector<int> comp_of_;  // compartment assigned by the search, -1 if none
+  std::vector<bool> comp_used_;
+  std::vector<size_t> items_;
+};
+
+}  // namespace
+
+bool EstimatePackable(const SceneSpec& scene, const AssetCatalogue& catalogue) {
+  return PackEstimator(scene, catalogue).Run();
+}
+
+}  // namespace simip::sim

@@ -1,0 +1,10 @@
+add_executable(spec_test
+  asset_test.cc
+  json_doc_test.cc
+  random_scene_test.cc
+  scene_test.cc
+)
+target_link_libraries(spec_test PRIVATE simip::spec GTest::gtest_main)
+target_compile_definitions(spec_test PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+simip_target_defaults(spec_test)
+gtest_discover_tests(spec_test PROPERTIES LABELS unit)
