@@ -16,6 +16,7 @@ endif()
 
 # simip::sim — the Bullet world and the OSMesa renderer.
 add_library(simip_sim
+  physics/executor.cc
   physics/world.cc
   render/capture.cc
   render/mesh.cc

@@ -11,6 +11,8 @@
 #include <map>
 #include <stdexcept>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/rng.h"
 #include "sim/physics/world.h"
 #include "sim/render/mesh.h"
@@ -66,7 +68,7 @@ void main() {
   if (dot(n, u_cam - v_posW) < 0.0) n = -n;
   float d = max(dot(n, u_light), 0.0);
   vec3 c = v_col * u_tint * (u_ambient + u_diffuse * d);
-  o_color = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+  o_color = vec4(sqrt(clamp(c, 0.0, 1.0)), 1.0);
   o_label = u_instance | (u_class << 16) | ((v_label & 15u) << 20) | (((v_label >> 8) & 255u) << 24);
   o_depth = v_depth;
 }
@@ -126,6 +128,34 @@ Eigen::Matrix4f Projection(const Camera& c) {
   P(2, 3) = -2 * f * n / (f - n);
   P(3, 2) = 1;
   return P.cast<float>();
+}
+
+/// True if every pixel of `c` sees the table top (z = 0 within the physical table).
+bool TableFillsView(const Camera& c) {
+  for (double u : {0.0, c.width - 1.0}) {
+    for (double v : {0.0, c.height - 1.0}) {
+      const auto hit = c.IntersectPlaneZ(u, v, 0.0);
+      if (!hit || std::abs(hit->x()) >= kTableHalfXPhys || std::abs(hit->y()) >= kTableHalfYPhys) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+/// Depth (camera z) of the plane z = 0 where nothing else was drawn. The ray through (u, v)
+/// is d_C = K⁻¹ (u, v, 1); it meets the plane at z_C = −o_z / (R d_C)_z, whose denominator is
+/// affine in u and v.
+void FillTableDepth(const Camera& c, cv::Mat& depth) {
+  const Eigen::Matrix3d M = c.X_WC.linear() * c.K.inverse();
+  const double oz = c.X_WC.translation().z();
+  const double a = M(2, 0), b = M(2, 1), k = M(2, 2);
+  for (int v = 0; v < depth.rows; ++v) {
+    float* row = depth.ptr<float>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      if (row[u] == 0.0f) row[u] = static_cast<float>(-oz / (a * u + b * v + k));
+    }
+  }
 }
 
 struct GpuMesh {
@@ -301,12 +331,19 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   const Eigen::Vector3f cam = camera.X_WC.translation().cast<float>();
   const Eigen::Vector3f light = m.appearance.light_dir_W.normalized().cast<float>();
 
+  // When the table fills the whole view (the top camera), its pixels are a flat Lambertian
+  // plane: constant colour and an analytic depth. Clearing to that colour instead of shading
+  // a full-screen quad halves llvmpipe's fragment work.
+  const bool table_fills_view = TableFillsView(camera);
   const GLenum pass1[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
                            GL_NONE};
   glDrawBuffers(4, pass1);
-  const Eigen::Vector3f bg = m.appearance.background_color;
-  const GLfloat bgc[4] = {std::pow(bg.x(), 1 / 2.2f), std::pow(bg.y(), 1 / 2.2f),
-                          std::pow(bg.z(), 1 / 2.2f), 1.0f};
+  Eigen::Vector3f bg = m.appearance.background_color;
+  if (table_fills_view) {
+    const float lit = m.appearance.ambient + m.appearance.diffuse * std::max(light.z(), 0.0f);
+    bg = (m.appearance.table_color * lit).cwiseMin(1.0f);
+  }
+  const GLfloat bgc[4] = {std::sqrt(bg.x()), std::sqrt(bg.y()), std::sqrt(bg.z()), 1.0f};
   const GLuint zero_u[4] = {0, 0, 0, 0};
   const GLfloat zero_f[4] = {0, 0, 0, 0};
   glClearBufferfv(GL_COLOR, 0, bgc);
@@ -339,7 +376,7 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   glUniform1ui(loc_inst, 0);
   glUniform1ui(loc_cls, 0);
   glUniform3fv(loc_tint, 1, m.appearance.table_color.data());
-  draw(m.table, Eigen::Isometry3d::Identity(), loc_M);
+  if (!table_fills_view) draw(m.table, Eigen::Isometry3d::Identity(), loc_M);
   const Eigen::Vector3f one = Eigen::Vector3f::Ones();
   glUniform3fv(loc_tint, 1, one.data());
   for (const auto& d : m.drawables) {
@@ -351,9 +388,13 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   View view;
   view.camera = camera;
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  view.rgb.create(h, w, CV_8UC3);
-  glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, w, h, GL_BGR, GL_UNSIGNED_BYTE, view.rgb.data);
+  {
+    // RGBA is llvmpipe's native layout: reading it is a copy, reading BGR a slow conversion.
+    cv::Mat rgba(h, w, CV_8UC4);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+    cv::cvtColor(rgba, view.rgb, cv::COLOR_RGBA2BGR);
+  }
 
   if (flags.labels) {
     cv::Mat packed(h, w, CV_32SC1);
@@ -372,6 +413,7 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
     uint8_t* aff = view.affordance.data;
     uint8_t* part = view.part.data;
     const size_t n = static_cast<size_t>(w) * h;
+    if (table_fills_view) FillTableDepth(camera, view.depth);
     for (size_t i = 0; i < n; ++i) {
       const uint32_t v = src[i];
       inst[i] = static_cast<uint16_t>(v & 0xFFFF);
