@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <string>
 
 #include "core/errors.h"
@@ -91,6 +92,160 @@ TEST(AssetDef, BoxACompartments) {
   EXPECT_EQ(box.FindCompartment("compartment_7"), nullptr);
   EXPECT_EQ(AssetCatalogue::Default().Get("box_b").compartments.size(), 5u);
   EXPECT_EQ(AssetCatalogue::Default().Get("box_c").compartments.size(), 5u);
+}
+
+std::string LoadError(const std::string& path) {
+  try {
+    LoadAsset(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+struct BadCase {
+  const char* file;      // under tests/data/assets/, without .json
+  const char* expected;  // text after tests/data/assets/ in the message
+};
+
+class BadAsset : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadAsset, IsRejectedWithFileLineFieldWhat) {
+  const BadCase& c = GetParam();
+  const std::string msg = LoadError(kData + c.file + ".json");
+  EXPECT_NE(msg.find(kData + c.expected), std::string::npos)
+      << "message:  " << msg << "\nexpected: " << kData + c.expected;
+}
+
+// clang-format off
+const BadCase kBadCases[] = {
+    {"unknown_key", "unknown_key.json:10: colour: unknown key"},
+    {"unknown_shape_key", "unknown_shape_key.json:5: shape.height_mm: unknown key"},
+    {"missing_mass", "missing_mass.json:1: mass_kg: missing"},
+    {"bad_format", "bad_format.json:2: format: expected \"simip-asset/1\", got \"simip-asset/0\""},
+    {"bad_class", "bad_class.json:4: class: unknown class \"mug\""},
+    {"name_mismatch", "name_mismatch.json:3: name: \"yellow_cup\" must equal the file name \"name_mismatch\""},
+    {"bad_shape_type", "bad_shape_type.json:5: shape.type: unknown shape \"cone\""},
+    {"wall_too_thick", "wall_too_thick.json:5: shape.wall_mm: wall 40.0 mm must be thinner than the radius 40.0 mm"},
+    {"bottom_too_thick", "bottom_too_thick.json:5: shape.bottom_mm: bottom 95.0 mm must be lower than the height 95.0 mm"},
+    {"size_too_small", "size_too_small.json:5: shape.size_mm: 0.5 is outside [1, 1000]"},
+    {"radius_too_big", "radius_too_big.json:5: shape.radius_mm: 2000 is outside [1, 1000]"},
+    {"mass_out_of_range", "mass_out_of_range.json:7: mass_kg: 80 is outside [0.001, 50]"},
+    {"friction_out_of_range", "friction_out_of_range.json:8: friction: -0.1 is outside [0, 5]"},
+    {"color_out_of_range", "color_out_of_range.json:6: color: 1.5 is outside [0, 1]"},
+    {"color_too_short", "color_too_short.json:6: color: expected 3 numbers, got 2 items"},
+    {"bad_affordance", "bad_affordance.json:9: affordances.top[1]: unknown affordance \"lift\""},
+    {"affordance_not_string", "affordance_not_string.json:9: affordances.top[0]: expected a string"},
+    {"unknown_surface", "unknown_surface.json:9: affordances.bottom: unknown key"},
+    {"box_class_tube", "box_class_tube.json:4: class: class \"box\" needs shape type \"compartment_box\""},
+    {"poses_on_tube", "poses_on_tube.json:10: poses: only box shapes (cuboids) have a vertical pose"},
+    {"bad_pose_axis", "bad_pose_axis.json:10: poses.vertical.axis: expected \"x\" or \"y\", got \"w\""},
+    {"box_widths_wrong", "box_widths_wrong.json:7: shape.rows[1].widths_mm: widths plus dividers are 372.0 mm but the inside is 384.0 mm wide"},
+    {"box_depths_wrong", "box_depths_wrong.json:6: shape.rows: row depths plus dividers are 274.0 mm but the inside is 284.0 mm deep"},
+    {"box_too_few", "box_too_few.json:6: shape.rows: 3 compartments; a box has 4 to 6"},
+    {"box_too_many", "box_too_many.json:6: shape.rows: 7 compartments; a box has 4 to 6"},
+    {"box_walls_too_thick", "box_walls_too_thick.json:5: shape.wall_mm: walls leave no inside"},
+    {"box_row_unknown_key", "box_row_unknown_key.json:6: shape.rows[0].height_mm: unknown key"},
+    {"box_width_not_number", "box_width_not_number.json:6: shape.rows[0].widths_mm[1]: expected a number"},
+    {"compartment_box_not_box", "compartment_box_not_box.json:4: class: shape \"compartment_box\" needs class \"box\""},
+    {"empty", "empty.json: file is empty"},
+    {"malformed", "malformed.json:3: json: expected ',' or '}' in an object"},
+    {"not_object", "not_object.json:1: document: expected an object, got a string"}
+};
+// clang-format on
+
+INSTANTIATE_TEST_SUITE_P(Files, BadAsset, ::testing::ValuesIn(kBadCases),
+                         [](const ::testing::TestParamInfo<BadCase>& p) {
+                           return std::string(p.param.file);
+                         });
+
+TEST(AssetLoad, GoodTestAssetsLoad) {
+  const AssetDef cup = LoadAsset(kData + "good_cup.json");
+  EXPECT_EQ(cup.name, "good_cup");
+  EXPECT_EQ(cup.file, kData + "good_cup.json");
+  EXPECT_EQ(cup.affordances.side, kGrasp);
+  EXPECT_EQ(cup.inside_color, cup.color);  // inside_color defaults to color
+  const AssetDef box = LoadAsset(kData + "good_box.json");
+  EXPECT_EQ(box.compartments.size(), 6u);
+}
+
+TEST(AssetLoad, MissingFileAndFolder) {
+  EXPECT_EQ(LoadError(kData + "nothing.json"), kData + "nothing.json: no such file");
+  EXPECT_EQ(LoadError(kData + "dir_with_bad"), kData + "dir_with_bad: is a directory, not a file");
+  try {
+    AssetCatalogue::LoadDir(kData + "no_such_dir");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), kData + "no_such_dir: no such asset folder");
+  }
+}
+
+TEST(AssetLoad, ReportsEveryProblemOfAFile) {
+  const std::string msg = LoadError(kData + "box_widths_wrong.json");
+  // The one file has one layout problem; a file with several lists them all.
+  EXPECT_NE(msg.find("box_widths_wrong.json:7:"), std::string::npos) << msg;
+  try {
+    ParseAsset(R"({"format": "simip-asset/1", "name": "x", "class": "mug",
+                   "shape": {"type": "sphere", "radius_mm": 0},
+                   "color": [2, 0, 0], "mass_kg": 0.1, "friction": 1, "affordances": {"top": [], "side": []}})",
+               "x.json");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.problems().size(), 3u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("x.json:1: class: unknown class \"mug\""),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("x.json:2: shape.radius_mm: 0 is outside [1, 1000]"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("x.json:3: color: 2 is outside [0, 1]"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(AssetCatalogue, LoadDirCollectsProblemsOfAllFiles) {
+  try {
+    AssetCatalogue::LoadDir(kData + "dir_with_bad");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.problems().size(), 2u) << msg;
+    EXPECT_NE(msg.find("dir_with_bad/b_cup.json:7: mass_kg: 0 is outside [0.001, 50]"),
+              std::string::npos)
+        << msg;
+    EXPECT_NE(msg.find("dir_with_bad/c_cup.json:4: class: unknown class \"mug\""),
+              std::string::npos)
+        << msg;
+    // Sorted by file name.
+    EXPECT_LT(msg.find("b_cup"), msg.find("c_cup"));
+  }
+}
+
+TEST(AssetCatalogue, DefaultDirFollowsTheEnvironment) {
+  const char* old = std::getenv("SIMIP_ASSETS");
+  const std::string saved = old ? old : "";
+  setenv("SIMIP_ASSETS", "/somewhere/else", 1);
+  EXPECT_EQ(AssetCatalogue::DefaultDir(), "/somewhere/else");
+  unsetenv("SIMIP_ASSETS");
+  EXPECT_EQ(AssetCatalogue::DefaultDir(), std::string(SIMIP_SOURCE_DIR) + "/assets");
+  if (old) setenv("SIMIP_ASSETS", saved.c_str(), 1);
+}
+
+TEST(AssetCatalogue, BoxesAreSizedAsDesigned) {
+  // DESIGN.md §3: 4–6 compartments; every inner rectangle inside the walls, none overlapping.
+  for (const std::string& name : AssetCatalogue::Default().BoxNames()) {
+    SCOPED_TRACE(name);
+    const AssetDef& box = AssetCatalogue::Default().Get(name);
+    EXPECT_GE(box.compartments.size(), 4u);
+    EXPECT_LE(box.compartments.size(), 6u);
+    double area = 0;
+    for (const auto& c : box.compartments) {
+      EXPECT_GE(c.min_m.x(), -box.size.x() / 2 + box.wall - 1e-9);
+      EXPECT_LE(c.max_m.y(), box.size.y() / 2 - box.wall + 1e-9);
+      area += (c.max_m - c.min_m).prod();
+    }
+    EXPECT_LT(area, (box.size.x() - 2 * box.wall) * (box.size.y() - 2 * box.wall));
+  }
 }
 
 }  // namespace
