@@ -28,6 +28,42 @@ std::string Mm(double metres) {
 
 std::string Quote(const std::string& s) { return "\"" + s + "\""; }
 
+// Strings that are kept in the spec are written out again as JSON, which must be UTF-8.
+bool IsValidUtf8(const std::string& s) {
+  size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    size_t n = 0;
+    uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    if ((c & 0xE0) == 0xC0) {
+      n = 1;
+      cp = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      n = 2;
+      cp = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      n = 3;
+      cp = c & 0x07;
+    } else {
+      return false;
+    }
+    if (i + n >= s.size()) return false;
+    for (size_t k = 1; k <= n; ++k) {
+      const auto d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (d & 0x3F);
+    }
+    static constexpr uint32_t kMin[4] = {0, 0x80, 0x800, 0x10000};
+    if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp < 0xE000)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
 std::string ObjectField(size_t i) { return "objects[" + std::to_string(i) + "]"; }
 
 // Apparent size of a rectangle footprint in a compartment: yaw 0 or 90 (box frame).
@@ -157,7 +193,10 @@ class SceneParser {
     if (auto format = r.String("format", true); format && *format != "simip-scene/1") {
       r.Problem("format", "expected \"simip-scene/1\", got " + Quote(*format));
     }
-    if (auto d = r.String("description", false)) scene_.description = *d;
+    if (auto d = r.String("description", false)) {
+      scene_.description = *d;
+      if (!IsValidUtf8(*d)) r.Problem("description", "not valid UTF-8");
+    }
     if (const JsonNode* box = r.Node("box", true, JsonNode::Type::kObject)) ParseBox(*box);
     if (const JsonNode* objs = r.Node("objects", true, JsonNode::Type::kArray)) {
       for (size_t i = 0; i < objs->items.size(); ++i) ParseObject(objs->items[i], i);
@@ -217,6 +256,7 @@ class SceneParser {
       o.name = *name;
       if (name->empty()) r.Problem("name", "must not be empty");
       if (name->find('/') != std::string::npos) r.Problem("name", "must not contain '/'");
+      if (!IsValidUtf8(*name)) r.Problem("name", "not valid UTF-8");
     } else if (!r.Has("name")) {
       o.name = o.asset;
     }

@@ -89,6 +89,8 @@ const BadCase kBadCases[] = {
     {"trailing_comma", "trailing_comma.json:3: json: unexpected character ']'"},
     {"duplicate_key", "duplicate_key.json:3: json: duplicate key \"format\""},
     {"empty", "empty.json: file is empty"},
+    {"bad_utf8_name", "bad_utf8_name.json:5: objects[0].name: not valid UTF-8"},
+    {"bad_utf8_description", "bad_utf8_description.json:3: description: not valid UTF-8"},
     {"not_object", "not_object.json:1: document: expected an object, got an array"}
 };
 // clang-format on
