@@ -44,9 +44,8 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(sim)
-if(EXISTS ${PROJECT_SOURCE_DIR}/planner/CMakeLists.txt)
-  add_subdirectory(planner)
-endif()
+add_subdirectory(planner)
+add_subdirectory(loop)
 add_subdirectory(app)
 
 enable_testing()

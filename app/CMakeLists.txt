@@ -1,12 +1,14 @@
 add_library(simip_app
   cli_common.cc
+  cmd_loop.cc
   cmd_render.cc
   runtime.cc
 )
-target_link_libraries(simip_app PUBLIC simip::sim CLI11::CLI11)
+target_link_libraries(simip_app PUBLIC simip::loop CLI11::CLI11)
 simip_target_defaults(simip_app)
 
 add_executable(simip main.cc)
 target_link_libraries(simip PRIVATE simip_app)
 set_target_properties(simip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 simip_target_defaults(simip)
+target_compile_definitions(simip_app PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "app/cli_common.h"
 
@@ -22,5 +23,63 @@ struct SelfcheckArgs {
   CommonOptions common;
 };
 int RunSelfcheck(const SelfcheckArgs& args);
+
+}  // namespace simip::app
+
+namespace simip::app {
+
+/// Directory of the pose dictionary: $SIMIP_POSEDICT or the source tree's models/posedict.
+std::string DefaultPosedictDir();
+
+struct PlanArgs {
+  CommonOptions common;
+  std::string scene;
+  bool random_scene = false;
+  std::string search = "dfs";
+  std::string completion = "on";
+  std::string perception = "oracle";
+  std::string posedict;
+  bool no_timing = false;
+};
+int RunPlan(const PlanArgs& args);
+
+struct RunArgs {
+  CommonOptions common;
+  std::string scene;
+  bool random_scene = false;
+  std::string method = "simip";
+  bool replan = false;
+  std::string completion = "on";
+  std::string perception = "oracle";
+  std::string posedict;
+  bool no_timing = false;
+  bool check_expect = false;
+};
+int RunRun(const RunArgs& args);
+
+struct BenchArgs {
+  CommonOptions common;
+  int scenes = 240;
+  std::string methods = "simip,simip-replan,random";
+  int jobs = 1;
+  int shard_index = -1;
+  int num_shards = -1;
+  double scale = 1.0;
+  std::string posedict;
+  bool no_timing = false;
+  std::string perception = "oracle";
+};
+int RunBenchCommand(const BenchArgs& args);
+
+struct MergeArgs {
+  CommonOptions common;
+  std::vector<std::string> dirs;
+};
+int RunMerge(const MergeArgs& args);
+
+struct PosedictArgs {
+  CommonOptions common;
+};
+int RunPosedict(const PosedictArgs& args);
 
 }  // namespace simip::app

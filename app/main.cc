@@ -44,6 +44,56 @@ int main(int argc, char** argv) {
   auto* c_self = app.add_subcommand("selfcheck", "headless rendering self-test");
   AddCommon(c_self, selfcheck.common, "");
 
+  simip::app::PlanArgs plan;
+  auto* c_plan = app.add_subcommand("plan", "perceive, imagine and search: the symbolic plan");
+  AddCommon(c_plan, plan.common, "out/plan");
+  c_plan->add_option("SCENE", plan.scene, "scene file");
+  c_plan->add_flag("--random-scene", plan.random_scene, "draw a random scene from --seed");
+  c_plan->add_option("--search", plan.search, "dfs | best-first | random")->capture_default_str();
+  c_plan->add_option("--completion", plan.completion, "on | off")->capture_default_str();
+  c_plan->add_option("--perception", plan.perception, "oracle")->capture_default_str();
+  c_plan->add_option("--posedict", plan.posedict, "pose dictionary directory");
+  c_plan->add_flag("--no-timing", plan.no_timing, "write 0 for timings (byte-identical output)");
+
+  simip::app::RunArgs run;
+  auto* c_run = app.add_subcommand("run", "plan, execute in physics, compare imagined and actual");
+  AddCommon(c_run, run.common, "out/run");
+  c_run->add_option("SCENE", run.scene, "scene file");
+  c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
+  c_run->add_option("--method", run.method, "simip | simip-nocompletion | simip-replan | best-first | random")
+      ->capture_default_str();
+  c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
+  c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
+  c_run->add_option("--perception", run.perception, "oracle")->capture_default_str();
+  c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
+  c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
+  c_run->add_flag("--check-expect", run.check_expect, "exit 1 if the scene's expect block is not met");
+
+  simip::app::BenchArgs bench;
+  auto* c_bench = app.add_subcommand("bench", "many seeded random scenes x methods, closed loop");
+  AddCommon(c_bench, bench.common, "out/bench");
+  bench.common.seed = 1;
+  c_bench->add_option("--scenes", bench.scenes, "number of random scenes")->check(CLI::Range(1, 1000000));
+  c_bench->add_option("--methods", bench.methods, "comma-separated methods")->capture_default_str();
+  c_bench->add_option("--jobs", bench.jobs, "worker processes")->check(CLI::Range(1, 64));
+  c_bench->add_option("--shard-index", bench.shard_index, "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
+      ->check(CLI::Range(0, 100000));
+  c_bench->add_option("--num-shards", bench.num_shards, "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
+      ->check(CLI::Range(1, 100000));
+  c_bench->add_option("--scale", bench.scale, "resolution scale")->check(CLI::Range(0.125, 2.0));
+  c_bench->add_option("--perception", bench.perception, "oracle")->capture_default_str();
+  c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
+  c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
+
+  simip::app::MergeArgs merge;
+  auto* c_merge = app.add_subcommand("merge", "join bench shards into one results set");
+  AddCommon(c_merge, merge.common, "out/bench");
+  c_merge->add_option("DIR", merge.dirs, "shard output directories")->required();
+
+  simip::app::PosedictArgs posedict;
+  auto* c_posedict = app.add_subcommand("posedict", "build the pose dictionary from renders");
+  AddCommon(c_posedict, posedict.common, "models/posedict");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -58,6 +108,11 @@ int main(int argc, char** argv) {
   try {
     if (*c_render) return simip::app::RunRender(render);
     if (*c_self) return simip::app::RunSelfcheck(selfcheck);
+    if (*c_plan) return simip::app::RunPlan(plan);
+    if (*c_run) return simip::app::RunRun(run);
+    if (*c_bench) return simip::app::RunBenchCommand(bench);
+    if (*c_merge) return simip::app::RunMerge(merge);
+    if (*c_posedict) return simip::app::RunPosedict(posedict);
   } catch (const simip::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
     return 2;

@@ -11,6 +11,4 @@ endfunction()
 
 add_subdirectory(spec)
 add_subdirectory(sim)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/planner/CMakeLists.txt)
-  add_subdirectory(planner)
-endif()
+add_subdirectory(planner)

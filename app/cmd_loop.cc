@@ -1,0 +1,207 @@
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "app/commands.h"
+#include "core/errors.h"
+#include "core/io.h"
+#include "loop/bench.h"
+#include "loop/closed_loop.h"
+#include "loop/posedict_builder.h"
+#include "planner/perception.h"
+#include "planner/plan_output.h"
+#include "planner/search.h"
+#include "sim/physics/world.h"
+#include "sim/render/capture.h"
+
+namespace simip::app {
+namespace {
+
+planner::PoseDictionary LoadDictionary(const std::string& dir_arg) {
+  const std::string dir = dir_arg.empty() ? DefaultPosedictDir() : dir_arg;
+  if (!std::filesystem::exists(dir + "/posedict.json")) {
+    throw InputError(dir + "/posedict.json", 0, "",
+                     "pose dictionary missing; build it with `simip posedict --out " + dir + "`");
+  }
+  return planner::PoseDictionary::Load(dir);
+}
+
+void CheckPerception(const std::string& p) {
+  if (p != "oracle") {
+    throw InputError("--perception", 0, "",
+                     "'" + p + "' is not available: only 'oracle' is implemented so far");
+  }
+}
+
+bool OnOff(const std::string& flag, const std::string& v) {
+  if (v == "on") return true;
+  if (v == "off") return false;
+  throw InputError(flag, 0, "", "expected on or off, got '" + v + "'");
+}
+
+int EnvInt(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return fallback;
+  char* end = nullptr;
+  const long x = std::strtol(v, &end, 10);
+  if (*end != '\0' || x < 0 || x > 1000000) {
+    throw InputError(name, 0, "", std::string("not a non-negative integer: '") + v + "'");
+  }
+  return static_cast<int>(x);
+}
+
+/// Does the run meet the scene's `expect` block? Empty string if yes, else what failed.
+std::string CheckExpect(const sim::SceneSpec& scene, const loop::RunResult& run) {
+  std::ostringstream why;
+  const auto& e = scene.expect;
+  const std::string status = planner::PlanStatusName(run.plan.status);
+  if (e.plan_status && *e.plan_status != status) {
+    why << "plan_status " << status << " (expected " << *e.plan_status << "); ";
+  }
+  const int n = static_cast<int>(run.steps.size());
+  if (e.max_steps && n > *e.max_steps) why << n << " steps (expected ≤ " << *e.max_steps << "); ";
+  if (e.min_steps && n < *e.min_steps) why << n << " steps (expected ≥ " << *e.min_steps << "); ";
+  if (e.executed_success && *e.executed_success != run.executed_success) {
+    why << "executed_success " << (run.executed_success ? "true" : "false") << " (expected "
+        << (*e.executed_success ? "true" : "false") << ", failure " << run.failure_class << "); ";
+  }
+  return why.str();
+}
+
+}  // namespace
+
+std::string DefaultPosedictDir() {
+  if (const char* env = std::getenv("SIMIP_POSEDICT"); env && *env) return env;
+  return std::string(SIMIP_SOURCE_DIR) + "/models/posedict";
+}
+
+int RunPlan(const PlanArgs& args) {
+  const auto& catalogue = Catalogue(args.common);
+  CheckPerception(args.perception);
+  const auto method = planner::SearchMethodFromName(args.search);
+  if (!method) throw InputError("--search", 0, "", "unknown search '" + args.search + "' (dfs, best-first, random)");
+  const bool completion = OnOff("--completion", args.completion);
+  const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
+  const planner::PoseDictionary dict = LoadDictionary(args.posedict);
+
+  sim::World world(scene, catalogue);
+  world.Settle();
+  sim::Renderer renderer(catalogue);
+  const sim::Capture cap =
+      sim::CaptureState(world.State(), catalogue, renderer, CameraRig::Default(), false);
+  planner::PerceptionOptions popt;
+  popt.completion = completion;
+  popt.dictionary = &dict;
+  const planner::OraclePerception perception(popt);
+  planner::PlannerOptions opt;
+  opt.method = *method;
+  opt.seed = args.common.seed;
+  planner::Plan plan = planner::PlanView(cap.views[0], &cap.labels, perception, &dict, opt);
+  if (args.no_timing) plan.timing_ms = {};
+  planner::WritePlanOutputs(args.common.out, plan, cap.views[0].rgb);
+  if (!args.common.quiet) {
+    std::printf("%s: %zu steps (%s, seed %llu); plan in %s/plan.txt\n",
+                planner::PlanStatusName(plan.status), plan.steps.size(), args.search.c_str(),
+                static_cast<unsigned long long>(args.common.seed), args.common.out.c_str());
+  }
+  return 0;
+}
+
+int RunRun(const RunArgs& args) {
+  const auto& catalogue = Catalogue(args.common);
+  CheckPerception(args.perception);
+  const std::string name = args.replan && args.method == "simip" ? "simip-replan" : args.method;
+  auto method = loop::MethodFromName(name);
+  if (!method) throw InputError("--method", 0, "", "unknown method '" + name + "'");
+  if (args.replan) method->replan = true;
+  if (!OnOff("--completion", args.completion)) method->completion = false;
+  const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
+  const planner::PoseDictionary dict = LoadDictionary(args.posedict);
+  sim::Renderer renderer(catalogue);
+  loop::LoopOptions lo;
+  lo.method = *method;
+  lo.seed = args.common.seed;
+  lo.timing = !args.no_timing;
+  const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
+  loop::WriteRunOutputs(args.common.out, run);
+  if (args.random_scene) WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
+  const std::string expect = scene.has_expect ? CheckExpect(scene, run) : "";
+  if (!args.common.quiet) {
+    std::printf("plan: %s, %zu steps (%s); imagined success %s\n",
+                planner::PlanStatusName(run.plan.status), run.plan.steps.size(),
+                method->name.c_str(), run.imagined_success ? "yes" : "no");
+    int ok = 0;
+    for (const auto& s : run.steps) ok += s.executed_ok;
+    std::printf("executed: %d/%zu steps as planned; executed success %s%s%s\n", ok,
+                run.steps.size(), run.executed_success ? "yes" : "no",
+                run.failure_class.empty() ? "" : ", failure ", run.failure_class.c_str());
+    std::printf("images: %s/step_00.png … compare_step_k.png; %s/run.json\n",
+                args.common.out.c_str(), args.common.out.c_str());
+    if (scene.has_expect) std::printf("expect: %s\n", expect.empty() ? "met" : expect.c_str());
+  }
+  if (args.check_expect && !expect.empty()) {
+    std::fprintf(stderr, "expectation not met: %s\n", expect.c_str());
+    return 1;
+  }
+  return 0;
+}
+
+int RunBenchCommand(const BenchArgs& args) {
+  CheckPerception(args.perception);
+  loop::BenchOptions o;
+  o.out = args.common.out;
+  o.scenes = args.scenes;
+  o.seed = args.common.seed;
+  o.jobs = args.jobs;
+  o.scale = args.scale;
+  o.timing = !args.no_timing;
+  o.quiet = args.common.quiet;
+  o.assets_dir = args.common.assets;
+  o.posedict_dir = args.posedict.empty() ? DefaultPosedictDir() : args.posedict;
+  LoadDictionary(o.posedict_dir);  // fail early with a clear message
+  std::stringstream ss(args.methods);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto m = loop::MethodFromName(item);
+    if (!m) throw InputError("--methods", 0, "", "unknown method '" + item + "'");
+    o.methods.push_back(*m);
+  }
+  if (o.methods.empty()) throw InputError("--methods", 0, "", "no method given");
+  o.shard_index = args.shard_index >= 0
+                      ? args.shard_index
+                      : EnvInt("SLURM_ARRAY_TASK_ID", EnvInt("JOB_COMPLETION_INDEX", 0));
+  o.num_shards = args.num_shards > 0 ? args.num_shards : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
+  if (o.shard_index >= o.num_shards) {
+    throw InputError("--shard-index", 0, "", std::to_string(o.shard_index) + " is not below --num-shards " + std::to_string(o.num_shards));
+  }
+  const int runs = loop::RunBench(o);
+  if (!args.common.quiet) {
+    if (o.num_shards == 1) {
+      std::printf("%d runs; results in %s/results.md and %s/report.html (seed %llu)\n", runs,
+                  o.out.c_str(), o.out.c_str(), static_cast<unsigned long long>(o.seed));
+    } else {
+      std::printf("shard %d/%d: %d runs in %s/runs; join with `simip merge`\n", o.shard_index,
+                  o.num_shards, runs, o.out.c_str());
+    }
+  }
+  return 0;
+}
+
+int RunMerge(const MergeArgs& args) {
+  if (args.dirs.empty()) throw InputError("DIR", 0, "", "at least one bench directory is required");
+  loop::MergeBench(args.dirs, args.common.out);
+  if (!args.common.quiet) std::printf("merged %zu dirs into %s/results.json\n", args.dirs.size(), args.common.out.c_str());
+  return 0;
+}
+
+int RunPosedict(const PosedictArgs& args) {
+  const auto& catalogue = Catalogue(args.common);
+  sim::Renderer renderer(catalogue);
+  const planner::PoseDictionary dict = loop::BuildPoseDictionary(catalogue, renderer);
+  dict.Save(args.common.out);
+  if (!args.common.quiet) std::printf("%zu entries written to %s/\n", dict.size(), args.common.out.c_str());
+  return 0;
+}
+
+}  // namespace simip::app

@@ -1,0 +1,11 @@
+# simip::loop — closed loop (plan, execute in physics, compare), benchmark runner, reports.
+add_library(simip_loop
+  bench.cc
+  closed_loop.cc
+  metrics.cc
+  posedict_builder.cc
+  report.cc
+)
+add_library(simip::loop ALIAS simip_loop)
+target_link_libraries(simip_loop PUBLIC simip::sim simip::planner)
+simip_target_defaults(simip_loop)

@@ -1,0 +1,56 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/io.h"
+#include "loop/closed_loop.h"
+
+namespace simip::loop {
+
+struct BenchOptions {
+  std::string out;
+  int scenes = 240;
+  uint64_t seed = 1;
+  std::vector<Method> methods;
+  int jobs = 1;
+  int shard_index = 0;
+  int num_shards = 1;
+  double scale = 1.0;
+  bool timing = true;
+  bool quiet = false;
+  int samples = 4;          ///< scenes whose images go into the report
+  std::string posedict_dir;  ///< pose dictionary directory
+  std::string assets_dir;    ///< empty = bundled
+};
+
+/// The random scene of benchmark index `i` (seed derived from the bench seed and `i`).
+sim::SceneSpec BenchScene(uint64_t seed, int index, const sim::AssetCatalogue& catalogue);
+
+/// Runs this shard's scenes × methods in `jobs` worker processes; every run lands in
+/// `out/runs/<index>_<method>.json` (written atomically, so an interrupted bench can be merged
+/// or resumed: existing run files are kept). With one shard the results are aggregated into
+/// `out/` at once; otherwise run `simip merge`. Returns the number of runs done now.
+int RunBench(const BenchOptions& options);
+
+/// Aggregates run files (any order) into results.json (DESIGN.md §4 keys).
+Json AggregateRuns(const std::vector<Json>& runs, uint64_t seed, int scenes,
+                   const std::vector<std::string>& method_order);
+/// results.md: the paper's Table III (success by plan length) and Table IV (success by step)
+/// for imagined and executed success, per method, and failure classes.
+std::string ResultsMarkdown(const Json& results);
+
+/// Reads `dir/runs/*.json` of every dir, aggregates and writes results.json, results.md,
+/// success_by_length.png, fidelity_by_step.png and report.html into `out`.
+void MergeBench(const std::vector<std::string>& dirs, const std::string& out);
+
+/// success_by_length.png / fidelity_by_step.png.
+cv::Mat PlotSuccessByLength(const Json& results);
+cv::Mat PlotFidelityByStep(const Json& results);
+/// One self-contained HTML page: tables, plots and sample plans beside their executions
+/// (images embedded as data URIs).
+std::string ReportHtml(const Json& results, const std::string& markdown,
+                       const std::vector<std::string>& sample_dirs);
+
+}  // namespace simip::loop

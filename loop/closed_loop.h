@@ -1,0 +1,84 @@
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/io.h"
+#include "planner/search.h"
+#include "sim/physics/executor.h"
+#include "sim/render/renderer.h"
+#include "sim/spec/scene_spec.h"
+
+namespace simip::loop {
+
+/// A benchmark method: a search, completion on/off, open or closed loop.
+struct Method {
+  std::string name;  ///< "simip", "simip-nocompletion", "simip-replan", "best-first", "random"
+  planner::SearchMethod search = planner::SearchMethod::kDfs;
+  bool completion = true;
+  bool replan = false;
+};
+/// The methods of DESIGN.md §6 by name; nullopt if unknown.
+std::optional<Method> MethodFromName(const std::string& name);
+std::vector<std::string> MethodNames();
+
+struct LoopOptions {
+  Method method;
+  uint64_t seed = 0;
+  double scale = 1.0;        ///< camera resolution scale (1 = 1024×768)
+  bool keep_images = true;   ///< keep imagined/actual images for compare_step_k.png
+  bool timing = true;        ///< false: all timing fields are 0 (byte-identical outputs)
+  int max_steps = 12;        ///< executed steps at most (re-planning may go on)
+  sim::ExecutorOptions executor;
+};
+
+/// What happened in one executed step.
+struct StepRecord {
+  planner::PlanStep planned;
+  sim::ExecutionResult exec;
+  bool executed_ok = false;
+  std::string failure;  ///< "" or fell_off | not_released | tipped | missed_target | disturbed
+  std::string ended_in;  ///< container after the step ("" = on the table)
+  double mask_iou = 0;         ///< moved object, imagined vs rendered
+  double centroid_err_mm = 0;  ///< moved object, on the table plane
+  double psnr_db = 0;          ///< whole top view
+  std::map<std::string, double> iou_per_object;
+  cv::Mat imagined_rgb, actual_rgb;
+};
+
+struct RunResult {
+  std::string scene;  ///< file, or "random:<seed>"
+  std::string method;
+  uint64_t seed = 0;
+  planner::Plan plan;  ///< the first plan (for simip-replan: the plan made on the initial view)
+  int replans = 0;
+  std::vector<StepRecord> steps;
+  bool imagined_success = false;
+  bool executed_success = false;
+  std::vector<std::string> outside_before, outside_after;
+  std::string failure_class;  ///< "" | planning | physics:<reason> | perception
+  int physics_steps = 0;
+  double plan_ms = 0, execute_ms = 0, render_ms = 0, total_ms = 0;
+  cv::Mat initial_rgb, final_rgb;
+};
+
+/// Plans on the rendered scene, executes the plan in physics step by step, renders after each
+/// step and compares imagination with what happened. Deterministic in (scene, options) apart
+/// from the timing fields.
+RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& catalogue,
+                        const planner::PoseDictionary* dictionary, sim::Renderer& renderer,
+                        const LoopOptions& options);
+
+/// run.json (DESIGN.md §4 keys).
+Json RunToJson(const RunResult& run);
+/// imagined | actual | difference, side by side, with captions.
+cv::Mat CompareImage(const StepRecord& step);
+/// run.json, compare_step_k.png, and the plan's outputs (plan.json, plan.txt, step_k.png,
+/// tree.png) under `dir`.
+void WriteRunOutputs(const std::string& dir, const RunResult& run);
+
+}  // namespace simip::loop

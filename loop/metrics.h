@@ -1,0 +1,16 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+
+namespace simip::loop {
+
+/// Intersection over union of two binary masks (non-zero = set); 1 when both are empty.
+double MaskIou(const cv::Mat& a, const cv::Mat& b);
+/// Distance between mask centroids in pixels; -1 when either mask is empty.
+double CentroidDistancePx(const cv::Mat& a, const cv::Mat& b);
+/// Peak signal-to-noise ratio of two 8-bit images of the same size, dB (99 when identical).
+double PsnrDb(const cv::Mat& a, const cv::Mat& b);
+/// Median of `v` (0 when empty); `v` is reordered.
+double Median(std::vector<double> v);
+
+}  // namespace simip::loop

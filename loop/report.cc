@@ -1,0 +1,299 @@
+#include <cstdio>
+#include <fstream>
+#include <filesystem>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "loop/bench.h"
+
+namespace simip::loop {
+namespace {
+
+std::string Percent(double fraction) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f%%", 100.0 * fraction);
+  return b;
+}
+
+std::string Num(double v, const char* fmt = "%.3f") {
+  char b[32];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+const cv::Scalar kColors[] = {{180, 110, 30}, {40, 140, 230}, {60, 170, 60},
+                              {50, 50, 210},  {150, 80, 160}, {120, 120, 120}};
+
+std::string Base64(const std::vector<uchar>& data) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < data.size(); i += 3) {
+    const uint32_t v = (data[i] << 16) | (data[i + 1] << 8) | data[i + 2];
+    out += t[v >> 18];
+    out += t[(v >> 12) & 63];
+    out += t[(v >> 6) & 63];
+    out += t[v & 63];
+  }
+  if (i + 1 == data.size()) {
+    const uint32_t v = data[i] << 16;
+    out += t[v >> 18];
+    out += t[(v >> 12) & 63];
+    out += "==";
+  } else if (i + 2 == data.size()) {
+    const uint32_t v = (data[i] << 16) | (data[i + 1] << 8);
+    out += t[v >> 18];
+    out += t[(v >> 12) & 63];
+    out += t[(v >> 6) & 63];
+    out += '=';
+  }
+  return out;
+}
+
+std::string ImgTag(const cv::Mat& img, int width_px) {
+  std::vector<uchar> buf;
+  cv::imencode(".jpg", img, buf, {cv::IMWRITE_JPEG_QUALITY, 85});
+  return "<img style=\"width:" + std::to_string(width_px) + "px\" src=\"data:image/jpeg;base64," +
+         Base64(buf) + "\">";
+}
+
+std::string Escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else o += c;
+  }
+  return o;
+}
+
+/// Axes with a y range [0, y_max], `n` x slots, title and labels; returns the plot rect.
+cv::Rect Axes(cv::Mat& img, const std::string& title, const std::string& ylabel, int n,
+              const std::vector<std::string>& xlabels, double y_max) {
+  img = cv::Mat(480, 800, CV_8UC3, cv::Scalar(255, 255, 255));
+  const cv::Rect plot(70, 50, 560, 360);
+  cv::putText(img, title, {70, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 1, cv::LINE_AA);
+  for (int i = 0; i <= 5; ++i) {
+    const int y = plot.y + plot.height - plot.height * i / 5;
+    cv::line(img, {plot.x, y}, {plot.x + plot.width, y}, {225, 225, 225});
+    cv::putText(img, Num(y_max * i / 5, "%.1f"), {20, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                {0, 0, 0}, 1, cv::LINE_AA);
+  }
+  cv::rectangle(img, plot, {0, 0, 0});
+  for (int i = 0; i < n; ++i) {
+    const int x = plot.x + plot.width * (2 * i + 1) / (2 * n);
+    cv::putText(img, xlabels[i], {x - 8, plot.y + plot.height + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                {0, 0, 0}, 1, cv::LINE_AA);
+  }
+  cv::putText(img, ylabel, {plot.x, plot.y + plot.height + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              {0, 0, 0}, 1, cv::LINE_AA);
+  return plot;
+}
+
+void Legend(cv::Mat& img, const std::vector<std::string>& names) {
+  for (size_t i = 0; i < names.size(); ++i) {
+    const int y = 70 + 24 * static_cast<int>(i);
+    cv::rectangle(img, cv::Rect(645, y - 10, 14, 14), kColors[i % 6], cv::FILLED);
+    cv::putText(img, names[i], {665, y + 2}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1,
+                cv::LINE_AA);
+  }
+}
+
+std::vector<std::string> MethodsOf(const Json& results) {
+  std::vector<std::string> names;
+  for (const auto& [name, m] : results["methods"].items()) names.push_back(name);
+  return names;
+}
+
+}  // namespace
+
+std::string ResultsMarkdown(const Json& r) {
+  std::ostringstream md;
+  md << "# simip bench results\n\n";
+  md << "Seed " << r["seed"] << ", " << r["scenes"] << " random scenes, perception "
+     << r["perception"].get<std::string>()
+     << ". Executed success is judged from the physics state (no object outside the box, nothing "
+        "off the table); imagined success from the planner's final imagined scene.\n\n";
+  md << "## Summary\n\n| method | runs | plan success (imagined) | plan success (executed) | "
+        "gap (points) | step success (executed) | mask IoU median | centroid err median (mm) | "
+        "PSNR median (dB) | plan ms median | plan ms / step median |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, m] : r["methods"].items()) {
+    const double im = m["plan_success_imagined"].get<double>(), ex = m["plan_success_executed"].get<double>();
+    md << "| " << name << " | " << m["runs"] << " | " << Percent(im) << " | " << Percent(ex)
+       << " | " << Num(100 * (im - ex), "%.2f") << " | " << Percent(m["step_success_executed"].get<double>())
+       << " | " << Num(m["mask_iou_median"].get<double>()) << " | "
+       << Num(m["centroid_err_mm_median"].get<double>(), "%.1f") << " | "
+       << Num(m["psnr_db_median"].get<double>(), "%.1f") << " | "
+       << Num(m["plan_ms_median"].get<double>(), "%.1f") << " | "
+       << Num(m["plan_ms_per_step_median"].get<double>(), "%.1f") << " |\n";
+  }
+  md << "\n## Success by plan length (the paper's Table III)\n\n";
+  md << "| method | | 0 step | 1 step | 2 steps | 3 steps | 4 steps | 5 steps | 6 steps | 7+ steps | total |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, m] : r["methods"].items()) {
+    std::string cases = "| " + name + " | total cases |", imag = "| | success (imagined) |",
+                exec = "| | success (executed) |";
+    for (int len = 0; len <= 7; ++len) {
+      const Json& b = m["by_length"][std::to_string(len)];
+      cases += " " + std::to_string(b["cases"].get<int>()) + " |";
+      const bool any = b["cases"].get<int>() > 0;
+      imag += " " + (any ? Percent(b["success_imagined"].get<double>()) : std::string("–")) + " |";
+      exec += " " + (any ? Percent(b["success"].get<double>()) : std::string("–")) + " |";
+    }
+    cases += " " + std::to_string(m["runs"].get<int>()) + " |\n";
+    imag += " " + Percent(m["plan_success_imagined"].get<double>()) + " |\n";
+    exec += " " + Percent(m["plan_success_executed"].get<double>()) + " |\n";
+    md << cases << imag << exec;
+  }
+  md << "\n## Success by step index (the paper's Table IV)\n\n";
+  md << "| method | | step 1 | step 2 | step 3 | step 4 | step 5 | step 6 | step 7+ | total |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, m] : r["methods"].items()) {
+    std::string cases = "| " + name + " | steps |", imag = "| | valid in imagination |",
+                exec = "| | executed as planned |";
+    for (int k = 1; k <= 7; ++k) {
+      const std::string key = std::to_string(k);
+      const bool any = m["by_step"].contains(key);
+      cases += " " + (any ? std::to_string(m["by_step"][key]["cases"].get<int>()) : std::string("0")) + " |";
+      imag += " " + (any ? Percent(m["by_step"][key]["valid_imagined"].get<double>()) : std::string("–")) + " |";
+      exec += " " + (any ? Percent(m["by_step"][key]["success"].get<double>()) : std::string("–")) + " |";
+    }
+    md << cases << " " << m["steps"] << " |\n"
+       << imag << " |\n"
+       << exec << " " << Percent(m["step_success_executed"].get<double>()) << " |\n";
+  }
+  md << "\n## Why executed plans failed\n\n";
+  md << "Classes: `planning` — the planner found no complete plan (or the imagined result was "
+        "not packed); `physics:<reason>` — the plan was fine in imagination but an executed step "
+        "went wrong: `tipped` (ended lying/standing other than imagined, or a container fell "
+        "over), `missed_target` (bounced or slid into another compartment or onto the table), "
+        "`disturbed` (knocked another object more than 15 mm), `not_released` (never touched "
+        "down), `fell_off`; `perception` — wrong parse of the scene (learned perception only).\n\n";
+  md << "| method | failed runs | classes |\n|---|---|---|\n";
+  for (const auto& [name, m] : r["methods"].items()) {
+    int total = 0;
+    std::string classes;
+    for (const auto& [k, v] : m["failure_classes"].items()) {
+      total += v.get<int>();
+      classes += (classes.empty() ? "" : ", ") + k + " " + std::to_string(v.get<int>());
+    }
+    md << "| " << name << " | " << total << " | " << (classes.empty() ? "–" : classes) << " |\n";
+  }
+  return md.str();
+}
+
+cv::Mat PlotSuccessByLength(const Json& r) {
+  const std::vector<std::string> names = MethodsOf(r);
+  std::vector<std::string> x;
+  for (int i = 0; i <= 7; ++i) x.push_back(i == 7 ? "7+" : std::to_string(i));
+  cv::Mat img;
+  const cv::Rect p = Axes(img, "Executed plan success by plan length", "plan length (steps); bars: success rate", 8, x, 1.0);
+  const int slot = p.width / 8, bw = std::max(3, (slot - 10) / std::max<int>(1, names.size()));
+  for (size_t m = 0; m < names.size(); ++m) {
+    for (int len = 0; len <= 7; ++len) {
+      const Json& b = r["methods"][names[m]]["by_length"][std::to_string(len)];
+      if (b["cases"].get<int>() == 0) continue;
+      const int h = static_cast<int>(p.height * b["success"].get<double>());
+      const int x0 = p.x + slot * len + 5 + bw * static_cast<int>(m);
+      cv::rectangle(img, cv::Rect(x0, p.y + p.height - h, bw - 1, h), kColors[m % 6], cv::FILLED);
+    }
+  }
+  Legend(img, names);
+  return img;
+}
+
+cv::Mat PlotFidelityByStep(const Json& r) {
+  // Median mask IoU of the moved object, imagined vs rendered after execution (thick), and the
+  // executed step success rate (thin), by step index.
+  const std::vector<std::string> names = MethodsOf(r);
+  std::vector<std::string> x;
+  for (int i = 1; i <= 7; ++i) x.push_back(i == 7 ? "7+" : std::to_string(i));
+  cv::Mat img;
+  const cv::Rect p = Axes(img, "Fidelity by step: median mask IoU (thick), step success (thin)",
+                          "step index", 7, x, 1.0);
+  for (size_t m = 0; m < names.size(); ++m) {
+    std::vector<cv::Point> iou, ok;
+    const Json& bs = r["methods"][names[m]]["by_step"];
+    for (int k = 1; k <= 7; ++k) {
+      const std::string key = std::to_string(k);
+      if (!bs.contains(key)) continue;
+      const int xx = p.x + p.width * (2 * (k - 1) + 1) / 14;
+      iou.emplace_back(xx, p.y + p.height - static_cast<int>(p.height * bs[key]["mask_iou_median"].get<double>()));
+      ok.emplace_back(xx, p.y + p.height - static_cast<int>(p.height * bs[key]["success"].get<double>()));
+    }
+    cv::polylines(img, iou, false, kColors[m % 6], 3, cv::LINE_AA);
+    cv::polylines(img, ok, false, kColors[m % 6], 1, cv::LINE_AA);
+    for (const auto& pt : iou) cv::circle(img, pt, 4, kColors[m % 6], cv::FILLED);
+  }
+  Legend(img, names);
+  return img;
+}
+
+std::string ReportHtml(const Json& results, const std::string& markdown,
+                       const std::vector<std::string>& sample_dirs) {
+  std::ostringstream h;
+  h << "<!doctype html><html><head><meta charset=\"utf-8\"><title>simip bench report</title>"
+       "<style>body{font-family:sans-serif;margin:24px;max-width:1400px}table{border-collapse:"
+       "collapse;margin:8px 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:13px}"
+       "pre{white-space:pre-wrap}.row{display:flex;gap:8px;flex-wrap:wrap;align-items:flex-start}"
+       "</style></head><body>";
+  h << "<h1>simip bench report</h1>";
+  // Render the markdown tables as HTML tables, other lines as paragraphs/headings.
+  std::istringstream in(markdown);
+  std::string line;
+  bool in_table = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("|", 0) == 0) {
+      if (line.find("---") != std::string::npos) continue;
+      if (!in_table) h << "<table>";
+      in_table = true;
+      h << "<tr>";
+      std::string cell;
+      std::istringstream cells(line.substr(1));
+      while (std::getline(cells, cell, '|')) h << "<td>" << Escape(cell) << "</td>";
+      h << "</tr>";
+      continue;
+    }
+    if (in_table) h << "</table>";
+    in_table = false;
+    if (line.rfind("# ", 0) == 0) continue;
+    if (line.rfind("## ", 0) == 0) {
+      h << "<h2>" << Escape(line.substr(3)) << "</h2>";
+    } else if (!line.empty()) {
+      h << "<p>" << Escape(line) << "</p>";
+    }
+  }
+  if (in_table) h << "</table>";
+  h << "<h2>Plots</h2><div class=\"row\">" << ImgTag(PlotSuccessByLength(results), 640)
+    << ImgTag(PlotFidelityByStep(results), 640) << "</div>";
+  h << "<h2>Sample scenes: imagined plan beside execution</h2>";
+  for (const std::string& dir : sample_dirs) {
+    h << "<h3>" << Escape(std::filesystem::path(dir).filename().string()) << "</h3>";
+    const std::string txt = dir + "/plan.txt";
+    if (std::filesystem::exists(txt)) {
+      std::ifstream f(txt);
+      std::stringstream ss;
+      ss << f.rdbuf();
+      h << "<pre>" << Escape(ss.str()) << "</pre>";
+    }
+    h << "<div class=\"row\">";
+    for (int k = 0; k < 12; ++k) {
+      char step[32], cmp[40];
+      std::snprintf(step, sizeof step, "/step_%02d.png", k);
+      std::snprintf(cmp, sizeof cmp, "/compare_step_%d.png", k);
+      const cv::Mat s = cv::imread(dir + step);
+      if (!s.empty()) h << ImgTag(s, 256);
+      const cv::Mat c = cv::imread(dir + cmp);
+      if (!c.empty()) h << ImgTag(c, 768);
+    }
+    h << "</div>";
+  }
+  h << "</body></html>\n";
+  return h.str();
+}
+
+}  // namespace simip::loop
