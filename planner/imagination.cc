@@ -228,8 +228,30 @@ void Imagination::BuildRegions() {
     cv::Mat dist;
     cv::distanceTransform(m, dist, cv::DIST_L2, 3);
     double maxv = 0;
-    cv::Point maxp;
-    cv::minMaxLoc(dist, nullptr, &maxv, nullptr, &maxp);
+    cv::minMaxLoc(dist, nullptr, &maxv, nullptr, nullptr);
+    // The maximum is often a ridge (a rectangle's mid line): take the ridge point nearest to
+    // the ridge's mean, i.e. the middle of the compartment.
+    std::vector<cv::Point> ridge;
+    cv::Point2d mean(0, 0);
+    for (int y = 0; y < dist.rows; ++y) {
+      const float* d = dist.ptr<float>(y);
+      for (int x = 0; x < dist.cols; ++x) {
+        if (d[x] >= maxv - 1.0) {
+          ridge.emplace_back(x, y);
+          mean += cv::Point2d(x, y);
+        }
+      }
+    }
+    mean *= 1.0 / static_cast<double>(ridge.size());
+    cv::Point maxp = ridge.front();
+    double best = 1e300;
+    for (const cv::Point& q : ridge) {
+      const double d2 = (q.x - mean.x) * (q.x - mean.x) + (q.y - mean.y) * (q.y - mean.y);
+      if (d2 < best) {
+        best = d2;
+        maxp = q;
+      }
+    }
     PlaceRegion r;
     r.area_px = area;
     r.bbox = bb;

@@ -291,9 +291,10 @@ void RunRandom(Context& ctx, Plan& plan) {
 }
 
 // Best-first with backtracking: at each scene, every (object, region) pair gets its first valid
-// placement; objects with fewer options go first (most constrained), and within an object the
-// region that leaves the least free area (best fit) goes first, keeping large compartments for
-// large objects. A dead end (an object with no option left) backtracks.
+// placement; objects with fewer options go first (most constrained, larger first on ties), and
+// within an object compartments go before stacking and the region that leaves the least free
+// area (best fit) goes first, keeping large compartments for large objects. A dead end (an
+// object with no option left) backtracks.
 struct Option {
   Action action;
   ActionCheck check;
@@ -343,6 +344,9 @@ bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& 
     if (a.object_options != b.object_options) return a.object_options < b.object_options;
     if (a.object_area != b.object_area) return a.object_area > b.object_area;
     if (a.action.object_id != b.action.object_id) return a.action.object_id < b.action.object_id;
+    // Compartments before stacking onto objects (stacking stays as a fallback).
+    const bool sa = a.check.target_layer != 0, sb = b.check.target_layer != 0;
+    if (sa != sb) return !sa;
     return a.leftover < b.leftover;
   });
   for (const Option& o : options) {

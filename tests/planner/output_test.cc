@@ -1,0 +1,159 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <set>
+
+#include "planner/plan_output.h"
+#include "test_util.h"
+
+#ifndef SIMIP_SOURCE_DIR
+#error "SIMIP_SOURCE_DIR must be defined"
+#endif
+
+namespace simip::planner {
+namespace {
+
+using namespace testing;
+
+Plan HardPlan(const PoseDictionary* dict, View* view) {
+  SceneLabels labels;
+  *view = RenderSynthetic(HardScene(), &labels);
+  PerceptionOptions po;
+  po.dictionary = dict;
+  PlannerOptions opt;
+  opt.method = SearchMethod::kBestFirst;
+  return PlanView(*view, &labels, OraclePerception(po), dict, opt);
+}
+
+std::set<std::string> Keys(const Json& j) {
+  std::set<std::string> k;
+  for (auto it = j.begin(); it != j.end(); ++it) k.insert(it.key());
+  return k;
+}
+
+TEST(PlanOutput, JsonHasExactlyTheDesignKeys) {
+  const PoseDictionary dict = TestDictionary();
+  View v;
+  const Plan p = HardPlan(&dict, &v);
+  ASSERT_EQ(p.status, PlanStatus::kSolved);
+  const Json j = PlanToJson(p);
+  EXPECT_EQ(Keys(j), (std::set<std::string>{"status", "method", "perception", "seed",
+                                            "objects_outside", "steps", "timing_ms"}));
+  EXPECT_EQ(j["method"], "best-first");
+  EXPECT_EQ(j["perception"], "oracle");
+  EXPECT_EQ(Keys(j["timing_ms"]), (std::set<std::string>{"perception", "search", "total"}));
+  ASSERT_EQ(j["steps"].size(), 5u);
+  for (const Json& s : j["steps"]) {
+    EXPECT_EQ(Keys(s), (std::set<std::string>{"action", "object", "class", "rotate_deg", "flip",
+                                              "target", "grasp_bbox", "place_bbox", "place_px",
+                                              "place_world", "conflict_px", "image"}));
+    EXPECT_EQ(s["place_world"].size(), 3u);
+    EXPECT_EQ(s["grasp_bbox"].size(), 4u);
+    // Places are inside the box, which lies at x < 0 in the world (left half of the image).
+    EXPECT_LT(s["place_world"][0].get<double>(), 0.0);
+  }
+  EXPECT_EQ(j["steps"][0]["image"], "step_01.png");
+}
+
+TEST(PlanOutput, TextFollowsAlgorithmOne) {
+  const PoseDictionary dict = TestDictionary();
+  View v;
+  const Plan p = HardPlan(&dict, &v);
+  const std::string t = PlanToText(p);
+  EXPECT_TRUE(
+      std::regex_search(t, std::regex(R"(Grasp\("cup", Bbox\("yellow_cup", "image_\d"\)\))")))
+      << t;
+  EXPECT_TRUE(std::regex_search(
+      t, std::regex(R"(Place_at\("compartment", Bbox\("compartment_\d", "image_\d"\)\))")))
+      << t;
+  EXPECT_NE(t.find("Step 1: pick up"), std::string::npos) << t;
+  EXPECT_NE(t.find(" mm"), std::string::npos);
+  EXPECT_NE(t.find("Status: solved"), std::string::npos);
+}
+
+TEST(PlanOutput, RotationAndFlipLines) {
+  const PoseDictionary dict = TestDictionary();
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(295, 305, 80, 165), cv::Rect(90, 130, 60, 60)};
+  sc.objects = {Cuboid({700, 500}, 0)};
+  SceneLabels labels;
+  const View v = RenderSynthetic(sc, &labels);
+  PerceptionOptions po;
+  po.dictionary = &dict;
+  PlannerOptions opt;
+  opt.allow_flip = false;
+  const Plan p = PlanView(v, &labels, OraclePerception(po), &dict, opt);
+  ASSERT_EQ(p.status, PlanStatus::kSolved);
+  const std::string t = PlanToText(p);
+  EXPECT_TRUE(std::regex_search(t, std::regex(R"(Rotate\("blue_cuboid", \d+\))"))) << t;
+  EXPECT_NE(t.find("rotate it by"), std::string::npos) << t;
+  EXPECT_NE(p.steps[0].rotate_deg, 0);
+  // Only the small square compartment: a flip is needed.
+  sc.floors = {cv::Rect(90, 130, 60, 60)};
+  const View v2 = RenderSynthetic(sc, &labels);
+  opt.allow_flip = true;
+  const Plan p2 = PlanView(v2, &labels, OraclePerception(po), &dict, opt);
+  ASSERT_EQ(p2.status, PlanStatus::kSolved);
+  EXPECT_NE(PlanToText(p2).find("Flip(\"blue_cuboid\")"), std::string::npos) << PlanToText(p2);
+  EXPECT_TRUE(p2.steps[0].flip);
+}
+
+TEST(PlanOutput, WritesAllFiles) {
+  const PoseDictionary dict = TestDictionary();
+  View v;
+  const Plan p = HardPlan(&dict, &v);
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("simip_plan_out_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  WritePlanOutputs(dir.string(), p, v.rgb);
+  for (const char* f :
+       {"plan.json", "plan.txt", "step_00.png", "step_01.png", "step_05.png", "tree.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  const cv::Mat s0 = cv::imread((dir / "step_00.png").string());
+  EXPECT_EQ(cv::norm(s0, v.rgb, cv::NORM_INF), 0);
+  const cv::Mat tree = cv::imread((dir / "tree.png").string());
+  EXPECT_GT(tree.cols, 5 * 192);
+  // No temporary files left behind.
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos);
+  }
+  std::filesystem::remove_all(dir);
+  // The imagined masks of every step are kept for comparison with physics.
+  for (size_t k = 0; k < p.scenes.size(); ++k) {
+    EXPECT_EQ(ImaginedInstance(p, k).type(), CV_16UC1);
+  }
+}
+
+TEST(Wall, PlannerIncludesNoSimBulletOrOsmesaHeader) {
+  const std::filesystem::path root = std::filesystem::path(SIMIP_SOURCE_DIR) / "planner";
+  ASSERT_TRUE(std::filesystem::exists(root)) << root;
+  const std::regex bad(
+      R"(#\s*include\s*[<"]\s*(sim/|Bullet|bullet|bt[A-Z]\w*\.h|LinearMath/|BulletCollision/|BulletDynamics/|GL/osmesa|osmesa|OSMesa))");
+  int files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
+    if (!e.is_regular_file()) continue;
+    const std::string ext = e.path().extension().string();
+    if (ext != ".h" && ext != ".cc" && ext != ".hpp" && ext != ".cpp" && ext != ".txt") continue;
+    ++files;
+    std::ifstream in(e.path());
+    std::string line;
+    int n = 0;
+    while (std::getline(in, line)) {
+      ++n;
+      EXPECT_FALSE(std::regex_search(line, bad)) << e.path() << ":" << n << ": " << line;
+      if (ext == ".txt") {
+        EXPECT_EQ(line.find("simip::sim"), std::string::npos) << e.path() << ":" << n;
+        EXPECT_EQ(line.find("Bullet"), std::string::npos) << e.path() << ":" << n;
+        EXPECT_EQ(line.find("OSMESA"), std::string::npos) << e.path() << ":" << n;
+      }
+    }
+  }
+  EXPECT_GT(files, 5);
+}
+
+}  // namespace
+}  // namespace simip::planner

@@ -1,0 +1,186 @@
+#include "planner/search.h"
+
+#include <gtest/gtest.h>
+
+#include "planner/plan_output.h"
+#include "test_util.h"
+
+namespace simip::planner {
+namespace {
+
+using namespace testing;
+
+Json WithoutTiming(const Plan& p) {
+  Json j = PlanToJson(p, true);
+  j.erase("timing_ms");
+  return j;
+}
+
+Plan PlanFor(const SynthScene& sc, SearchMethod m, uint64_t seed, const PoseDictionary* dict,
+             int width = 1024) {
+  SynthScene scaled = sc;
+  scaled.width = width;
+  scaled.height = width * 3 / 4;
+  SceneLabels labels;
+  const View v = RenderSynthetic(scaled, &labels);
+  PerceptionOptions po;
+  po.dictionary = dict;
+  PlannerOptions opt;
+  opt.method = m;
+  opt.seed = seed;
+  return PlanView(v, &labels, OraclePerception(po), dict, opt);
+}
+
+// One conformance suite, run against every method.
+class Conformance : public ::testing::TestWithParam<SearchMethod> {
+ protected:
+  static void SetUpTestSuite() { dict_ = new PoseDictionary(TestDictionary()); }
+  static void TearDownTestSuite() {
+    delete dict_;
+    dict_ = nullptr;
+  }
+  static PoseDictionary* dict_;
+};
+PoseDictionary* Conformance::dict_ = nullptr;
+
+TEST_P(Conformance, AlreadyPackedSceneGivesAnEmptyPlan) {
+  const Plan p = PlanFor(PackedScene(), GetParam(), 1, dict_);
+  EXPECT_EQ(p.status, PlanStatus::kAlreadyPacked);
+  EXPECT_TRUE(p.steps.empty());
+  EXPECT_TRUE(p.objects_outside.empty());
+  EXPECT_EQ(ImaginedOutsideCount(p), 0);
+  EXPECT_EQ(PlanToJson(p)["status"], "already_packed");
+}
+
+TEST_P(Conformance, SolvedPlansAreValidInTheirOwnImagination) {
+  int solved = 0;
+  for (uint64_t seed = 0; seed < 4; ++seed) {
+    for (const SynthScene& sc : {EasyScene(), HardScene()}) {
+      const Plan p = PlanFor(sc, GetParam(), seed, dict_);
+      EXPECT_NE(p.status, PlanStatus::kTimeout);
+      EXPECT_EQ(p.steps.size() + 1, p.scenes.size());
+      if (p.status != PlanStatus::kSolved) {
+        // The baseline may place everything, but invalidly.
+        if (GetParam() != SearchMethod::kRandom) {
+          EXPECT_FALSE(p.remaining.empty());
+        }
+        continue;
+      }
+      ++solved;
+      EXPECT_EQ(ImaginedOutsideCount(p), 0);
+      EXPECT_TRUE(p.imagined_success());
+      PlannerOptions opt;
+      EXPECT_EQ(FirstInvalidStep(p, opt), -1) << SearchMethodName(GetParam()) << " seed " << seed;
+      for (const PlanStep& s : p.steps) {
+        EXPECT_TRUE(s.valid);
+        EXPECT_LT(s.conflict_px, 30);
+        EXPECT_FALSE(s.target.empty());
+      }
+    }
+  }
+  if (GetParam() != SearchMethod::kRandom) {
+    EXPECT_GT(solved, 0);
+  }
+}
+
+TEST_P(Conformance, SameSeedSamePlan) {
+  for (uint64_t seed : {3u, 11u}) {
+    const Plan a = PlanFor(HardScene(), GetParam(), seed, dict_);
+    const Plan b = PlanFor(HardScene(), GetParam(), seed, dict_);
+    EXPECT_EQ(WithoutTiming(a).dump(), WithoutTiming(b).dump());
+  }
+}
+
+TEST_P(Conformance, WorksAtHalfResolution) {
+  const PoseDictionary half = TestDictionary(512);
+  const Plan p = PlanFor(EasyScene(), GetParam(), 2, &half, 512);
+  EXPECT_EQ(p.threshold_px, 8);
+  EXPECT_EQ(p.objects_outside.size(), 3u);
+  if (GetParam() != SearchMethod::kRandom) {
+    EXPECT_EQ(p.status, PlanStatus::kSolved);
+    EXPECT_EQ(FirstInvalidStep(p, PlannerOptions{}), -1);
+  } else {
+    EXPECT_EQ(p.steps.size(), 3u);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllMethods, Conformance,
+                         ::testing::Values(SearchMethod::kDfs, SearchMethod::kBestFirst,
+                                           SearchMethod::kRandom),
+                         [](const auto& param_info) {
+                           std::string n = SearchMethodName(param_info.param);
+                           std::erase(n, '-');
+                           return n;
+                         });
+
+TEST(Search, DfsSolvesTheEasySceneForEverySeed) {
+  const PoseDictionary dict = TestDictionary();
+  for (uint64_t seed = 0; seed < 6; ++seed) {
+    const Plan p = PlanFor(EasyScene(), SearchMethod::kDfs, seed, &dict);
+    EXPECT_EQ(p.status, PlanStatus::kSolved) << "seed " << seed;
+    EXPECT_EQ(p.steps.size(), 3u);
+  }
+}
+
+TEST(Search, BestFirstSolvesTheHardSceneNeedingRotation) {
+  const PoseDictionary dict = TestDictionary();
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    const Plan p = PlanFor(HardScene(), SearchMethod::kBestFirst, seed, &dict);
+    ASSERT_EQ(p.status, PlanStatus::kSolved) << "seed " << seed;
+    EXPECT_EQ(p.steps.size(), 5u);
+  }
+}
+
+TEST(Search, NoValidActionNamesWhatRemains) {
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(90, 130, 40, 40)};  // too small for anything but nothing else
+  sc.objects = {Cup({780, 180})};
+  for (SearchMethod m : {SearchMethod::kDfs, SearchMethod::kBestFirst}) {
+    const Plan p = PlanFor(sc, m, 0, nullptr);
+    EXPECT_EQ(p.status, PlanStatus::kNoValidAction);
+    EXPECT_TRUE(p.steps.empty());
+    EXPECT_EQ(p.remaining, std::vector<std::string>{"yellow_cup"});
+    EXPECT_NE(PlanToText(p).find("yellow_cup"), std::string::npos);
+  }
+}
+
+TEST(Search, BudgetExhaustionIsTimeoutNotWallTime) {
+  PlannerOptions opt;
+  opt.max_checks = 3;
+  SceneLabels labels;
+  const View v = RenderSynthetic(HardScene(), &labels);
+  const Plan p = RunPlanner(OraclePerception().Parse(v, &labels), nullptr, opt);
+  EXPECT_EQ(p.status, PlanStatus::kTimeout);
+}
+
+TEST(Search, RandomBaselineTakesAsManyStepsAsObjectsOutside) {
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    const Plan p = PlanFor(HardScene(), SearchMethod::kRandom, seed, nullptr);
+    EXPECT_EQ(p.steps.size(), 5u);
+    for (const PlanStep& s : p.steps) EXPECT_EQ(s.valid, s.verdict == "valid");
+  }
+}
+
+TEST(Search, StackingIntoACupOutsideTheBoxIsAllowed) {
+  // One small compartment: the cup must go in and the apple into the cup (in either order).
+  // Greedy dfs may put the apple into the compartment first and get stuck; best-first
+  // backtracks.
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(90, 130, 100, 100)};
+  sc.objects = {Apple({620, 180}), Cup({780, 180})};
+  for (uint64_t seed = 0; seed < 4; ++seed) {
+    const Plan p = PlanFor(sc, SearchMethod::kBestFirst, seed, nullptr);
+    ASSERT_EQ(p.status, PlanStatus::kSolved) << seed;
+    ASSERT_EQ(p.steps.size(), 2u);
+    const ParsedScene& last = *p.scenes.back();
+    const Layer* apple = nullptr;
+    const Layer* cup = nullptr;
+    for (const Layer& l : last.layers) (l.name == "red_apple" ? apple : cup) = &l;
+    EXPECT_EQ(apple->parent, cup->id);
+    EXPECT_TRUE(cup->inside_box);
+    EXPECT_EQ(FirstInvalidStep(p, PlannerOptions{}), -1);
+  }
+}
+
+}  // namespace
+}  // namespace simip::planner
