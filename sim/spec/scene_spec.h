@@ -51,10 +51,21 @@ struct SceneSpec {
   std::vector<const ObjectSpec*> PlacementOrder() const;
 };
 
-/// Parses and validates a scene. Every problem is collected and thrown as one InputError with
-/// `file:line: field: what` lines (unknown keys, unknown assets, duplicate names or assets,
-/// overlapping objects, objects off the table, out-of-range numbers, bad `in` targets,
-/// containers too small).
+/// Parses and validates a scene (DESIGN.md §5). Every problem is collected and thrown as one
+/// InputError with `file:line: field: what` lines, field like `objects[2].in` or `box.yaw_deg`:
+///  - unknown keys at any level; missing `format`/`box`/`objects`; wrong types; numbers out of
+///    range (|x|, |y| <= 10 m, yaw_deg in [-3600, 3600]); names and descriptions not UTF-8;
+///  - unknown assets, a box asset as an object or an object asset as the box; duplicate names;
+///    the same asset twice; `lying: vertical` for an asset without a vertical pose;
+///  - an object needs either `x` and `y` or `in` (never both); `yaw_deg` is allowed with `in`;
+///  - footprints (circles for round assets, rotated rectangles for cuboids and the box) of the
+///    box and of every object at x, y must lie on the table (kTableHalfX/Y) and be kClearance
+///    apart;
+///  - `in` "<box>/<compartment>": the scene's box, an existing compartment, and the object's
+///    footprint in its pose fits at yaw 0 or 90 in the box frame (FitsInCompartment);
+///    `in` "<object>": an existing other object that is a container it fits (FitsInContainer),
+///    no cycles; at most one object directly in each compartment and in each container.
+/// A malformed document (ParseJson) is reported as `file:line: json: what`.
 SceneSpec ParseScene(const std::string& text, const std::string& file,
                      const AssetCatalogue& catalogue);
 /// Reads a scene file; missing / unreadable / empty / malformed files are told apart.

@@ -240,6 +240,25 @@ TEST(Scenes, ExpectationsAgreeWithTheEstimate) {
   }
 }
 
+TEST(Scenes, HandWrittenScenesLeaveRoom) {
+  // Objects at least 3 cm apart (and from the box), inside |x| <= 0.47 m, |y| <= 0.34 m.
+  for (const std::string& f : SceneFiles()) {
+    SCOPED_TRACE(f);
+    const SceneSpec s = LoadScene(f, Cat());
+    std::vector<Footprint> fps = {
+        FootprintOf(Cat().Get(s.box.asset), s.box.x, s.box.y, s.box.yaw_deg, false)};
+    for (const auto& o : s.objects) {
+      if (!o.placed_xy) continue;
+      const Footprint fp = FootprintOf(Cat().Get(o.asset), o.x, o.y, o.yaw_deg, o.vertical);
+      const Eigen::Vector2d h = fp.AabbHalf();
+      EXPECT_LE(std::abs(o.x) + h.x(), 0.47 + 1e-9) << o.name;
+      EXPECT_LE(std::abs(o.y) + h.y(), 0.34 + 1e-9) << o.name;
+      for (const auto& g : fps) EXPECT_TRUE(FootprintsClear(fp, g, 0.03)) << o.name;
+      fps.push_back(fp);
+    }
+  }
+}
+
 TEST(Scenes, PlacementOrderPutsTargetsFirst) {
   const SceneSpec s = ParseScene(
       R"({"format": "simip-scene/1", "box": {"asset": "box_a", "x": -0.25, "y": 0},
