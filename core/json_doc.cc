@@ -276,6 +276,8 @@ std::string FormatNumber(double v) {
 
 }  // namespace
 
+JsonNode::JsonNode() = default;
+
 const JsonNode* JsonNode::Find(std::string_view key) const {
   for (const auto& m : members) {
     if (m.first == key) return &m.second;

@@ -15,6 +15,8 @@ namespace simip {
 struct JsonNode {
   enum class Type { kNull, kBool, kNumber, kString, kArray, kObject };
 
+  JsonNode();
+
   Type type = Type::kNull;
   int line = 0;
   bool boolean = false;

@@ -53,4 +53,8 @@ cv::Mat PlotFidelityByStep(const Json& results);
 std::string ReportHtml(const Json& results, const std::string& markdown,
                        const std::vector<std::string>& sample_dirs);
 
+/// One run as a self-contained page: outcome, the symbolic plan, imagined steps beside the
+/// executed ones (images of `dir` embedded).
+std::string RunReportHtml(const Json& run, const std::string& dir);
+
 }  // namespace simip::loop

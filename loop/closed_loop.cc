@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/rng.h"
+#include "loop/bench.h"
 #include "loop/metrics.h"
 #include "planner/perception.h"
 #include "planner/plan_output.h"
@@ -322,7 +323,9 @@ void WriteRunOutputs(const std::string& dir, const RunResult& run) {
     WritePngAtomic(dir + name, img);
   }
   if (!run.final_rgb.empty()) WritePngAtomic(dir + "/final.png", run.final_rgb);
-  WriteJsonAtomic(dir + "/run.json", RunToJson(run));
+  const Json j = RunToJson(run);
+  WriteJsonAtomic(dir + "/run.json", j);
+  WriteFileAtomic(dir + "/report.html", RunReportHtml(j, dir));
 }
 
 }  // namespace simip::loop

@@ -108,6 +108,38 @@ std::vector<std::string> MethodsOf(const Json& results) {
   return names;
 }
 
+/// `title` defaults to the folder name.
+std::string SampleHtml(const std::string& dir, std::string title = "") {
+  std::ostringstream h;
+  if (title.empty()) title = std::filesystem::path(dir).filename().string();
+  h << "<h3>" << Escape(title) << "</h3>";
+  const std::string txt = dir + "/plan.txt";
+  if (std::filesystem::exists(txt)) {
+    std::ifstream f(txt);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    h << "<pre>" << Escape(ss.str()) << "</pre>";
+  }
+  h << "<div class=\"row\">";
+  for (int k = 0; k < 16; ++k) {
+    char step[32], cmp[40];
+    std::snprintf(step, sizeof step, "/step_%02d.png", k);
+    std::snprintf(cmp, sizeof cmp, "/compare_step_%d.png", k);
+    const cv::Mat s = cv::imread(dir + step);
+    if (!s.empty()) h << ImgTag(s, 256);
+    const cv::Mat c = cv::imread(dir + cmp);
+    if (!c.empty()) h << ImgTag(c, 768);
+  }
+  h << "</div>";
+  return h.str();
+}
+
+const char* kStyle =
+    "<style>body{font-family:sans-serif;margin:24px;max-width:1400px}table{border-collapse:"
+    "collapse;margin:8px 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:13px}"
+    "pre{white-space:pre-wrap}.row{display:flex;gap:8px;flex-wrap:wrap;align-items:flex-start}"
+    "</style>";
+
 }  // namespace
 
 std::string ResultsMarkdown(const Json& r) {
@@ -237,10 +269,7 @@ std::string ReportHtml(const Json& results, const std::string& markdown,
                        const std::vector<std::string>& sample_dirs) {
   std::ostringstream h;
   h << "<!doctype html><html><head><meta charset=\"utf-8\"><title>simip bench report</title>"
-       "<style>body{font-family:sans-serif;margin:24px;max-width:1400px}table{border-collapse:"
-       "collapse;margin:8px 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:13px}"
-       "pre{white-space:pre-wrap}.row{display:flex;gap:8px;flex-wrap:wrap;align-items:flex-start}"
-       "</style></head><body>";
+    << kStyle << "</head><body>";
   h << "<h1>simip bench report</h1>";
   // Render the markdown tables as HTML tables, other lines as paragraphs/headings.
   std::istringstream in(markdown);
@@ -271,28 +300,32 @@ std::string ReportHtml(const Json& results, const std::string& markdown,
   h << "<h2>Plots</h2><div class=\"row\">" << ImgTag(PlotSuccessByLength(results), 640)
     << ImgTag(PlotFidelityByStep(results), 640) << "</div>";
   h << "<h2>Sample scenes: imagined plan beside execution</h2>";
-  for (const std::string& dir : sample_dirs) {
-    h << "<h3>" << Escape(std::filesystem::path(dir).filename().string()) << "</h3>";
-    const std::string txt = dir + "/plan.txt";
-    if (std::filesystem::exists(txt)) {
-      std::ifstream f(txt);
-      std::stringstream ss;
-      ss << f.rdbuf();
-      h << "<pre>" << Escape(ss.str()) << "</pre>";
-    }
-    h << "<div class=\"row\">";
-    for (int k = 0; k < 12; ++k) {
-      char step[32], cmp[40];
-      std::snprintf(step, sizeof step, "/step_%02d.png", k);
-      std::snprintf(cmp, sizeof cmp, "/compare_step_%d.png", k);
-      const cv::Mat s = cv::imread(dir + step);
-      if (!s.empty()) h << ImgTag(s, 256);
-      const cv::Mat c = cv::imread(dir + cmp);
-      if (!c.empty()) h << ImgTag(c, 768);
-    }
-    h << "</div>";
-  }
+  for (const std::string& dir : sample_dirs) h << SampleHtml(dir);
   h << "</body></html>\n";
+  return h.str();
+}
+
+std::string RunReportHtml(const Json& run, const std::string& dir) {
+  std::ostringstream h;
+  h << "<!doctype html><html><head><meta charset=\"utf-8\"><title>simip run</title>" << kStyle
+    << "</head><body><h1>simip run: " << Escape(run["scene"].get<std::string>()) << "</h1>";
+  h << "<table><tr><td>method</td><td>" << Escape(run["method"].get<std::string>())
+    << "</td></tr><tr><td>plan status</td><td>" << Escape(run["plan"]["status"].get<std::string>())
+    << "</td></tr><tr><td>imagined success</td><td>" << run["imagined_success"]
+    << "</td></tr><tr><td>executed success (physics)</td><td>" << run["executed_success"]
+    << "</td></tr><tr><td>failure class</td><td>" << Escape(run["failure_class"].get<std::string>())
+    << "</td></tr></table>";
+  h << "<table><tr><td>step</td><td>object</td><td>target</td><td>executed ok</td><td>failure</td>"
+       "<td>mask IoU</td><td>centroid err (mm)</td><td>PSNR (dB)</td></tr>";
+  for (const Json& s : run["steps"]) {
+    h << "<tr><td>" << s["index"] << "</td><td>" << Escape(s["object"].get<std::string>())
+      << "</td><td>" << Escape(s["target"].get<std::string>()) << "</td><td>" << s["executed_ok"]
+      << "</td><td>" << Escape(s["failure"].get<std::string>()) << "</td><td>"
+      << Num(s["mask_iou"].get<double>()) << "</td><td>" << Num(s["centroid_err_mm"].get<double>(), "%.1f")
+      << "</td><td>" << Num(s["psnr_db"].get<double>(), "%.1f") << "</td></tr>";
+  }
+  h << "</table>" << SampleHtml(dir, "Plan (imagined) and execution (physics)")
+    << "</body></html>\n";
   return h.str();
 }
 

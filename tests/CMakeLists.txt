@@ -12,3 +12,20 @@ endfunction()
 add_subdirectory(spec)
 add_subdirectory(sim)
 add_subdirectory(planner)
+
+# Every bundled scene with an `expect` block is a scenario test: plan, execute in physics and
+# check the expectation (headless).
+file(GLOB SIMIP_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.json)
+foreach(scene ${SIMIP_SCENES})
+  file(READ ${scene} text)
+  string(FIND "${text}" "\"expect\"" has_expect)
+  if(has_expect GREATER -1)
+    get_filename_component(stem ${scene} NAME_WE)
+    add_test(NAME scenario.${stem}
+      COMMAND simip run ${scene} --out ${PROJECT_BINARY_DIR}/scenario/${stem} --quiet
+              --check-expect --no-timing)
+    set_tests_properties(scenario.${stem} PROPERTIES LABELS scenario TIMEOUT 120)
+  endif()
+endforeach()
+
+add_subdirectory(cli)

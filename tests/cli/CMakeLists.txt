@@ -1,0 +1,5 @@
+# End-to-end tests of the simip binary: exit codes, error lines, determinism, files written.
+add_test(NAME cli.end_to_end
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/work)
+set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT 300)

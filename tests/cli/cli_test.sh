@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# CLI contract: exit 0/1/2, `error: file:line: field: what` on bad input, byte-identical
+# outputs for the same seed, atomic outputs (no temporary files left).
+set -uo pipefail
+simip=$1 src=$2 work=$3
+rm -rf "$work" && mkdir -p "$work"
+fails=0 passes=0
+check() {  # name, condition (command)
+  if eval "$2"; then passes=$((passes + 1)); else echo "FAIL: $1"; fails=$((fails + 1)); fi
+}
+
+# Bad usage and bad input: exit 2 with one error line.
+"$simip" render "$src/tests/data/scenes/does_not_exist.json" --out "$work/x" 2>"$work/err" >/dev/null
+check "missing scene exits 2" "[ $? -eq 2 ]"
+check "missing scene message" "grep -q '^error: .*does_not_exist.json: no such file' '$work/err'"
+printf '{"format": "simip-scene/1",\n "box": {"asset": "box_z", "x": 0, "y": 0}, "objects": []}\n' > "$work/bad.json"
+"$simip" render "$work/bad.json" --out "$work/x" 2>"$work/err" >/dev/null
+check "unknown asset exits 2" "[ $? -eq 2 ]"
+check "unknown asset says file:line: field" "grep -q '^error: .*bad.json:2: box.asset: ' '$work/err'"
+head -c 300 /dev/urandom > "$work/garbage.json"
+"$simip" plan "$work/garbage.json" --out "$work/x" 2>"$work/err" >/dev/null
+check "garbage exits 2" "[ $? -eq 2 ]"
+check "garbage has an error line" "grep -q '^error: ' '$work/err'"
+"$simip" bench --scenes 0 --out "$work/x" 2>"$work/err" >/dev/null
+check "bad flag exits 2" "[ $? -eq 2 ]"
+"$simip" run --method nonsense "$src/scenes/one_object.json" --out "$work/x" 2>"$work/err" >/dev/null
+check "unknown method exits 2" "[ $? -eq 2 ] && grep -q '^error: --method' '$work/err'"
+"$simip" frobnicate 2>/dev/null >/dev/null
+check "unknown command exits 2" "[ $? -eq 2 ]"
+
+# render writes every file of DESIGN.md §4.
+"$simip" render "$src/scenes/design_example.json" --out "$work/render" --quiet
+check "render exit 0" "[ $? -eq 0 ]"
+for f in top/rgb.png top/depth.png top/instance.png top/class.png top/affordance.png \
+         top/amodal/2.png side0/rgb.png side3/instance.png labels.json; do
+  check "render wrote $f" "[ -s '$work/render/$f' ]"
+done
+check "no temporary files" "[ -z \"\$(find '$work/render' -name '*.tmp.*')\" ]"
+
+# Same seed, same inputs: byte-identical outputs.
+for i in 1 2; do
+  "$simip" run --random-scene --seed 17 --out "$work/run$i" --quiet --no-timing
+  check "run $i exit 0" "[ $? -eq 0 ]"
+done
+check "run outputs identical" "diff -r '$work/run1' '$work/run2' >/dev/null"
+check "run.json has the keys" "grep -q '\"executed_success\"' '$work/run1/run.json' && grep -q '\"mask_iou\"' '$work/run1/run.json'"
+"$simip" plan "$src/scenes/three_objects.json" --seed 3 --out "$work/plan1" --quiet --no-timing
+"$simip" plan "$src/scenes/three_objects.json" --seed 3 --out "$work/plan2" --quiet --no-timing
+check "plan outputs identical" "diff -r '$work/plan1' '$work/plan2' >/dev/null"
+check "plan.txt is Algorithm 1" "grep -q '^Grasp(' '$work/plan1/plan.txt' && grep -q '^Place_at(' '$work/plan1/plan.txt'"
+
+# Shards merged = one process.
+"$simip" bench --scenes 6 --seed 5 --methods simip,random --out "$work/all" --quiet --no-timing
+check "bench exit 0" "[ $? -eq 0 ]"
+for i in 0 1 2; do
+  "$simip" bench --scenes 6 --seed 5 --methods simip,random --shard-index $i --num-shards 3 \
+    --out "$work/shard$i" --quiet --no-timing
+done
+"$simip" merge "$work/shard0" "$work/shard1" "$work/shard2" --out "$work/merged" --quiet
+check "merged results.json identical" "cmp -s '$work/all/results.json' '$work/merged/results.json'"
+check "results.md has Table III" "grep -q 'Success by plan length' '$work/all/results.md'"
+check "report.html written" "[ -s '$work/all/report.html' ]"
+SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 "$simip" bench --scenes 6 --seed 5 \
+  --methods simip,random --out "$work/slurm1" --quiet --no-timing
+check "slurm env selects the shard" "diff -r '$work/shard1/runs' '$work/slurm1/runs' >/dev/null"
+
+echo "$passes passed, $fails failed"
+[ "$fails" -eq 0 ]
