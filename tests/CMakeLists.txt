@@ -29,3 +29,8 @@ foreach(scene ${SIMIP_SCENES})
 endforeach()
 
 add_subdirectory(cli)
+
+# A bounded libFuzzer run of the scene loader (clang build in build/fuzz).
+add_test(NAME fuzz.scene_loader COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh)
+set_tests_properties(fuzz.scene_loader PROPERTIES LABELS fuzz TIMEOUT 900
+  ENVIRONMENT "BUILD_FUZZ=${PROJECT_BINARY_DIR}/fuzz;FUZZ_RUNS=20000")
