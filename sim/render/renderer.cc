@@ -60,6 +60,8 @@ uniform vec3 u_cam;
 uniform float u_ambient;
 uniform float u_diffuse;
 uniform vec3 u_tint;
+uniform uint u_bit;
+layout(r32ui, binding = 0) uniform uimage2D u_amodal;
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out uint o_label;
 layout(location = 2) out float o_depth;
@@ -71,13 +73,10 @@ void main() {
   o_color = vec4(sqrt(clamp(c, 0.0, 1.0)), 1.0);
   o_label = u_instance | (u_class << 16) | ((v_label & 15u) << 20) | (((v_label >> 8) & 255u) << 24);
   o_depth = v_depth;
+  // Amodal masks in the same pass: without early_fragment_tests the depth test runs after the
+  // shader, so hidden fragments still set their object's bit.
+  if (u_bit != 0u) imageAtomicOr(u_amodal, ivec2(gl_FragCoord.xy), u_bit);
 }
-)";
-
-const char* kAmodalShader = R"(#version 450 core
-uniform uint u_bit;
-layout(location = 3) out uint o_bits;
-void main() { o_bits = u_bit; }
 )";
 
 GLuint Compile(GLenum type, const char* src) {
@@ -183,7 +182,7 @@ struct Renderer::Impl {
   const AssetCatalogue* catalogue = nullptr;
   OSMesaContext ctx = nullptr;
   unsigned char dummy[4 * 4 * 4] = {};
-  GLuint shade = 0, amodal = 0;
+  GLuint shade = 0;
   GLuint fbo = 0, tex[4] = {}, depth_rb = 0;
   int fbo_w = 0, fbo_h = 0;
   std::map<std::string, GpuMesh> meshes;
@@ -244,11 +243,14 @@ struct Renderer::Impl {
     glGenFramebuffers(1, &fbo);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glGenTextures(4, tex);
+    // Attachments 0–2 are render targets; tex[3] is the amodal bit image (image unit 0).
     const GLenum formats[4] = {GL_RGBA8, GL_R32UI, GL_R32F, GL_R32UI};
     for (int i = 0; i < 4; ++i) {
       glBindTexture(GL_TEXTURE_2D, tex[i]);
       glTexStorage2D(GL_TEXTURE_2D, 1, formats[i], w, h);
-      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D, tex[i], 0);
+      if (i < 3) {
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D, tex[i], 0);
+      }
     }
     glGenRenderbuffers(1, &depth_rb);
     glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
@@ -279,7 +281,6 @@ Renderer::Renderer(const AssetCatalogue& catalogue) : impl_(std::make_unique<Imp
   if (!impl_->ctx) throw std::runtime_error("cannot create an OSMesa OpenGL 4.5 core context");
   impl_->MakeCurrent();
   impl_->shade = Link(kVertexShader, kShadeShader);
-  impl_->amodal = Link(kVertexShader, kAmodalShader);
   impl_->table = impl_->Upload(
       BuildTableMesh(kTableHalfXPhys, kTableHalfYPhys, Eigen::Vector3f(1.0f, 1.0f, 1.0f)));
 }
@@ -335,9 +336,8 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   // plane: constant colour and an analytic depth. Clearing to that colour instead of shading
   // a full-screen quad halves llvmpipe's fragment work.
   const bool table_fills_view = TableFillsView(camera);
-  const GLenum pass1[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
-                           GL_NONE};
-  glDrawBuffers(4, pass1);
+  const GLenum pass1[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+  glDrawBuffers(3, pass1);
   Eigen::Vector3f bg = m.appearance.background_color;
   if (table_fills_view) {
     const float lit = m.appearance.ambient + m.appearance.diffuse * std::max(light.z(), 0.0f);
@@ -349,6 +349,11 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   glClearBufferfv(GL_COLOR, 0, bgc);
   glClearBufferuiv(GL_COLOR, 1, zero_u);
   glClearBufferfv(GL_COLOR, 2, zero_f);
+  const bool amodal = flags.amodal && !m.drawables.empty();
+  if (amodal) {
+    glClearTexImage(m.tex[3], 0, GL_RED_INTEGER, GL_UNSIGNED_INT, zero_u);
+    glBindImageTexture(0, m.tex[3], 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+  }
   glClearDepth(1.0);
   glClear(GL_DEPTH_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
@@ -364,6 +369,8 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   glUniform1f(glGetUniformLocation(m.shade, "u_diffuse"), m.appearance.diffuse);
   const GLint loc_inst = glGetUniformLocation(m.shade, "u_instance");
   const GLint loc_cls = glGetUniformLocation(m.shade, "u_class");
+  const GLint loc_bit = glGetUniformLocation(m.shade, "u_bit");
+  glUniform1ui(loc_bit, 0);
 
   const GLint loc_tint = glGetUniformLocation(m.shade, "u_tint");
   auto draw = [&](const GpuMesh& g, const Eigen::Isometry3d& X, GLint loc_model) {
@@ -379,9 +386,13 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   if (!table_fills_view) draw(m.table, Eigen::Isometry3d::Identity(), loc_M);
   const Eigen::Vector3f one = Eigen::Vector3f::Ones();
   glUniform3fv(loc_tint, 1, one.data());
-  for (const auto& d : m.drawables) {
+  const int amodal_count =
+      amodal ? std::min<int>(static_cast<int>(m.drawables.size()), kMaxAmodalObjects) : 0;
+  for (size_t i = 0; i < m.drawables.size(); ++i) {
+    const Drawable& d = m.drawables[i];
     glUniform1ui(loc_inst, static_cast<GLuint>(d.instance));
     glUniform1ui(loc_cls, static_cast<GLuint>(d.cls));
+    glUniform1ui(loc_bit, static_cast<int>(i) < amodal_count ? 1u << i : 0u);
     draw(m.meshes.at(d.asset), d.X_WO, loc_M);
   }
 
@@ -423,27 +434,12 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
     }
   }
 
-  if (flags.amodal && !m.drawables.empty()) {
-    const GLenum pass2[4] = {GL_NONE, GL_NONE, GL_NONE, GL_COLOR_ATTACHMENT3};
-    glDrawBuffers(4, pass2);
-    glClearBufferuiv(GL_COLOR, 3, zero_u);
-    glDisable(GL_DEPTH_TEST);
-    glEnable(GL_COLOR_LOGIC_OP);
-    glLogicOp(GL_OR);
-    glUseProgram(m.amodal);
-    const GLint loc_M2 = glGetUniformLocation(m.amodal, "u_M");
-    glUniformMatrix4fv(glGetUniformLocation(m.amodal, "u_V"), 1, GL_FALSE, V.data());
-    glUniformMatrix4fv(glGetUniformLocation(m.amodal, "u_P"), 1, GL_FALSE, P.data());
-    const GLint loc_bit = glGetUniformLocation(m.amodal, "u_bit");
-    const int count = std::min<int>(static_cast<int>(m.drawables.size()), kMaxAmodalObjects);
-    for (int i = 0; i < count; ++i) {
-      glUniform1ui(loc_bit, 1u << i);
-      draw(m.meshes.at(m.drawables[i].asset), m.drawables[i].X_WO, loc_M2);
-    }
-    glDisable(GL_COLOR_LOGIC_OP);
+  if (amodal) {
+    const int count = amodal_count;
+    glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
     cv::Mat bits(h, w, CV_32SC1);
-    glReadBuffer(GL_COLOR_ATTACHMENT3);
-    glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_INT, bits.data);
+    glBindTexture(GL_TEXTURE_2D, m.tex[3]);
+    glGetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, bits.data);
     std::vector<uint8_t*> dst(count);
     for (int i = 0; i < count; ++i) {
       cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
