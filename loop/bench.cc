@@ -77,7 +77,13 @@ double Pct(int num, int den) { return den == 0 ? 0.0 : 100.0 * num / den; }
 }  // namespace
 
 sim::SceneSpec BenchScene(uint64_t seed, int index, const sim::AssetCatalogue& catalogue) {
-  sim::SceneSpec s = sim::RandomScene(Rng::Derive(seed, static_cast<uint64_t>(index)), catalogue);
+  // Like the paper's test cases, bench scenes have a packing: draw until the generator's
+  // estimate says the scene can be packed (a bounded, seeded sequence of tries).
+  const uint64_t base = Rng::Derive(seed, static_cast<uint64_t>(index));
+  sim::SceneSpec s = sim::RandomScene(base, catalogue);
+  for (uint64_t attempt = 1; attempt < 64 && !sim::EstimatePackable(s, catalogue); ++attempt) {
+    s = sim::RandomScene(Rng::Derive(base, attempt), catalogue);
+  }
   s.file = "random:" + std::to_string(seed) + ":" + std::to_string(index);
   return s;
 }

@@ -125,10 +125,8 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
     char step[32], cmp[40];
     std::snprintf(step, sizeof step, "/step_%02d.png", k);
     std::snprintf(cmp, sizeof cmp, "/compare_step_%d.png", k);
-    const cv::Mat s = cv::imread(dir + step);
-    if (!s.empty()) h << ImgTag(s, 256);
-    const cv::Mat c = cv::imread(dir + cmp);
-    if (!c.empty()) h << ImgTag(c, 768);
+    if (std::filesystem::exists(dir + step)) h << ImgTag(cv::imread(dir + step), 256);
+    if (std::filesystem::exists(dir + cmp)) h << ImgTag(cv::imread(dir + cmp), 768);
   }
   h << "</div>";
   return h.str();

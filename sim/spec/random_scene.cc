@@ -10,7 +10,10 @@
 namespace simip::sim {
 namespace {
 
-constexpr double kEdgeMargin = 0.01;  // metres kept free along the table edge
+// Metres kept free along the table edge. The top camera sees ±0.512 × ±0.384 m at z = 0 but
+// only (1 − h) of that at height h, so a 16 cm tall object must stay ~6 cm inside to be seen
+// whole.
+constexpr double kEdgeMargin = 0.065;
 constexpr double kObjectGap = 0.015;  // gap between random footprints on the table
 constexpr int kPlacementTries = 300;
 constexpr double kBoxYawJitterDeg = 10.0;
