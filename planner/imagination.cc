@@ -191,27 +191,31 @@ void Imagination::BuildRegions() {
   const cv::Mat inst = scene_.ComposeInstance();
   const cv::Mat& aff = scene_.affordance;
   const cv::Mat& part = scene_.background_part;
-  auto key = [&](int x, int y) {
-    const int id = inst.at<uint16_t>(y, x);
-    const int hole = (aff.at<uchar>(y, x) & kHole) ? 1 : 0;
-    return (id ? id : 100000 + part.at<uchar>(y, x)) * 2 + hole;
-  };
+  // Owner key per pixel: layer id or compartment, and hole or not.
+  cv::Mat keys(H, W, CV_32SC1);
   cv::Mat placeable(H, W, CV_8UC1);
   for (int y = 0; y < H; ++y) {
     const uchar* a = aff.ptr<uchar>(y);
+    const uint16_t* in = inst.ptr<uint16_t>(y);
+    const uchar* pa = part.ptr<uchar>(y);
+    int* k = keys.ptr<int>(y);
     uchar* p = placeable.ptr<uchar>(y);
-    for (int x = 0; x < W; ++x) p[x] = ((a[x] & kPlaceBits) && !(a[x] & kObstruct)) ? 255 : 0;
+    for (int x = 0; x < W; ++x) {
+      p[x] = ((a[x] & kPlaceBits) && !(a[x] & kObstruct)) ? 255 : 0;
+      k[x] = (in[x] ? in[x] : 100000 + pa[x]) * 2 + ((a[x] & kHole) ? 1 : 0);
+    }
   }
   // One-pixel seams where the owner changes, so that each region has one owner.
   cv::Mat seamed = placeable.clone();
   for (int y = 0; y < H; ++y) {
+    const uchar* p = placeable.ptr<uchar>(y);
+    const uchar* pu = y > 0 ? placeable.ptr<uchar>(y - 1) : nullptr;
+    const int* k = keys.ptr<int>(y);
+    const int* ku = y > 0 ? keys.ptr<int>(y - 1) : nullptr;
+    uchar* out = seamed.ptr<uchar>(y);
     for (int x = 0; x < W; ++x) {
-      if (!placeable.at<uchar>(y, x)) continue;
-      const int k = key(x, y);
-      if ((x > 0 && placeable.at<uchar>(y, x - 1) && key(x - 1, y) != k) ||
-          (y > 0 && placeable.at<uchar>(y - 1, x) && key(x, y - 1) != k)) {
-        seamed.at<uchar>(y, x) = 0;
-      }
+      if (!p[x]) continue;
+      if ((x > 0 && p[x - 1] && k[x - 1] != k[x]) || (pu && pu[x] && ku[x] != k[x])) out[x] = 0;
     }
   }
   cv::Mat labels, stats, centroids;

@@ -96,12 +96,33 @@ void Complete(Appearance& a, const cv::Mat& visible, const cv::Mat& hidden, cons
   cv::Mat outside = ~a.mask;
   cv::Mat inpaint_mask = todo | outside;
   cv::Mat filled;
-  cv::inpaint(a.rgb, inpaint_mask, filled, inpaint_radius, cv::INPAINT_TELEA);
+  cv::inpaint(a.rgb, inpaint_mask, filled, inpaint_radius, cv::INPAINT_NS);
   filled.copyTo(a.rgb, todo);
   cv::Mat aff = a.affordance.clone(), depth = a.depth.clone();
   FillNearest({&aff, &depth}, inpaint_mask);
   aff.copyTo(a.affordance, todo);
   depth.copyTo(a.depth, todo);
+}
+
+// Inpaints the `mask` pixels of `rgb` into `out` (same size). cv::inpaint costs about 0.25 µs
+// per filled pixel and radius², so it runs at half resolution and the result is upsampled; a
+// plain table loses nothing visible.
+void InpaintRoi(const cv::Mat& rgb, const cv::Mat& mask, double radius, int flags, cv::Mat out) {
+  cv::Mat filled;
+  if (std::min(rgb.cols, rgb.rows) >= 32) {
+    cv::Mat small_rgb, small_mask, small_filled;
+    cv::resize(rgb, small_rgb, cv::Size((rgb.cols + 1) / 2, (rgb.rows + 1) / 2), 0, 0,
+               cv::INTER_AREA);
+    // A half-res pixel is masked if any of its full-res pixels is.
+    cv::resize(mask, small_mask, small_rgb.size(), 0, 0, cv::INTER_AREA);
+    small_mask = small_mask > 0;
+    cv::inpaint(small_rgb, small_mask, small_filled, std::max(1.0, radius / 2), flags);
+    cv::resize(small_filled, filled, rgb.size(), 0, 0, cv::INTER_LINEAR);
+  } else {
+    cv::inpaint(rgb, mask, filled, radius, flags);
+  }
+  rgb.copyTo(out);
+  filled.copyTo(out, mask);
 }
 
 }  // namespace
@@ -232,8 +253,22 @@ ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels)
   }
   scene.box_region = cv::Mat::zeros(H, W, CV_8UC1);
   {
+    // The hull only needs each row's outermost box pixels.
     std::vector<cv::Point> pts;
-    cv::findNonZero(view.class_id == static_cast<uchar>(ObjectClass::kBox), pts);
+    for (int y = 0; y < H; ++y) {
+      const uchar* cls = view.class_id.ptr<uchar>(y);
+      int x0 = -1, x1 = -1;
+      for (int x = 0; x < W; ++x) {
+        if (cls[x] == static_cast<uchar>(ObjectClass::kBox)) {
+          if (x0 < 0) x0 = x;
+          x1 = x;
+        }
+      }
+      if (x0 >= 0) {
+        pts.emplace_back(x0, y);
+        pts.emplace_back(x1, y);
+      }
+    }
     if (pts.size() >= 3) {
       std::vector<cv::Point> hull;
       cv::convexHull(pts, hull);
@@ -241,38 +276,49 @@ ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels)
     }
   }
 
-  // Background: the scene with its movable objects removed.
+  // Background: the scene with its movable objects removed, processed in regions around the
+  // objects (merged where they overlap) so the cost follows the objects, not the image.
   cv::Mat removed = cv::Mat::zeros(H, W, CV_8UC1);
+  const int margin = static_cast<int>(options_.inpaint_radius_px) + 8;
+  std::vector<cv::Rect> regions;
   for (const auto& [id, e] : extents) {
     const cv::Rect r = e.rect();
     removed(r).setTo(255, view.instance(r) == id);
+    regions.push_back(
+        cv::Rect(r.x - margin, r.y - margin, r.width + 2 * margin, r.height + 2 * margin) & full);
+  }
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < regions.size() && !merged; ++i) {
+      for (size_t j = i + 1; j < regions.size(); ++j) {
+        if ((regions[i] & regions[j]).area() > 0) {
+          regions[i] |= regions[j];
+          regions.erase(regions.begin() + static_cast<std::ptrdiff_t>(j));
+          merged = true;
+          break;
+        }
+      }
+    }
   }
   cv::Mat removed_dilated;
   cv::dilate(removed, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1);
-  const cv::Rect hole_box = cv::boundingRect(removed_dilated);
-  const int margin = static_cast<int>(options_.inpaint_radius_px) + 8;
-  const cv::Rect roi = cv::Rect(hole_box.x - margin, hole_box.y - margin,
-                                hole_box.width + 2 * margin, hole_box.height + 2 * margin) &
-                       full;
-  if (!options_.empty_background.empty() && options_.empty_background.size() == view.rgb.size()) {
-    scene.background = options_.empty_background.clone();
-  } else {
-    // Inpainting (Telea) rather than an empty-table render: it needs no extra data and works on
-    // real images too; the table is plain so the fill is faithful, and only the bounding box of
-    // the removed pixels is processed.
-    scene.background = view.rgb.clone();
-    if (hole_box.area() > 0) {
-      cv::Mat patch;
-      cv::inpaint(view.rgb(roi), removed_dilated(roi), patch, options_.inpaint_radius_px,
-                  cv::INPAINT_TELEA);
-      patch.copyTo(scene.background(roi));
-    }
-  }
+  const bool have_empty =
+      !options_.empty_background.empty() && options_.empty_background.size() == view.rgb.size();
+  // Inpainting rather than an empty-table render by default: it needs no extra data and works
+  // on real images too; the table is plain, so the fill is faithful (see PerceptionOptions for
+  // why Navier–Stokes rather than Telea).
+  const int inpaint_flags =
+      options_.inpaint == PerceptionOptions::Inpaint::kTelea ? cv::INPAINT_TELEA : cv::INPAINT_NS;
+  scene.background = have_empty ? options_.empty_background.clone() : view.rgb.clone();
   scene.background_affordance =
       view.affordance.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : view.affordance.clone();
   scene.background_part = view.part.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : view.part.clone();
   scene.background_depth = view.depth.empty() ? cv::Mat::zeros(H, W, CV_32FC1) : view.depth.clone();
-  if (hole_box.area() > 0) {
+  for (const cv::Rect& roi : regions) {
+    if (!have_empty) {
+      InpaintRoi(view.rgb(roi), removed_dilated(roi), options_.inpaint_radius_px, inpaint_flags,
+                 scene.background(roi));
+    }
     cv::Mat a = scene.background_affordance(roi), p = scene.background_part(roi),
             d = scene.background_depth(roi);
     FillNearest({&a, &p, &d}, removed(roi));

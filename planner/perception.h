@@ -20,6 +20,13 @@ struct PerceptionOptions {
   /// Optional render of the empty table (and box) from the same camera; when given it is the
   /// background layer instead of inpainting.
   cv::Mat empty_background;
+  /// How the background behind removed objects is filled (when no empty background is given):
+  /// cv::inpaint with Navier–Stokes (default) or Telea. OpenCV 4.6's Telea brightens flat
+  /// regions (+9…+24 grey levels at the centre of a filled 140 px disc on a uniform table),
+  /// which leaves visible ghosts in imagined scenes and biases imagined-vs-rendered PSNR; NS
+  /// reproduces a uniform table exactly.
+  enum class Inpaint { kNavierStokes, kTelea };
+  Inpaint inpaint = Inpaint::kNavierStokes;
   double inpaint_radius_px = 3.0;
 };
 

@@ -167,13 +167,21 @@ TEST(Perception, BackgroundIsInpaintedAndBoxRegionFound) {
   EXPECT_EQ(s.layers.size(), 3u);
   // Where the apple was, the background is table colour and has no affordance.
   const cv::Vec3b bg = s.background.at<cv::Vec3b>(180, 620);
-  EXPECT_NEAR(bg[0], 190, 6);
-  EXPECT_NEAR(bg[1], 200, 6);
+  EXPECT_NEAR(bg[0], 190, 3);
+  EXPECT_NEAR(bg[1], 200, 3);
+  EXPECT_NEAR(bg[2], 205, 3);
   EXPECT_EQ(s.background_affordance.at<uchar>(180, 620), 0);
   EXPECT_EQ(s.box_region.at<uchar>(300, 300), 255);
   EXPECT_EQ(s.box_region.at<uchar>(300, 700), 0);
   EXPECT_EQ(s.OutsideObjects().size(), 3u);
   for (const Layer& l : s.layers) EXPECT_FALSE(l.inside_box);
+  // An empty-scene render, when supplied, is the background as is.
+  SynthScene empty = sc;
+  empty.objects.clear();
+  PerceptionOptions o;
+  o.empty_background = RenderSynthetic(empty, nullptr).rgb;
+  const ParsedScene e = OraclePerception(o).Parse(v, &labels);
+  EXPECT_EQ(cv::norm(e.background, o.empty_background, cv::NORM_INF), 0);
 }
 
 TEST(Perception, CompletionUsesAmodalExtentAndDictionary) {
