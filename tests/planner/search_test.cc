@@ -184,3 +184,40 @@ TEST(Search, StackingIntoACupOutsideTheBoxIsAllowed) {
 
 }  // namespace
 }  // namespace simip::planner
+
+namespace simip::planner {
+namespace {
+
+// A stand-in for a learned perception: anything implementing Perception plugs in.
+class FixedPerception : public Perception {
+ public:
+  explicit FixedPerception(ParsedScene s) : scene_(std::move(s)) {}
+  ParsedScene Parse(const View&, const SceneLabels*) const override { return scene_; }
+  std::string name() const override { return "learned"; }
+
+ private:
+  ParsedScene scene_;
+};
+
+TEST(Perception, InterfaceTakesOtherImplementations) {
+  SceneLabels labels;
+  const View v = testing::RenderSynthetic(testing::EasyScene(), &labels);
+  const FixedPerception p(OraclePerception().Parse(v, &labels));
+  const Plan plan = PlanView(v, nullptr, p, nullptr, PlannerOptions{});
+  EXPECT_EQ(plan.perception, "learned");
+  EXPECT_EQ(plan.status, PlanStatus::kSolved);
+}
+
+TEST(Perception, WithoutLabelsNamesComeFromClasses) {
+  const View v = testing::RenderSynthetic(testing::EasyScene(), nullptr);
+  const ParsedScene s = OraclePerception().Parse(v, nullptr);
+  ASSERT_EQ(s.layers.size(), 3u);
+  EXPECT_EQ(s.box_name, "box");
+  int cups = 0;
+  for (const Layer& l : s.layers) cups += l.name.rfind("cup_", 0) == 0;
+  EXPECT_EQ(cups, 1);
+  EXPECT_EQ(s.CompartmentName(2), "box/compartment_2");
+}
+
+}  // namespace
+}  // namespace simip::planner
