@@ -13,6 +13,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+bool Contains(const std::vector<int>& v, int x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -303,11 +307,19 @@ struct Option {
   double leftover = 0;
 };
 
+struct Partial {
+  std::vector<PlanStep> steps;
+  std::vector<std::shared_ptr<const ParsedScene>> path;
+  std::vector<size_t> chosen;
+};
+
 bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& state, int depth,
             std::vector<PlanStep>& steps, std::vector<std::shared_ptr<const ParsedScene>>& path,
-            std::vector<size_t>& chosen_branches) {
+            std::vector<size_t>& chosen_branches, Partial& deepest) {
   const std::vector<int> outside = state->OutsideObjects();
   if (outside.empty()) return true;
+  // Keep the deepest path: on failure the plan packs as much as it can.
+  if (steps.size() > deepest.steps.size()) deepest = {steps, path, chosen_branches};
   if (++ctx.nodes > ctx.opt.max_nodes) {
     ctx.timed_out = true;
     return false;
@@ -349,6 +361,14 @@ bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& 
     if (sa != sb) return !sa;
     return a.leftover < b.leftover;
   });
+  // Alternatives for the tree: the best option of every object (each object's first entry).
+  std::vector<int> shown;
+  for (size_t i = 1; i < options.size(); ++i) {
+    const int id = options[i].action.object_id;
+    if (id == options[0].action.object_id || Contains(shown, id)) continue;
+    shown.push_back(id);
+    Record(plan, depth, state, options[i].action, options[i].check, false);
+  }
   for (const Option& o : options) {
     const size_t branch = plan.tree.size();
     Record(plan, depth, state, o.action, o.check, false);
@@ -356,7 +376,7 @@ bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& 
     auto next = std::make_shared<const ParsedScene>(im.Apply(o.action));
     path.push_back(next);
     chosen_branches.push_back(branch);
-    if (Expand(ctx, plan, next, depth + 1, steps, path, chosen_branches)) return true;
+    if (Expand(ctx, plan, next, depth + 1, steps, path, chosen_branches, deepest)) return true;
     if (ctx.timed_out) return false;
     steps.pop_back();
     path.pop_back();
@@ -375,13 +395,16 @@ void RunBestFirst(Context& ctx, Plan& plan) {
   std::vector<PlanStep> steps;
   std::vector<std::shared_ptr<const ParsedScene>> path;
   std::vector<size_t> chosen;
-  const bool ok = Expand(ctx, plan, start, 0, steps, path, chosen);
+  Partial deepest;
+  const bool ok = Expand(ctx, plan, start, 0, steps, path, chosen, deepest);
   if (ok) {
     plan.status = PlanStatus::kSolved;
   } else {
     plan.status = ctx.timed_out ? PlanStatus::kTimeout : PlanStatus::kNoValidAction;
+    steps = deepest.steps;
+    path = deepest.path;
+    chosen = deepest.chosen;
   }
-  // On failure keep the deepest partial path found last (may be empty).
   plan.steps = steps;
   for (auto& p : path) plan.scenes.push_back(p);
   for (size_t b : chosen) plan.tree[b].chosen = true;
@@ -493,6 +516,20 @@ int FirstInvalidStep(const Plan& plan, const PlannerOptions& options) {
 cv::Mat ImaginedInstance(const Plan& plan, size_t k) {
   if (k >= plan.scenes.size()) return {};
   return plan.scenes[k]->ComposeInstance();
+}
+
+std::map<std::string, cv::Mat> ImaginedMasks(const Plan& plan, size_t k) {
+  std::map<std::string, cv::Mat> out;
+  if (k >= plan.scenes.size()) return out;
+  const ParsedScene& s = *plan.scenes[k];
+  const cv::Rect image(0, 0, s.width(), s.height());
+  for (const Layer& l : s.layers) {
+    cv::Mat m = cv::Mat::zeros(s.height(), s.width(), CV_8UC1);
+    const cv::Rect inter = l.bbox & image;
+    if (inter.area() > 0) l.rendered.mask(inter - l.bbox.tl()).copyTo(m(inter));
+    out[l.name] = m;
+  }
+  return out;
 }
 
 }  // namespace simip::planner

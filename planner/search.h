@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -120,7 +121,12 @@ int ImaginedOutsideCount(const Plan& plan);
 /// rules; returns the index of the first invalid step, or -1 when all are valid.
 int FirstInvalidStep(const Plan& plan, const PlannerOptions& options);
 
-/// Instance map (CV_16U layer ids) of the imagined scene after step k (k = 0: initial).
+/// Instance map (CV_16U layer ids, visible surface) of the imagined scene after step k (k = 0:
+/// the parsed initial scene); empty if k is out of range.
 cv::Mat ImaginedInstance(const Plan& plan, size_t k);
+
+/// Whole-object masks (CV_8U 255, image-sized, ignoring occlusion, like the renderer's amodal
+/// masks) of every object in the imagined scene after step k, by object name.
+std::map<std::string, cv::Mat> ImaginedMasks(const Plan& plan, size_t k);
 
 }  // namespace simip::planner

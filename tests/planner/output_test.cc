@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <regex>
 #include <set>
 
@@ -125,6 +126,13 @@ TEST(PlanOutput, WritesAllFiles) {
   // The imagined masks of every step are kept for comparison with physics.
   for (size_t k = 0; k < p.scenes.size(); ++k) {
     EXPECT_EQ(ImaginedInstance(p, k).type(), CV_16UC1);
+  }
+  // After step k the moved object's whole mask sits where the step placed it.
+  for (size_t k = 1; k < p.scenes.size(); ++k) {
+    const PlanStep& st = p.steps[k - 1];
+    const auto masks = ImaginedMasks(p, k);
+    ASSERT_TRUE(masks.count(st.object));
+    EXPECT_EQ(cv::boundingRect(masks.at(st.object)), st.placed_bbox) << st.object;
   }
 }
 

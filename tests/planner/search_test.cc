@@ -144,6 +144,25 @@ TEST(Search, NoValidActionNamesWhatRemains) {
   }
 }
 
+TEST(Search, BestFirstKeepsTheDeepestPartialPlanWhenStuck) {
+  // Two compartments, three big balls that each need one.
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(90, 130, 150, 150), cv::Rect(295, 130, 150, 150)};
+  for (int i = 0; i < 3; ++i) {
+    SynthObject ball = Apple({620.0 + 150 * i, 400});
+    ball.name = "ball_" + std::to_string(i);
+    ball.radius = 60;
+    sc.objects.push_back(ball);
+  }
+  const PoseDictionary dict = TestDictionary();
+  const Plan p = PlanFor(sc, SearchMethod::kBestFirst, 0, &dict);
+  EXPECT_EQ(p.status, PlanStatus::kNoValidAction);
+  EXPECT_EQ(p.steps.size(), 2u);
+  EXPECT_EQ(p.remaining.size(), 1u);
+  EXPECT_EQ(FirstInvalidStep(p, PlannerOptions{}), -1);
+  EXPECT_EQ(ImaginedOutsideCount(p), 1);
+}
+
 TEST(Search, BudgetExhaustionIsTimeoutNotWallTime) {
   PlannerOptions opt;
   opt.max_checks = 3;
