@@ -12,6 +12,7 @@
 #include "planner/perception.h"
 #include "planner/plan_output.h"
 #include "planner/search.h"
+#include "sim/dataset/generator.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
 
@@ -190,6 +191,11 @@ int RunBenchCommand(const BenchArgs& args) {
 
 int RunMerge(const MergeArgs& args) {
   if (args.dirs.empty()) throw InputError("DIR", 0, "", "at least one bench directory is required");
+  if (sim::IsDatasetDir(args.dirs[0])) {
+    sim::MergeDataset(args.dirs, args.common.out, args.common.quiet);
+    if (!args.common.quiet) std::printf("merged %zu dirs into %s/annotations.json\n", args.dirs.size(), args.common.out.c_str());
+    return 0;
+  }
   loop::MergeBench(args.dirs, args.common.out);
   if (!args.common.quiet) std::printf("merged %zu dirs into %s/results.json\n", args.dirs.size(), args.common.out.c_str());
   return 0;

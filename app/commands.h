@@ -83,3 +83,31 @@ struct PosedictArgs {
 int RunPosedict(const PosedictArgs& args);
 
 }  // namespace simip::app
+
+namespace simip::app {
+
+struct GenerateArgs {
+  CommonOptions common;
+  int scenes = 0;
+  std::string cameras = "top";
+  int jobs = 1;
+  int shard_index = -1;
+  int num_shards = -1;
+  std::string split = "train,val,test";
+  int folds = 0;
+  std::string randomize;
+  double scale = 1.0;
+  int episode_length = 6;
+  int png_compression = 1;
+};
+/// `simip generate`: a synthetic COCO dataset (README "Datasets").
+int RunGenerate(const GenerateArgs& args);
+
+struct VerifyArgs {
+  CommonOptions common;
+  std::string dir;
+};
+/// `simip verify DIR`: checks the manifest hashes; 1 if a file is missing or corrupt.
+int RunVerify(const VerifyArgs& args);
+
+}  // namespace simip::app

@@ -86,9 +86,37 @@ int main(int argc, char** argv) {
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
 
   simip::app::MergeArgs merge;
-  auto* c_merge = app.add_subcommand("merge", "join bench shards into one results set");
+  auto* c_merge = app.add_subcommand("merge", "join bench or dataset shards");
   AddCommon(c_merge, merge.common, "out/bench");
   c_merge->add_option("DIR", merge.dirs, "shard output directories")->required();
+
+  simip::app::GenerateArgs generate;
+  auto* c_generate = app.add_subcommand("generate", "synthetic dataset: COCO, amodal, affordances");
+  AddCommon(c_generate, generate.common, "");
+  c_generate->add_option("--scenes", generate.scenes, "number of captures")
+      ->required()->check(CLI::Range(1, 10000000));
+  c_generate->add_option("--cameras", generate.cameras, "top | all")->capture_default_str();
+  c_generate->add_option("--jobs", generate.jobs, "worker processes")->check(CLI::Range(1, 64));
+  c_generate->add_option("--shard-index", generate.shard_index, "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
+      ->check(CLI::Range(0, 100000));
+  c_generate->add_option("--num-shards", generate.num_shards, "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
+      ->check(CLI::Range(1, 100000));
+  auto* o_split = c_generate->add_option("--split", generate.split, "splits: train,val,test or name:weight,…")
+      ->capture_default_str();
+  c_generate->add_option("--folds", generate.folds, "k folds instead of --split")
+      ->check(CLI::Range(2, 100))->excludes(o_split);
+  c_generate->add_option("--randomize", generate.randomize, "lighting,table,camera,noise (or all)");
+  c_generate->add_option("--scale", generate.scale, "resolution scale (1 = 1024x768)")
+      ->check(CLI::Range(0.125, 2.0));
+  c_generate->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
+      ->check(CLI::Range(1, 1000));
+  c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
+      ->check(CLI::Range(0, 9));
+
+  simip::app::VerifyArgs verify;
+  auto* c_verify = app.add_subcommand("verify", "check a dataset against its manifest");
+  AddCommon(c_verify, verify.common, "");
+  c_verify->add_option("DIR", verify.dir, "dataset directory")->required();
 
   simip::app::PosedictArgs posedict;
   auto* c_posedict = app.add_subcommand("posedict", "build the pose dictionary from renders");
@@ -113,6 +141,8 @@ int main(int argc, char** argv) {
     if (*c_bench) return simip::app::RunBenchCommand(bench);
     if (*c_merge) return simip::app::RunMerge(merge);
     if (*c_posedict) return simip::app::RunPosedict(posedict);
+    if (*c_generate) return simip::app::RunGenerate(generate);
+    if (*c_verify) return simip::app::RunVerify(verify);
   } catch (const simip::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
     return 2;

@@ -16,6 +16,9 @@ endif()
 
 # simip::sim — the Bullet world and the OSMesa renderer.
 add_library(simip_sim
+  dataset/coco.cc
+  dataset/generator.cc
+  dataset/sha256.cc
   physics/executor.cc
   physics/world.cc
   render/capture.cc

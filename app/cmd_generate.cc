@@ -1,0 +1,149 @@
+// simip generate / verify: synthetic datasets (sim/dataset).
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include "app/commands.h"
+#include "core/errors.h"
+#include "sim/dataset/generator.h"
+
+namespace simip::app {
+namespace {
+
+int EnvIndex(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return fallback;
+  char* end = nullptr;
+  const long x = std::strtol(v, &end, 10);
+  if (*end != '\0' || x < 0 || x > 1000000) {
+    throw InputError(name, 0, "", std::string("not a non-negative integer: '") + v + "'");
+  }
+  return static_cast<int>(x);
+}
+
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(item);
+  return out;
+}
+
+/// `train,val,test` (weights 0.8/0.1/0.1), or `name:weight,…`, or names with equal weights.
+std::vector<sim::SplitDef> ParseSplits(const std::string& arg) {
+  std::vector<sim::SplitDef> out;
+  ProblemList problems;
+  for (const std::string& item : SplitList(arg)) {
+    sim::SplitDef d;
+    const size_t colon = item.find(':');
+    d.name = item.substr(0, colon);
+    if (colon != std::string::npos) {
+      char* end = nullptr;
+      const std::string w = item.substr(colon + 1);
+      d.weight = std::strtod(w.c_str(), &end);
+      if (w.empty() || *end != '\0' || !(d.weight > 0) || d.weight > 1e6) {
+        problems.Add("--split", 0, "", "bad weight '" + w + "' (a positive number)");
+      }
+    }
+    const bool ok_name = !d.name.empty() && d.name.size() <= 32 &&
+                         d.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") ==
+                             std::string::npos;
+    if (!ok_name) problems.Add("--split", 0, "", "bad split name '" + d.name + "' ([a-z0-9_-]+)");
+    for (const auto& o : out) {
+      if (o.name == d.name) problems.Add("--split", 0, "", "split '" + d.name + "' given twice");
+    }
+    out.push_back(d);
+  }
+  if (out.empty()) problems.Add("--split", 0, "", "no split given");
+  problems.ThrowIfAny();
+  if (arg.find(':') == std::string::npos && out.size() == 3 && out[0].name == "train" &&
+      out[1].name == "val" && out[2].name == "test") {
+    out[0].weight = 0.8;
+    out[1].weight = 0.1;
+    out[2].weight = 0.1;
+  }
+  return out;
+}
+
+sim::Randomize ParseRandomize(const std::string& arg) {
+  sim::Randomize r;
+  for (const std::string& item : SplitList(arg)) {
+    if (item == "lighting") r.lighting = true;
+    else if (item == "table") r.table = true;
+    else if (item == "camera") r.camera = true;
+    else if (item == "noise") r.noise = true;
+    else if (item == "all") r = {true, true, true, true};
+    else if (!item.empty()) {
+      throw InputError("--randomize", 0, "",
+                       "unknown '" + item + "' (lighting, table, camera, noise, all)");
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+int RunGenerate(const GenerateArgs& args) {
+  if (args.common.out.empty()) throw InputError("--out", 0, "", "an output directory is required");
+  if (args.cameras != "top" && args.cameras != "all") {
+    throw InputError("--cameras", 0, "", "expected top or all, got '" + args.cameras + "'");
+  }
+  sim::GenerateOptions o;
+  o.out = args.common.out;
+  o.quiet = args.common.quiet;
+  o.assets_dir = args.common.assets;
+  o.jobs = args.jobs;
+  sim::DatasetSpec& s = o.spec;
+  s.captures = args.scenes;
+  s.seed = args.common.seed;
+  s.all_cameras = args.cameras == "all";
+  s.episode_length = args.episode_length;
+  s.scale = args.scale;
+  s.png_compression = args.png_compression;
+  s.randomize = ParseRandomize(args.randomize);
+  if (args.folds > 0) {
+    s.folds = args.folds;
+    s.splits.clear();
+    for (int k = 0; k < args.folds; ++k) s.splits.push_back({"fold" + std::to_string(k), 1.0});
+  } else {
+    s.splits = ParseSplits(args.split);
+  }
+  o.shard_index = args.shard_index >= 0
+                      ? args.shard_index
+                      : EnvIndex("SLURM_ARRAY_TASK_ID", EnvIndex("JOB_COMPLETION_INDEX", 0));
+  o.num_shards = args.num_shards > 0
+                     ? args.num_shards
+                     : std::max(1, EnvIndex("SLURM_ARRAY_TASK_COUNT", 1));
+  if (o.shard_index >= o.num_shards) {
+    throw InputError("--shard-index", 0, "",
+                     std::to_string(o.shard_index) + " is not below --num-shards " +
+                         std::to_string(o.num_shards));
+  }
+  const sim::GenerateResult r = sim::GenerateDataset(o);
+  if (!o.quiet) {
+    const double rate = r.seconds > 0 ? r.done_now / r.seconds : 0;
+    std::printf("%d captures in %.1f s (%.2f captures/s, %d jobs)%s\n", r.done_now, r.seconds,
+                rate, o.jobs, r.skipped ? (", " + std::to_string(r.skipped) + " already there").c_str() : "");
+    if (r.merged) {
+      std::printf("dataset in %s: annotations.json, manifest.json, images/\n", o.out.c_str());
+    } else {
+      std::printf("shard %d/%d written to %s; join with `simip merge DIR… --out OUT`\n",
+                  o.shard_index, o.num_shards, o.out.c_str());
+    }
+  }
+  return 0;
+}
+
+int RunVerify(const VerifyArgs& args) {
+  const sim::VerifyReport r = sim::VerifyDataset(args.dir);
+  for (const auto& f : r.missing) std::printf("missing: %s\n", f.c_str());
+  for (const auto& f : r.corrupt) std::printf("corrupt: %s\n", f.c_str());
+  if (!args.common.quiet) {
+    for (const auto& f : r.extra) std::printf("not in manifest: %s\n", f.c_str());
+    std::printf("%d files: %zu missing, %zu corrupt, %zu not in the manifest\n", r.files,
+                r.missing.size(), r.corrupt.size(), r.extra.size());
+  }
+  return r.ok() ? 0 : 1;
+}
+
+}  // namespace simip::app

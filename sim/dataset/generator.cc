@@ -1,0 +1,930 @@
+#include "sim/dataset/generator.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <Eigen/Core>
+#include <LinearMath/btScalar.h>
+#include <opencv2/core/version.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/errors.h"
+#include "core/labels.h"
+#include "core/rng.h"
+#include "sim/dataset/coco.h"
+#include "sim/dataset/sha256.h"
+#include "sim/physics/executor.h"
+#include "sim/render/capture.h"
+
+namespace simip::sim {
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Keep in step with project(VERSION) in the top-level CMakeLists.txt.
+constexpr const char* kSimipVersion = "0.1.0";
+constexpr int kMaxViews = 5;            // image id = capture * kMaxViews + view + 1
+constexpr int kMaxInstances = 100;      // annotation id = image id * kMaxInstances + instance
+constexpr uint64_t kSplitSalt = 0x5B1175;
+constexpr uint64_t kSceneSalt = 1, kActionSalt = 2, kCaptureSalt = 100;
+
+std::string CaptureId(int c) {
+  char b[16];
+  std::snprintf(b, sizeof b, "%06d", c);
+  return b;
+}
+
+std::string FragmentPath(const std::string& dir, int c) {
+  return dir + "/fragments/" + CaptureId(c) + ".json";
+}
+
+Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+Json Vec(const Eigen::Vector3f& v) {
+  return Json::array({static_cast<double>(v.x()), static_cast<double>(v.y()),
+                      static_cast<double>(v.z())});
+}
+Json Mat4(const Eigen::Matrix4d& m) {
+  Json rows = Json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+/// Gaussian from the project RNG (Box–Muller; the standard distributions differ by platform).
+class Gauss {
+ public:
+  explicit Gauss(uint64_t seed) : rng_(seed) {}
+  double Next() {
+    if (have_) {
+      have_ = false;
+      return spare_;
+    }
+    const double u = 1.0 - rng_.Uniform(), v = rng_.Uniform();
+    const double r = std::sqrt(-2.0 * std::log(u));
+    spare_ = r * std::sin(2.0 * M_PI * v);
+    have_ = true;
+    return r * std::cos(2.0 * M_PI * v);
+  }
+
+ private:
+  Rng rng_;
+  bool have_ = false;
+  double spare_ = 0;
+};
+
+/// What is randomised for one capture; the same for all its views.
+struct CaptureRandom {
+  Appearance appearance;
+  Eigen::Vector3d jitter_rot_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d jitter_t_m = Eigen::Vector3d::Zero();
+  double rgb_sigma = 0, depth_sigma_m = 0;
+  uint64_t noise_seed = 0;
+
+  Json ToJson(const Randomize& r) const {
+    Json j;
+    Json applied = Json::array();
+    if (r.lighting) applied.push_back("lighting");
+    if (r.table) applied.push_back("table");
+    if (r.camera) applied.push_back("camera");
+    if (r.noise) applied.push_back("noise");
+    j["applied"] = applied;
+    j["table_color"] = Vec(appearance.table_color);
+    j["light_dir_W"] = Vec(appearance.light_dir_W);
+    j["ambient"] = appearance.ambient;
+    j["diffuse"] = appearance.diffuse;
+    j["camera_jitter_rot_deg"] = Vec(jitter_rot_deg);
+    j["camera_jitter_t_m"] = Vec(jitter_t_m);
+    j["rgb_noise_sigma"] = rgb_sigma;
+    j["depth_noise_sigma_m"] = depth_sigma_m;
+    return j;
+  }
+};
+
+CaptureRandom DrawRandom(const Randomize& r, uint64_t seed) {
+  CaptureRandom c;
+  const Appearance drawn = Appearance::Random(seed);
+  if (r.lighting) {
+    c.appearance.light_dir_W = drawn.light_dir_W;
+    c.appearance.ambient = drawn.ambient;
+    c.appearance.diffuse = drawn.diffuse;
+  }
+  if (r.table) c.appearance.table_color = drawn.table_color;
+  Rng rng(Rng::Derive(seed, 0xCA3E7A));
+  if (r.camera) {
+    for (int i = 0; i < 3; ++i) c.jitter_rot_deg[i] = rng.Uniform(-1.0, 1.0);
+    for (int i = 0; i < 3; ++i) c.jitter_t_m[i] = rng.Uniform(-0.005, 0.005);
+  }
+  if (r.noise) {
+    c.rgb_sigma = rng.Uniform(1.0, 6.0);
+    c.depth_sigma_m = 0.001;
+    c.noise_seed = Rng::Derive(seed, 0x0015E);
+  }
+  return c;
+}
+
+Camera Jitter(const Camera& cam, const CaptureRandom& r) {
+  Camera c = cam;
+  const Eigen::Vector3d a = r.jitter_rot_deg * M_PI / 180.0;
+  Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
+  d.linear() = (Eigen::AngleAxisd(a.z(), Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(a.y(), Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(a.x(), Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  d.translation() = r.jitter_t_m;
+  c.X_WC = cam.X_WC * d;
+  return c;
+}
+
+/// One capture handed from the simulation thread to the writer thread.
+struct CaptureJob {
+  int capture = 0, episode = 0, step = 0;
+  std::string split;
+  std::vector<View> views;
+  SceneLabels labels;
+  CaptureRandom random;
+};
+
+std::string EncodePng(const cv::Mat& m, int level) {
+  std::vector<uchar> buf;
+  if (!cv::imencode(".png", m, buf, {cv::IMWRITE_PNG_COMPRESSION, level})) {
+    throw std::runtime_error("cannot encode PNG");
+  }
+  return std::string(reinterpret_cast<const char*>(buf.data()), buf.size());
+}
+
+const char* AffordanceName(int bit) {
+  switch (bit) {
+    case kGrasp: return "grasp";
+    case kPlaceOn: return "place_on";
+    case kObstruct: return "obstruct";
+    case kHole: return "hole";
+  }
+  return "none";
+}
+
+Json BboxJson(const std::array<int, 4>& b) { return Json::array({b[0], b[1], b[2], b[3]}); }
+
+/// Encodes the images, writes them atomically, then the fragment (the capture's COCO images
+/// and annotations and its files' hashes).
+void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob& job) {
+  Json images = Json::array(), annotations = Json::array(), files = Json::array();
+  const std::string id = CaptureId(job.capture);
+  const std::string rel_dir = "images/" + job.split + "/";
+  const Json random_json = job.random.ToJson(spec.randomize);
+  Gauss gauss(job.random.noise_seed);
+  for (size_t vi = 0; vi < job.views.size(); ++vi) {
+    View& v = job.views[vi];
+    const std::string stem = rel_dir + id + (vi == 0 ? "" : "_" + v.camera.name);
+    const int image_id = job.capture * kMaxViews + static_cast<int>(vi) + 1;
+
+    cv::Mat depth_mm;
+    if (spec.randomize.noise) {
+      cv::Mat rgb = v.rgb.clone();
+      uint8_t* p = rgb.ptr<uint8_t>(0);
+      for (size_t i = 0, n = rgb.total() * 3; i < n; ++i) {
+        const double x = p[i] + job.random.rgb_sigma * gauss.Next();
+        p[i] = static_cast<uint8_t>(std::clamp(std::lround(x), 0L, 255L));
+      }
+      v.rgb = rgb;
+      cv::Mat d = v.depth.clone();
+      float* q = d.ptr<float>(0);
+      for (size_t i = 0, n = d.total(); i < n; ++i) {
+        if (q[i] > 0) q[i] += static_cast<float>(job.random.depth_sigma_m * gauss.Next());
+      }
+      d.convertTo(depth_mm, CV_16UC1, 1000.0);
+    } else {
+      v.depth.convertTo(depth_mm, CV_16UC1, 1000.0);
+    }
+    const std::pair<const char*, const cv::Mat*> pngs[] = {{"rgb", &v.rgb},
+                                                           {"depth", &depth_mm},
+                                                           {"instance", &v.instance},
+                                                           {"class", &v.class_id},
+                                                           {"affordance", &v.affordance}};
+    Json image;
+    image["id"] = image_id;
+    image["file_name"] = stem + "_rgb.png";
+    image["width"] = v.camera.width;
+    image["height"] = v.camera.height;
+    image["capture"] = job.capture;
+    image["episode"] = job.episode;
+    image["step"] = job.step;
+    image["split"] = job.split;
+    image["camera"] = v.camera.name;
+    for (const auto& [kind, mat] : pngs) {
+      const std::string rel = stem + "_" + kind + ".png";
+      const std::string bytes = EncodePng(*mat, spec.png_compression);
+      WriteFileAtomic(out + "/" + rel, bytes);
+      Sha256 h;
+      h.Update(bytes);
+      files.push_back({{"path", rel}, {"sha256", h.HexDigest()}, {"bytes", bytes.size()}});
+      if (std::string(kind) != "rgb") image[std::string(kind) + "_file"] = rel;
+    }
+    image["depth_unit_m"] = 0.001;
+    image["camera_model"] = CameraToJson(v.camera);
+    image["randomization"] = random_json;
+    images.push_back(image);
+
+    const auto visible = RlesByValue(v.instance);
+    const auto afford = AffordanceRles(v.instance, v.affordance);
+    for (const auto& [inst, rle] : visible) {
+      const ObjectLabel* o = job.labels.FindById(static_cast<int>(inst));
+      if (!o || inst >= kMaxInstances) continue;
+      Json a;
+      a["id"] = static_cast<int64_t>(image_id) * kMaxInstances + inst;
+      a["image_id"] = image_id;
+      a["category_id"] = static_cast<int>(o->cls);
+      a["bbox"] = BboxJson(rle.Bbox());
+      a["area"] = rle.Area();
+      a["segmentation"] = rle.ToJson();
+      a["iscrowd"] = 0;
+      const auto am = v.amodal.find(static_cast<int>(inst));
+      const Rle amodal = am != v.amodal.end() ? Rle::FromMask(am->second) : rle;
+      a["amodal_segmentation"] = amodal.ToJson();
+      a["amodal_bbox"] = BboxJson(amodal.Bbox());
+      a["amodal_area"] = amodal.Area();
+      a["visible_ratio"] =
+          amodal.Area() > 0 ? static_cast<double>(rle.Area()) / static_cast<double>(amodal.Area())
+                            : 1.0;
+      a["object_id"] = o->id;
+      a["name"] = o->name;
+      a["lying"] = o->vertical ? "vertical" : "horizontal";
+      a["inside_box"] = o->inside_box;
+      a["container"] = o->container;
+      a["X_WO"] = Mat4(o->X_WO.matrix());
+      Json aff = Json::object();
+      for (int bit = 1; bit <= 8; bit <<= 1) {
+        const auto it = afford.find({static_cast<int>(inst), bit});
+        if (it != afford.end()) aff[AffordanceName(bit)] = it->second.ToJson();
+      }
+      a["affordance"] = aff;
+      annotations.push_back(a);
+    }
+  }
+  Json frag;
+  frag["capture"] = job.capture;
+  frag["episode"] = job.episode;
+  frag["step"] = job.step;
+  frag["split"] = job.split;
+  frag["images"] = images;
+  frag["annotations"] = annotations;
+  frag["files"] = files;
+  WriteFileAtomic(FragmentPath(out, job.capture), frag.dump() + "\n");
+}
+
+/// Encodes and writes captures on a second thread while the simulation thread runs the next
+/// action; at most two captures wait, so memory stays flat.
+class Writer {
+ public:
+  Writer(std::string out, const DatasetSpec& spec, std::function<void()> on_done)
+      : out_(std::move(out)), spec_(spec), on_done_(std::move(on_done)),
+        thread_([this] { Loop(); }) {}
+  ~Writer() {
+    try {
+      Close();
+    } catch (...) {
+    }
+  }
+  void Push(CaptureJob job) {
+    std::unique_lock lock(mu_);
+    cv_.wait(lock, [&] { return queue_.size() < 2 || failure_; });
+    if (failure_) std::rethrow_exception(failure_);
+    queue_.push_back(std::move(job));
+    cv_.notify_all();
+  }
+  /// Waits for every queued capture; rethrows a writer failure.
+  void Close() {
+    {
+      std::lock_guard lock(mu_);
+      closed_ = true;
+      cv_.notify_all();
+    }
+    if (thread_.joinable()) thread_.join();
+    if (failure_) std::rethrow_exception(failure_);
+  }
+
+ private:
+  void Loop() {
+    for (;;) {
+      CaptureJob job;
+      {
+        std::unique_lock lock(mu_);
+        cv_.wait(lock, [&] { return !queue_.empty() || closed_; });
+        if (queue_.empty()) return;
+        job = std::move(queue_.front());
+      }
+      try {
+        WriteCaptureJob(out_, spec_, job);
+      } catch (...) {
+        std::lock_guard lock(mu_);
+        failure_ = std::current_exception();
+        queue_.clear();
+        cv_.notify_all();
+        return;
+      }
+      {
+        std::lock_guard lock(mu_);
+        queue_.pop_front();
+        cv_.notify_all();
+      }
+      if (on_done_) on_done_();
+    }
+  }
+
+  std::string out_;
+  const DatasetSpec& spec_;
+  std::function<void()> on_done_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<CaptureJob> queue_;
+  bool closed_ = false;
+  std::exception_ptr failure_;
+  std::thread thread_;
+};
+
+/// A random action as in the paper's data collection: one object, a target pixel inside a
+/// compartment, on a container or on the table, a rotation in 15° steps, a flip for
+/// two-pose objects.
+ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
+                           const AssetCatalogue& catalogue, const Camera& top) {
+  ActionCommand cmd;
+  std::vector<const BodyState*> objects, containers;
+  const BodyState* box = nullptr;
+  for (const auto& s : states) {
+    if (s.is_box) {
+      box = &s;
+    } else if (s.X_WO.translation().z() > -0.05) {
+      objects.push_back(&s);
+      if (catalogue.Get(s.asset).is_container()) containers.push_back(&s);
+    }
+  }
+  if (objects.empty()) return cmd;
+  const BodyState& o = *objects[rng.Below(objects.size())];
+  cmd.object = o.name;
+  const uint64_t kind = rng.Below(3);
+  Eigen::Vector3d p_W(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.3, 0.3), 0.0);
+  if (kind == 0 && box) {
+    const AssetDef& b = catalogue.Get(box->asset);
+    if (!b.compartments.empty()) {
+      const Compartment& c = b.compartments[rng.Below(b.compartments.size())];
+      const Eigen::Vector2d mid = 0.5 * (c.min_m + c.max_m);
+      p_W = box->X_WO * Eigen::Vector3d(mid.x(), mid.y(), b.bottom);
+    }
+  } else if (kind == 1) {
+    std::vector<const BodyState*> targets;
+    for (const BodyState* c : containers) {
+      if (c->name != o.name && c->container != o.name) targets.push_back(c);
+    }
+    if (!targets.empty()) {
+      const BodyState& c = *targets[rng.Below(targets.size())];
+      p_W = c.X_WO * Eigen::Vector3d(0, 0, catalogue.Get(c.asset).height);
+    }
+  }
+  cmd.rotate_deg = 15.0 * static_cast<double>(rng.Below(24)) - 165.0;
+  cmd.flip = catalogue.Get(o.asset).has_vertical && rng.Chance(0.3);
+  const auto px = top.Project(p_W);
+  const double u = px ? (*px)[0] : top.width / 2.0, v = px ? (*px)[1] : top.height / 2.0;
+  cmd.place_u = std::clamp(u, 0.0, top.width - 1.0);
+  cmd.place_v = std::clamp(v, 0.0, top.height - 1.0);
+  return cmd;
+}
+
+/// Replays episode `e` from its start and hands the captures marked in `need` to the writer.
+void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer,
+                int e, const std::vector<bool>& need, Writer& writer) {
+  const uint64_t episode_seed = Rng::Derive(spec.seed, static_cast<uint64_t>(e));
+  SceneSpec scene = RandomScene(Rng::Derive(episode_seed, kSceneSalt), catalogue);
+  World world(scene, catalogue);
+  world.Settle();
+  Rng action_rng(Rng::Derive(episode_seed, kActionSalt));
+  const CameraRig base = CameraRig::Default(spec.scale);
+  const std::string split = EpisodeSplit(spec, e);
+  Camera prev_top;
+  cv::Mat prev_depth;
+  const int last = static_cast<int>(need.size()) - 1;
+  for (int p = 0; p <= last; ++p) {
+    if (p > 0) {
+      const ActionCommand cmd = RandomAction(action_rng, world.State(), catalogue, prev_top);
+      if (!cmd.object.empty()) ExecuteAction(world, cmd, prev_top, prev_depth);
+      world.Settle();
+    }
+    // Later captures depend on this one's top depth; render it even when it exists already.
+    const CaptureRandom random = DrawRandom(
+        spec.randomize, Rng::Derive(episode_seed, kCaptureSalt + static_cast<uint64_t>(p)));
+    CameraRig rig = base;
+    rig.top = Jitter(base.top, random);
+    for (auto& s : rig.side) s = Jitter(s, random);
+    const std::vector<BodyState> states = world.State();
+    const bool all = need[p] && spec.all_cameras;
+    Capture cap = CaptureState(states, catalogue, renderer, rig, all, random.appearance);
+    prev_top = cap.views[0].camera;
+    prev_depth = cap.views[0].depth;
+    if (!need[p]) continue;
+    CaptureJob job;
+    job.capture = e * spec.episode_length + p;
+    job.episode = e;
+    job.step = p;
+    job.split = split;
+    job.views = std::move(cap.views);
+    job.labels = std::move(cap.labels);
+    job.random = random;
+    writer.Push(std::move(job));
+  }
+}
+
+/// The captures of episode e and which of them still lack a fragment.
+std::vector<bool> Missing(const std::string& out, const DatasetSpec& spec, int e) {
+  const int first = e * spec.episode_length;
+  const int n = std::min(spec.episode_length, spec.captures - first);
+  std::vector<bool> need(static_cast<size_t>(std::max(0, n)));
+  for (int p = 0; p < n; ++p) need[p] = !fs::exists(FragmentPath(out, first + p));
+  // Trailing captures that exist need no replay.
+  while (!need.empty() && !need.back()) need.pop_back();
+  return need;
+}
+
+void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
+               const std::function<void()>& on_done) {
+  const AssetCatalogue catalogue = o.assets_dir.empty() ? AssetCatalogue::Default()
+                                                        : AssetCatalogue::LoadDir(o.assets_dir);
+  Renderer renderer(catalogue);
+  Writer writer(o.out, o.spec, on_done);
+  for (int e : episodes) {
+    const std::vector<bool> need = Missing(o.out, o.spec, e);
+    if (std::find(need.begin(), need.end(), true) == need.end()) continue;
+    RunEpisode(o.spec, catalogue, renderer, e, need, writer);
+  }
+  writer.Close();
+}
+
+/// Progress on stderr with rate and ETA (only on a terminal and without --quiet).
+class ProgressBar {
+ public:
+  ProgressBar(int total, bool quiet)
+      : total_(total), enabled_(!quiet && isatty(STDERR_FILENO) && total > 0),
+        start_(std::chrono::steady_clock::now()) {}
+  void Update(int done) {
+    if (!enabled_) return;
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double rate = s > 0 ? done / s : 0;
+    const double eta = rate > 0 ? (total_ - done) / rate : 0;
+    const int filled = 30 * done / total_;
+    std::fprintf(stderr, "\rgenerate [%.*s%*s] %d/%d  %.1f captures/s  ETA %dm%02ds ", filled,
+                 "##############################", 30 - filled, "", done, total_, rate,
+                 static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
+    std::fflush(stderr);
+  }
+  void Done() {
+    if (enabled_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  int total_;
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+/// Removes temporary files a killed run of this shard left behind (other shards writing into
+/// the same folder keep theirs).
+void RemoveStaleTemporaries(const GenerateOptions& o) {
+  std::error_code ec;
+  if (!fs::exists(o.out, ec)) return;
+  for (auto it = fs::recursive_directory_iterator(o.out, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    const std::string name = it->path().filename().string();
+    if (name.find(".tmp.") == std::string::npos || name.size() < 6) continue;
+    if (!std::all_of(name.begin(), name.begin() + 6, ::isdigit)) continue;
+    const int c = std::stoi(name.substr(0, 6));
+    const int e = c / o.spec.episode_length;
+    if (e % o.num_shards == o.shard_index) fs::remove(it->path(), ec);
+  }
+}
+
+Json ReadJsonFile(const std::string& path) {
+  const std::string text = ReadFile(path);
+  try {
+    return Json::parse(text);
+  } catch (const Json::exception& e) {
+    throw InputError(path, 0, "", std::string("malformed JSON: ") + e.what());
+  }
+}
+
+/// Writes a file through a temporary and a rename, hashing it on the way.
+class AtomicStream {
+ public:
+  explicit AtomicStream(std::string path)
+      : path_(std::move(path)), tmp_(path_ + ".tmp." + std::to_string(::getpid())) {
+    out_.open(tmp_, std::ios::binary | std::ios::trunc);
+    if (!out_) throw std::runtime_error("cannot write " + path_);
+  }
+  void Write(std::string_view s) {
+    out_.write(s.data(), static_cast<std::streamsize>(s.size()));
+    hash_.Update(s);
+    bytes_ += s.size();
+  }
+  /// Renames into place; returns the sha256.
+  std::string Commit() {
+    out_.close();
+    if (!out_ || std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+      std::remove(tmp_.c_str());
+      throw std::runtime_error("cannot write " + path_);
+    }
+    return hash_.HexDigest();
+  }
+  uint64_t bytes() const { return bytes_; }
+
+ private:
+  std::string path_, tmp_;
+  std::ofstream out_;
+  Sha256 hash_;
+  uint64_t bytes_ = 0;
+};
+
+bool SameDir(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec);
+}
+
+}  // namespace
+
+Json DatasetSpec::ToJson() const {
+  Json j;
+  j["format"] = kDatasetFormat;
+  j["captures"] = captures;
+  j["seed"] = seed;
+  j["cameras"] = all_cameras ? "all" : "top";
+  j["episode_length"] = episode_length;
+  Json s = Json::array();
+  for (const auto& d : splits) s.push_back({{"name", d.name}, {"weight", d.weight}});
+  j["splits"] = s;
+  j["folds"] = folds;
+  j["randomize"] = {{"lighting", randomize.lighting},
+                    {"table", randomize.table},
+                    {"camera", randomize.camera},
+                    {"noise", randomize.noise}};
+  j["scale"] = scale;
+  j["png_compression"] = png_compression;
+  return j;
+}
+
+DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
+  try {
+    DatasetSpec s;
+    if (j.at("format").get<std::string>() != kDatasetFormat) {
+      throw InputError(file, 0, "format", "not " + std::string(kDatasetFormat));
+    }
+    s.captures = j.at("captures").get<int>();
+    s.seed = j.at("seed").get<uint64_t>();
+    s.all_cameras = j.at("cameras").get<std::string>() == "all";
+    s.episode_length = j.at("episode_length").get<int>();
+    s.splits.clear();
+    for (const auto& d : j.at("splits")) {
+      s.splits.push_back({d.at("name").get<std::string>(), d.at("weight").get<double>()});
+    }
+    s.folds = j.at("folds").get<int>();
+    const Json& r = j.at("randomize");
+    s.randomize = {r.at("lighting").get<bool>(), r.at("table").get<bool>(),
+                   r.at("camera").get<bool>(), r.at("noise").get<bool>()};
+    s.scale = j.at("scale").get<double>();
+    s.png_compression = j.at("png_compression").get<int>();
+    return s;
+  } catch (const Json::exception& e) {
+    throw InputError(file, 0, "", std::string("malformed dataset spec: ") + e.what());
+  }
+}
+
+std::string DatasetSpec::CommandLine() const {
+  std::ostringstream c;
+  c << "simip generate --scenes " << captures << " --seed " << seed << " --cameras "
+    << (all_cameras ? "all" : "top");
+  if (folds > 0) {
+    c << " --folds " << folds;
+  } else {
+    c << " --split ";
+    for (size_t i = 0; i < splits.size(); ++i) {
+      c << (i ? "," : "") << splits[i].name << ":" << Json(splits[i].weight).dump();
+    }
+  }
+  std::string r;
+  if (randomize.lighting) r += ",lighting";
+  if (randomize.table) r += ",table";
+  if (randomize.camera) r += ",camera";
+  if (randomize.noise) r += ",noise";
+  if (!r.empty()) c << " --randomize " << r.substr(1);
+  c << " --episode-length " << episode_length << " --scale " << Json(scale).dump()
+    << " --png-compression " << png_compression;
+  return c.str();
+}
+
+std::string EpisodeSplit(const DatasetSpec& spec, int episode) {
+  const uint64_t salt = Rng::Derive(spec.seed, kSplitSalt);
+  if (spec.folds > 0) {
+    // Each block of `folds` consecutive episodes is a permutation of the folds: balanced.
+    const int k = spec.folds;
+    std::vector<int> perm(static_cast<size_t>(k));
+    for (int i = 0; i < k; ++i) perm[i] = i;
+    Rng rng(Rng::Derive(salt, static_cast<uint64_t>(episode / k)));
+    rng.Shuffle(perm);
+    return "fold" + std::to_string(perm[episode % k]);
+  }
+  double total = 0;
+  for (const auto& s : spec.splits) total += s.weight;
+  Rng rng(Rng::Derive(salt, static_cast<uint64_t>(episode)));
+  const double u = rng.Uniform() * total;
+  double acc = 0;
+  for (const auto& s : spec.splits) {
+    acc += s.weight;
+    if (u < acc) return s.name;
+  }
+  return spec.splits.back().name;
+}
+
+bool IsDatasetDir(const std::string& dir) {
+  std::error_code ec;
+  return fs::is_directory(dir + "/fragments", ec) || fs::exists(dir + "/generate.json", ec);
+}
+
+GenerateResult GenerateDataset(const GenerateOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const DatasetSpec& spec = o.spec;
+  if (spec.captures < 1 || spec.episode_length < 1 || spec.splits.empty()) {
+    throw InputError("--scenes", 0, "", "nothing to generate");
+  }
+  const std::string spec_file = o.out + "/generate.json";
+  if (fs::exists(spec_file)) {
+    const DatasetSpec old = DatasetSpec::FromJson(ReadJsonFile(spec_file), spec_file);
+    if (old.ToJson() != spec.ToJson()) {
+      throw InputError(spec_file, 0, "",
+                       "--out holds a dataset generated with other arguments (" +
+                           old.CommandLine() + "); use another --out");
+    }
+  } else {
+    WriteJsonAtomic(spec_file, spec.ToJson());
+  }
+  RemoveStaleTemporaries(o);
+
+  std::vector<int> episodes;
+  GenerateResult result;
+  int todo = 0;
+  for (int e = o.shard_index; e < spec.episodes(); e += o.num_shards) {
+    const int first = e * spec.episode_length;
+    const int n = std::min(spec.episode_length, spec.captures - first);
+    int missing = 0;
+    for (int p = 0; p < n; ++p) missing += !fs::exists(FragmentPath(o.out, first + p));
+    result.skipped += n - missing;
+    todo += missing;
+    if (missing > 0) episodes.push_back(e);
+  }
+
+  ProgressBar bar(todo, o.quiet);
+  int done = 0;
+  const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(episodes.size())));
+  if (jobs <= 1) {
+    if (!episodes.empty()) RunWorker(o, episodes, [&] { bar.Update(++done); });
+  } else {
+    // Worker processes, as in the bench: each has its own GL context and Bullet worlds.
+    // Each finished capture is one byte on the pipe, which drives the progress bar.
+    int fds[2];
+    if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
+    std::vector<pid_t> pids;
+    for (int w = 0; w < jobs; ++w) {
+      std::vector<int> mine;
+      for (size_t i = static_cast<size_t>(w); i < episodes.size(); i += jobs) mine.push_back(episodes[i]);
+      std::fflush(nullptr);
+      const pid_t pid = fork();
+      if (pid < 0) throw std::runtime_error("fork failed");
+      if (pid == 0) {
+        ::close(fds[0]);
+        int rc = 0;
+        try {
+          RunWorker(o, mine, [fd = fds[1]] {
+            const char b = 1;
+            [[maybe_unused]] const ssize_t n = ::write(fd, &b, 1);
+          });
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "error: generate worker %d: %s\n", w, e.what());
+          rc = 1;
+        }
+        std::fflush(nullptr);
+        _exit(rc);
+      }
+      pids.push_back(pid);
+    }
+    ::close(fds[1]);
+    int failed = 0;
+    for (;;) {
+      pollfd pfd{fds[0], POLLIN, 0};
+      if (poll(&pfd, 1, 500) > 0) {
+        char buf[256];
+        const ssize_t n = ::read(fds[0], buf, sizeof buf);
+        if (n <= 0) break;  // every worker closed its end
+        done += static_cast<int>(n);
+        bar.Update(done);
+      }
+    }
+    ::close(fds[0]);
+    for (pid_t pid : pids) {
+      int status = 0;
+      waitpid(pid, &status, 0);
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) ++failed;
+    }
+    if (failed) throw std::runtime_error(std::to_string(failed) + " generate worker(s) failed");
+  }
+  bar.Done();
+  result.done_now = done;
+  if (o.num_shards == 1) {
+    MergeDataset({o.out}, o.out, o.quiet);
+    result.merged = true;
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, bool) {
+  if (dirs.empty()) throw InputError("DIR", 0, "", "no dataset directory given");
+  std::optional<DatasetSpec> spec;
+  std::string spec_from;
+  for (const auto& d : dirs) {
+    const std::string f = d + "/generate.json";
+    if (!fs::exists(f)) throw InputError(f, 0, "", "not a dataset shard (no generate.json)");
+    DatasetSpec s = DatasetSpec::FromJson(ReadJsonFile(f), f);
+    if (!spec) {
+      spec = s;
+      spec_from = f;
+    } else if (s.ToJson() != spec->ToJson()) {
+      throw InputError(f, 0, "", "generated with other arguments than " + spec_from);
+    }
+  }
+  // Where each capture's fragment is.
+  std::vector<int> source(static_cast<size_t>(spec->captures), -1);
+  std::vector<int> missing;
+  for (int c = 0; c < spec->captures; ++c) {
+    for (size_t d = 0; d < dirs.size() && source[c] < 0; ++d) {
+      if (fs::exists(FragmentPath(dirs[d], c))) source[c] = static_cast<int>(d);
+    }
+    if (source[c] < 0) missing.push_back(c);
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (size_t i = 0; i < missing.size() && i < 10; ++i) list += " " + CaptureId(missing[i]);
+    throw InputError(dirs[0], 0, "fragments",
+                     std::to_string(missing.size()) + " of " + std::to_string(spec->captures) +
+                         " captures missing (" + list.substr(1) +
+                         (missing.size() > 10 ? " …" : "") + "); run their shards again");
+  }
+  MakeDirs(out + "/fragments");
+  WriteJsonAtomic(out + "/generate.json", spec->ToJson());
+  std::vector<std::pair<std::string, std::pair<std::string, uint64_t>>> files;
+  {
+    const std::string gj = spec->ToJson().dump(2) + "\n";
+    Sha256 h;
+    h.Update(gj);
+    files.push_back({"generate.json", {h.HexDigest(), gj.size()}});
+  }
+
+  AtomicStream ann(out + "/annotations.json");
+  const std::string ann_tmp2 = out + "/annotations.json.part2.tmp." + std::to_string(::getpid());
+  std::ofstream part2(ann_tmp2, std::ios::binary | std::ios::trunc);
+  Json info;
+  info["description"] = "simip synthetic tabletop dataset";
+  info["version"] = kDatasetFormat;
+  info["command"] = spec->CommandLine();
+  ann.Write("{\n\"info\": " + info.dump() + ",\n\"licenses\": [],\n\"categories\": " +
+            CocoCategories().dump() + ",\n\"images\": [\n");
+  int64_t n_images = 0, n_annotations = 0;
+  std::map<std::string, int64_t> split_images;
+  for (int c = 0; c < spec->captures; ++c) {
+    const std::string& src = dirs[static_cast<size_t>(source[c])];
+    const bool copy = !SameDir(src, out);
+    const std::string frag_path = FragmentPath(src, c);
+    const std::string frag_text = ReadFile(frag_path);
+    Json frag;
+    try {
+      frag = Json::parse(frag_text);
+    } catch (const Json::exception& e) {
+      throw InputError(frag_path, 0, "", std::string("malformed fragment: ") + e.what());
+    }
+    for (const auto& f : frag.at("files")) {
+      const std::string rel = f.at("path").get<std::string>();
+      const std::string sha = f.at("sha256").get<std::string>();
+      if (copy) {
+        const std::string bytes = ReadFile(src + "/" + rel);
+        Sha256 h;
+        h.Update(bytes);
+        if (h.HexDigest() != sha) throw InputError(src + "/" + rel, 0, "", "corrupt (sha256 differs from its fragment)");
+        WriteFileAtomic(out + "/" + rel, bytes);
+      }
+      files.push_back({rel, {sha, f.at("bytes").get<uint64_t>()}});
+    }
+    if (copy) WriteFileAtomic(FragmentPath(out, c), frag_text);
+    {
+      Sha256 h;
+      h.Update(frag_text);
+      files.push_back({"fragments/" + CaptureId(c) + ".json", {h.HexDigest(), frag_text.size()}});
+    }
+    for (const auto& im : frag.at("images")) {
+      ann.Write((n_images++ ? ",\n" : "") + im.dump());
+      ++split_images[frag.at("split").get<std::string>()];
+    }
+    for (const auto& a : frag.at("annotations")) {
+      part2 << (n_annotations++ ? ",\n" : "") << a.dump();
+    }
+  }
+  part2.close();
+  ann.Write("\n],\n\"annotations\": [\n");
+  {
+    std::ifstream in(ann_tmp2, std::ios::binary);
+    std::string buf(1 << 16, '\0');
+    while (in) {
+      in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+      if (in.gcount() > 0) ann.Write(std::string_view(buf.data(), static_cast<size_t>(in.gcount())));
+    }
+  }
+  std::remove(ann_tmp2.c_str());
+  ann.Write("\n]\n}\n");
+  const uint64_t ann_bytes = ann.bytes();
+  files.push_back({"annotations.json", {ann.Commit(), ann_bytes}});
+  std::sort(files.begin(), files.end());
+
+  Json m;
+  m["format"] = kDatasetFormat;
+  m["command"] = spec->CommandLine();
+  m["seed"] = spec->seed;
+  m["versions"] = {{"simip", kSimipVersion},
+                   {"opencv", CV_VERSION},
+                   {"bullet", BT_BULLET_VERSION},
+                   {"eigen", std::to_string(EIGEN_WORLD_VERSION) + "." +
+                                 std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                                 std::to_string(EIGEN_MINOR_VERSION)}};
+  m["spec"] = spec->ToJson();
+  Json splits = Json::object();
+  for (const auto& [k, v] : split_images) splits[k] = v;
+  m["counts"] = {{"captures", spec->captures},
+                 {"episodes", spec->episodes()},
+                 {"images", n_images},
+                 {"annotations", n_annotations},
+                 {"images_by_split", splits},
+                 {"files", files.size()}};
+  Json fl = Json::array();
+  for (const auto& [path, v] : files) {
+    fl.push_back({{"path", path}, {"sha256", v.first}, {"bytes", v.second}});
+  }
+  m["files"] = fl;
+  WriteJsonAtomic(out + "/manifest.json", m);
+}
+
+VerifyReport VerifyDataset(const std::string& dir) {
+  const std::string mf = dir + "/manifest.json";
+  const Json m = ReadJsonFile(mf);
+  VerifyReport r;
+  std::map<std::string, bool> listed;
+  try {
+    for (const auto& f : m.at("files")) {
+      const std::string rel = f.at("path").get<std::string>();
+      listed[rel] = true;
+      ++r.files;
+      const std::string path = dir + "/" + rel;
+      std::error_code ec;
+      if (!fs::is_regular_file(path, ec)) {
+        r.missing.push_back(rel);
+        continue;
+      }
+      uint64_t bytes = 0;
+      const std::string sha = Sha256File(path, &bytes);
+      if (sha != f.at("sha256").get<std::string>() || bytes != f.at("bytes").get<uint64_t>()) {
+        r.corrupt.push_back(rel);
+      }
+    }
+  } catch (const Json::exception& e) {
+    throw InputError(mf, 0, "files", std::string("malformed manifest: ") + e.what());
+  }
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    if (!it->is_regular_file()) continue;
+    const std::string rel = fs::relative(it->path(), dir).generic_string();
+    if (rel != "manifest.json" && !listed.count(rel)) r.extra.push_back(rel);
+  }
+  std::sort(r.extra.begin(), r.extra.end());
+  return r;
+}
+
+}  // namespace simip::sim

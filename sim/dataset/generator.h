@@ -1,0 +1,100 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/io.h"
+#include "sim/physics/world.h"
+#include "sim/render/renderer.h"
+
+namespace simip::sim {
+
+/// Dataset format written into generate.json and manifest.json.
+inline constexpr const char* kDatasetFormat = "simip-dataset/1";
+
+/// What to randomise per capture (recorded per image).
+struct Randomize {
+  bool lighting = false;  ///< light direction, ambient, diffuse
+  bool table = false;     ///< table colour
+  bool camera = false;    ///< camera pose jitter (±1°, ±5 mm)
+  bool noise = false;     ///< Gaussian sensor noise on RGB (σ 1–6 levels) and depth (σ 1 mm)
+};
+
+/// A named part of the dataset and its weight (episodes are drawn by weight).
+struct SplitDef {
+  std::string name;
+  double weight = 1;
+};
+
+/// Everything that determines the dataset's bytes (written to generate.json). Shard and job
+/// settings are not part of it: every sharding produces the same dataset.
+struct DatasetSpec {
+  int captures = 0;          ///< `--scenes N`: number of captures
+  uint64_t seed = 0;
+  bool all_cameras = false;  ///< top only, or top + side0…3
+  int episode_length = 6;    ///< captures per episode (scene + L−1 actions)
+  std::vector<SplitDef> splits = {{"train", 0.8}, {"val", 0.1}, {"test", 0.1}};
+  int folds = 0;             ///< > 0: splits are fold0…fold{k−1} with equal weights
+  Randomize randomize;
+  double scale = 1.0;        ///< camera resolution scale
+  int png_compression = 1;   ///< zlib level of every PNG
+
+  Json ToJson() const;
+  static DatasetSpec FromJson(const Json& j, const std::string& file);
+  /// `simip generate …` flags that reproduce this dataset (recorded in the manifest).
+  std::string CommandLine() const;
+  int episodes() const { return (captures + episode_length - 1) / episode_length; }
+};
+
+struct GenerateOptions {
+  std::string out;
+  DatasetSpec spec;
+  int jobs = 1;
+  int shard_index = 0;  ///< this shard takes the episodes e ≡ shard_index (mod num_shards)
+  int num_shards = 1;
+  bool quiet = false;
+  std::string assets_dir;  ///< empty = bundled catalogue
+};
+
+struct GenerateResult {
+  int done_now = 0;   ///< captures rendered and written by this call
+  int skipped = 0;    ///< captures of this shard that were already there (resume)
+  double seconds = 0;
+  bool merged = false;  ///< annotations.json and manifest.json written (single shard)
+};
+
+/// The split an episode belongs to (deterministic in the seed; a whole episode is in one).
+std::string EpisodeSplit(const DatasetSpec& spec, int episode);
+
+/// Generates this shard's captures into `out`: `images/<split>/<id>_{rgb,depth,instance,
+/// class,affordance}.png` and one annotation fragment per capture `fragments/<id>.json`,
+/// each written atomically after its images, and `generate.json`. Captures whose fragment
+/// exists are kept (resume). Capture c is position c mod L of episode c / L: the episode's
+/// random scene settles and is captured, then each further capture follows one random action
+/// (ExecuteAction) and a settle. With one shard, MergeDataset({out}, out) follows.
+/// Throws InputError if `out` holds a dataset of a different spec.
+GenerateResult GenerateDataset(const GenerateOptions& options);
+
+/// True if `dir` looks like a dataset directory (has fragments/ or generate.json).
+bool IsDatasetDir(const std::string& dir);
+
+/// Joins shard directories (or one directory several shards wrote into) into `out`: copies
+/// images and fragments (checking their hashes), writes annotations.json (COCO) and
+/// manifest.json. Throws InputError if a capture is missing or the shards disagree.
+/// The result is byte-identical to a single-process GenerateDataset.
+void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, bool quiet = true);
+
+struct VerifyReport {
+  int files = 0;
+  std::vector<std::string> missing;
+  std::vector<std::string> corrupt;  ///< hash or size differs
+  std::vector<std::string> extra;    ///< files present but not in the manifest (not an error)
+  bool ok() const { return missing.empty() && corrupt.empty(); }
+};
+
+/// Checks every file of `dir/manifest.json` (sha256 and size). Throws InputError if the
+/// manifest is missing or malformed.
+VerifyReport VerifyDataset(const std::string& dir);
+
+}  // namespace simip::sim

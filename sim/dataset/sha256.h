@@ -1,0 +1,28 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace simip::sim {
+
+/// Incremental SHA-256 (FIPS 180-4), so large files hash in constant memory.
+class Sha256 {
+ public:
+  Sha256();
+  void Update(std::string_view bytes);
+  /// Lower-case hex digest; the object must not be updated afterwards.
+  std::string HexDigest();
+
+ private:
+  void Block(const unsigned char* p);
+  uint32_t h_[8];
+  unsigned char buf_[64];
+  size_t buf_len_ = 0;
+  uint64_t total_ = 0;
+};
+
+/// SHA-256 of a file read in chunks; throws InputError if it cannot be read.
+std::string Sha256File(const std::string& path, uint64_t* bytes = nullptr);
+
+}  // namespace simip::sim
