@@ -188,9 +188,54 @@ ParsedScene Imagination::Apply(const Action& a) const {
 void Imagination::BuildRegions() {
   regions_built_ = true;
   const int W = scene_.width(), H = scene_.height();
-  const cv::Mat inst = scene_.ComposeInstance();
-  const cv::Mat& aff = scene_.affordance;
-  const cv::Mat& part = scene_.background_part;
+  const cv::Rect image(0, 0, W, H);
+  // Place-on and hole pixels lie on the box or on objects: work on those rectangles only.
+  std::vector<cv::Rect> rois;
+  if (!scene_.box_region.empty()) {
+    const cv::Rect b = cv::boundingRect(scene_.box_region);
+    if (b.area() > 0) rois.push_back(b);
+  }
+  for (const Layer& l : scene_.layers) {
+    if (l.rendered.affordance.empty()) continue;
+    bool any = false;
+    for (int y = 0; y < l.rendered.affordance.rows && !any; ++y) {
+      const uchar* a = l.rendered.affordance.ptr<uchar>(y);
+      for (int x = 0; x < l.rendered.affordance.cols; ++x) {
+        if (a[x] & kPlaceBits) {
+          any = true;
+          break;
+        }
+      }
+    }
+    if (any) rois.push_back(l.bbox);
+  }
+  for (cv::Rect& r : rois) r = cv::Rect(r.x - 2, r.y - 2, r.width + 4, r.height + 4) & image;
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < rois.size() && !merged; ++i) {
+      for (size_t j = i + 1; j < rois.size(); ++j) {
+        if ((rois[i] & rois[j]).area() > 0) {
+          rois[i] |= rois[j];
+          rois.erase(rois.begin() + static_cast<std::ptrdiff_t>(j));
+          merged = true;
+          break;
+        }
+      }
+    }
+  }
+  std::sort(rois.begin(), rois.end(), [](const cv::Rect& a, const cv::Rect& b) {
+    return a.y != b.y ? a.y < b.y : a.x < b.x;
+  });
+  for (const cv::Rect& roi : rois) BuildRegionsIn(roi);
+}
+
+void Imagination::BuildRegionsIn(cv::Rect roi) {
+  const int W = roi.width, H = roi.height;
+  cv::Mat inst;
+  scene_.ComposeRoi(roi, {}, nullptr, nullptr, nullptr, &inst, nullptr);
+  const cv::Mat aff = scene_.affordance(roi);
+  const cv::Mat part = scene_.background_part(roi);
+  const cv::Point off = roi.tl();
   // Owner key per pixel: layer id or compartment, and hole or not.
   cv::Mat keys(H, W, CV_32SC1);
   cv::Mat placeable(H, W, CV_8UC1);
@@ -220,7 +265,7 @@ void Imagination::BuildRegions() {
   }
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(seamed, labels, stats, centroids, 4, CV_32S);
-  const double s = W / 1024.0;
+  const double s = scene_.width() / 1024.0;
   const int min_area = std::max(4, static_cast<int>(std::lround(20 * s * s)));
   for (int k = 1; k < n; ++k) {
     const int area = stats.at<int>(k, cv::CC_STAT_AREA);
@@ -258,24 +303,25 @@ void Imagination::BuildRegions() {
     }
     PlaceRegion r;
     r.area_px = area;
-    r.bbox = bb;
+    r.bbox = bb + off;
     r.inscribed_px = maxv;
-    const cv::Point centre = maxp - cv::Point(1, 1) + bb.tl();
+    const cv::Point centre_roi = maxp - cv::Point(1, 1) + bb.tl();
+    const cv::Point centre = centre_roi + off;
     r.points.push_back(centre);
-    r.owner_layer = inst.at<uint16_t>(centre);
-    r.part = r.owner_layer ? 0 : part.at<uchar>(centre);
-    r.hole = (aff.at<uchar>(centre) & kHole) != 0;
+    r.owner_layer = inst.at<uint16_t>(centre_roi);
+    r.part = r.owner_layer ? 0 : part.at<uchar>(centre_roi);
+    r.hole = (aff.at<uchar>(centre_roi) & kHole) != 0;
     if (jitter_points_ > 0) {
       std::vector<cv::Point> pool;
       for (int y = 0; y < dist.rows; ++y) {
         const float* d = dist.ptr<float>(y);
         for (int x = 0; x < dist.cols; ++x) {
           if (d[x] >= 0.5 * maxv && d[x] > 0 && cv::Point(x, y) != maxp) {
-            pool.emplace_back(x - 1 + bb.x, y - 1 + bb.y);
+            pool.emplace_back(x - 1 + bb.x + off.x, y - 1 + bb.y + off.y);
           }
         }
       }
-      Rng rng(Rng::Derive(seed_, static_cast<uint64_t>(k)));
+      Rng rng(Rng::Derive(seed_, static_cast<uint64_t>(regions_.size())));
       for (int j = 0; j < jitter_points_ && !pool.empty(); ++j) {
         const size_t pick = rng.Below(pool.size());
         r.points.push_back(pool[pick]);

@@ -97,6 +97,7 @@ class Imagination {
 
  private:
   void BuildRegions();
+  void BuildRegionsIn(cv::Rect roi);
 
   const ParsedScene& scene_;
   const PoseDictionary* dictionary_;
