@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <regex>
 #include <set>
 
 #include "planner/plan_output.h"
@@ -64,12 +64,9 @@ TEST(PlanOutput, TextFollowsAlgorithmOne) {
   View v;
   const Plan p = HardPlan(&dict, &v);
   const std::string t = PlanToText(p);
-  EXPECT_TRUE(
-      std::regex_search(t, std::regex(R"(Grasp\("cup", Bbox\("yellow_cup", "image_\d"\)\))")))
-      << t;
-  EXPECT_TRUE(std::regex_search(
-      t, std::regex(R"(Place_at\("compartment", Bbox\("compartment_\d", "image_\d"\)\))")))
-      << t;
+  EXPECT_NE(t.find("Grasp(\"cup\", Bbox(\"yellow_cup\", \"image_"), std::string::npos) << t;
+  EXPECT_NE(t.find("Place_at(\"compartment\", Bbox(\"compartment_"), std::string::npos) << t;
+  EXPECT_NE(t.find("Grasp(\"plate\", Bbox(\"blue_plate\", \"image_1\"))"), std::string::npos) << t;
   EXPECT_NE(t.find("Step 1: pick up"), std::string::npos) << t;
   EXPECT_NE(t.find(" mm"), std::string::npos);
   EXPECT_NE(t.find("Status: solved"), std::string::npos);
@@ -89,7 +86,9 @@ TEST(PlanOutput, RotationAndFlipLines) {
   const Plan p = PlanView(v, &labels, OraclePerception(po), &dict, opt);
   ASSERT_EQ(p.status, PlanStatus::kSolved);
   const std::string t = PlanToText(p);
-  EXPECT_TRUE(std::regex_search(t, std::regex(R"(Rotate\("blue_cuboid", \d+\))"))) << t;
+  EXPECT_NE(t.find("Rotate(\"blue_cuboid\", " + std::to_string(p.steps[0].rotate_deg) + ")"),
+            std::string::npos)
+      << t;
   EXPECT_NE(t.find("rotate it by"), std::string::npos) << t;
   EXPECT_NE(p.steps[0].rotate_deg, 0);
   // Only the small square compartment: a flip is needed.
@@ -139,8 +138,31 @@ TEST(PlanOutput, WritesAllFiles) {
 TEST(Wall, PlannerIncludesNoSimBulletOrOsmesaHeader) {
   const std::filesystem::path root = std::filesystem::path(SIMIP_SOURCE_DIR) / "planner";
   ASSERT_TRUE(std::filesystem::exists(root)) << root;
-  const std::regex bad(
-      R"(#\s*include\s*[<"]\s*(sim/|Bullet|bullet|bt[A-Z]\w*\.h|LinearMath/|BulletCollision/|BulletDynamics/|GL/osmesa|osmesa|OSMesa))");
+  // The path of an #include line, or "" if the line is no include.
+  auto included = [](const std::string& line) -> std::string {
+    const size_t hash = line.find_first_not_of(" \t");
+    if (hash == std::string::npos || line[hash] != '#') return "";
+    const size_t inc = line.find("include", hash);
+    if (inc == std::string::npos) return "";
+    const size_t open = line.find_first_of("<\"", inc);
+    if (open == std::string::npos) return "";
+    const size_t close = line.find_first_of(">\"", open + 1);
+    return line.substr(open + 1, close == std::string::npos ? std::string::npos : close - open - 1);
+  };
+  auto forbidden = [](const std::string& path) {
+    if (path.rfind("sim/", 0) == 0) return true;
+    for (const char* bad : {"Bullet", "bullet", "LinearMath/", "btBulletDynamicsCommon",
+                            "btBulletCollisionCommon", "osmesa", "OSMesa", "GL/"}) {
+      if (path.find(bad) != std::string::npos) return true;
+    }
+    return path.rfind("bt", 0) == 0 && path.size() > 2 && std::isupper(path[2]);
+  };
+  EXPECT_TRUE(forbidden("sim/world.h"));
+  EXPECT_TRUE(forbidden("btBulletDynamicsCommon.h"));
+  EXPECT_TRUE(forbidden("GL/osmesa.h"));
+  EXPECT_FALSE(forbidden("core/view.h"));
+  EXPECT_EQ(included("#include \"sim/render/renderer.h\""), "sim/render/renderer.h");
+  EXPECT_EQ(included("  #  include <GL/osmesa.h>"), "GL/osmesa.h");
   int files = 0;
   for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
     if (!e.is_regular_file()) continue;
@@ -152,7 +174,7 @@ TEST(Wall, PlannerIncludesNoSimBulletOrOsmesaHeader) {
     int n = 0;
     while (std::getline(in, line)) {
       ++n;
-      EXPECT_FALSE(std::regex_search(line, bad)) << e.path() << ":" << n << ": " << line;
+      EXPECT_FALSE(forbidden(included(line))) << e.path() << ":" << n << ": " << line;
       if (ext == ".txt") {
         EXPECT_EQ(line.find("simip::sim"), std::string::npos) << e.path() << ":" << n;
         EXPECT_EQ(line.find("Bullet"), std::string::npos) << e.path() << ":" << n;
