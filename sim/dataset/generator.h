@@ -74,6 +74,8 @@ std::string EpisodeSplit(const DatasetSpec& spec, int episode);
 /// random scene settles and is captured, then each further capture follows one random action
 /// (ExecuteAction) and a settle. With one shard, MergeDataset({out}, out) follows.
 /// Throws InputError if `out` holds a dataset of a different spec.
+/// With jobs > 1 the workers are fork()ed processes: call it from a process that has not
+/// rendered yet (Mesa's worker threads do not survive a fork).
 GenerateResult GenerateDataset(const GenerateOptions& options);
 
 /// True if `dir` looks like a dataset directory (has fragments/ or generate.json).

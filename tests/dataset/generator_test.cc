@@ -1,0 +1,283 @@
+#include "sim/dataset/generator.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/errors.h"
+#include "sim/dataset/coco.h"
+
+namespace simip::sim {
+namespace {
+namespace fs = std::filesystem;
+
+std::string TempDir(const std::string& name) {
+  const std::string d = fs::temp_directory_path().string() + "/simip_dataset_test_" +
+                        std::to_string(::getpid()) + "_" + name;
+  fs::remove_all(d);
+  return d;
+}
+
+GenerateOptions Small(const std::string& out, int captures = 8) {
+  GenerateOptions o;
+  o.out = out;
+  o.quiet = true;
+  o.spec.captures = captures;
+  o.spec.seed = 11;
+  o.spec.episode_length = 3;
+  o.spec.scale = 0.25;
+  return o;
+}
+
+/// Every regular file under `dir`, relative path → bytes.
+std::map<std::string, std::string> Tree(const std::string& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    out[fs::relative(e.path(), dir).generic_string()] =
+        std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  return out;
+}
+
+void ExpectSameTree(const std::string& a, const std::string& b) {
+  const auto ta = Tree(a), tb = Tree(b);
+  ASSERT_EQ(ta.size(), tb.size());
+  for (const auto& [path, bytes] : ta) {
+    const auto it = tb.find(path);
+    ASSERT_NE(it, tb.end()) << path;
+    EXPECT_TRUE(it->second == bytes) << path << " differs";
+  }
+}
+
+Json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return Json::parse(in);
+}
+
+TEST(Generate, CocoFileAgreesWithTheLabelImages) {
+  const std::string out = TempDir("coco");
+  GenerateOptions o = Small(out, 4);
+  o.spec.all_cameras = true;
+  o.spec.episode_length = 2;
+  GenerateDataset(o);
+  const Json coco = ReadJson(out + "/annotations.json");
+  ASSERT_EQ(coco["images"].size(), 4u * 5u);
+  ASSERT_EQ(coco["categories"].size(), 7u);
+  std::set<int64_t> image_ids, ann_ids;
+  std::map<int64_t, Json> images;
+  for (const auto& im : coco["images"]) {
+    EXPECT_TRUE(image_ids.insert(im["id"].get<int64_t>()).second);
+    images[im["id"].get<int64_t>()] = im;
+    EXPECT_TRUE(fs::exists(out + "/" + im["file_name"].get<std::string>()));
+  }
+  int annotations = 0, occluded = 0;
+  std::map<int64_t, cv::Mat> instance_cache, affordance_cache;
+  for (const auto& a : coco["annotations"]) {
+    ++annotations;
+    EXPECT_TRUE(ann_ids.insert(a["id"].get<int64_t>()).second);
+    EXPECT_EQ(a["iscrowd"], 0);
+    const int64_t image_id = a["image_id"].get<int64_t>();
+    ASSERT_TRUE(images.count(image_id));
+    const Json& im = images[image_id];
+    const int h = im["height"], w = im["width"];
+    if (!instance_cache.count(image_id)) {
+      instance_cache[image_id] =
+          cv::imread(out + "/" + im["instance_file"].get<std::string>(), cv::IMREAD_UNCHANGED);
+      affordance_cache[image_id] =
+          cv::imread(out + "/" + im["affordance_file"].get<std::string>(), cv::IMREAD_UNCHANGED);
+    }
+    const cv::Mat& inst = instance_cache[image_id];
+    ASSERT_EQ(inst.type(), CV_16UC1);
+    const int object_id = a["object_id"];
+    const cv::Mat want = inst == object_id;
+
+    const Json& seg = a["segmentation"];
+    ASSERT_EQ(seg["size"], Json::array({h, w}));
+    const Rle rle = Rle::FromString(seg["counts"].get<std::string>(), h, w);
+    const cv::Mat got = rle.Decode() != 0;
+    EXPECT_EQ(cv::countNonZero(got != want), 0) << "annotation " << a["id"];
+    EXPECT_EQ(a["area"].get<int64_t>(), cv::countNonZero(want));
+    const cv::Rect bb = cv::boundingRect(want);
+    EXPECT_EQ(a["bbox"], Json::array({bb.x, bb.y, bb.width, bb.height}));
+
+    const Rle amodal = Rle::FromString(a["amodal_segmentation"]["counts"].get<std::string>(), h, w);
+    const cv::Mat am = amodal.Decode() != 0;
+    EXPECT_EQ(cv::countNonZero(got & ~am), 0) << "amodal must contain visible, " << a["id"];
+    EXPECT_EQ(a["amodal_area"].get<int64_t>(), cv::countNonZero(am));
+    const auto ab = amodal.Bbox();
+    EXPECT_EQ(a["amodal_bbox"], Json::array({ab[0], ab[1], ab[2], ab[3]}));
+    occluded += a["visible_ratio"].get<double>() < 0.999;
+
+    const char* names[] = {"grasp", "place_on", "obstruct", "hole"};
+    for (int k = 0; k < 4; ++k) {
+      const cv::Mat bits = want & ((affordance_cache[image_id] & (1 << k)) != 0);
+      if (!a["affordance"].contains(names[k])) {
+        EXPECT_EQ(cv::countNonZero(bits), 0) << names[k];
+        continue;
+      }
+      const Rle ar =
+          Rle::FromString(a["affordance"][names[k]]["counts"].get<std::string>(), h, w);
+      EXPECT_EQ(cv::countNonZero((ar.Decode() != 0) != (bits != 0)), 0) << names[k];
+    }
+    EXPECT_TRUE(a["lying"] == "horizontal" || a["lying"] == "vertical");
+    EXPECT_EQ(a["X_WO"].size(), 4u);
+    EXPECT_FALSE(a["name"].get<std::string>().empty());
+  }
+  EXPECT_GT(annotations, 20);
+  EXPECT_GT(occluded, 0);  // side views and the box walls occlude something
+}
+
+TEST(Generate, ShardedAndMultiProcessEqualSingle) {
+  const std::string single = TempDir("single");
+  GenerateDataset(Small(single));
+  std::vector<std::string> shards;
+  for (int k = 0; k < 3; ++k) {
+    GenerateOptions o = Small(TempDir("shard" + std::to_string(k)));
+    o.shard_index = k;
+    o.num_shards = 3;
+    const GenerateResult r = GenerateDataset(o);
+    EXPECT_FALSE(r.merged);
+    EXPECT_FALSE(fs::exists(o.out + "/annotations.json"));
+    shards.push_back(o.out);
+  }
+  const std::string merged = TempDir("merged");
+  MergeDataset(shards, merged);
+  ExpectSameTree(single, merged);
+
+  // Shards writing into one folder, merged in place.
+  const std::string shared = TempDir("shared");
+  for (int k = 0; k < 2; ++k) {
+    GenerateOptions o = Small(shared);
+    o.shard_index = k;
+    o.num_shards = 2;
+    GenerateDataset(o);
+  }
+  MergeDataset({shared}, shared);
+  ExpectSameTree(single, shared);
+  // --jobs 2 (worker processes) is checked by generate_cli_test.sh: Mesa's threads do not
+  // survive a fork, and this process has rendered already.
+}
+
+TEST(Generate, ResumesAfterAKill) {
+  const std::string full = TempDir("full");
+  GenerateDataset(Small(full));
+  const std::string killed = TempDir("killed");
+  fs::copy(full, killed, fs::copy_options::recursive);
+  // What a kill leaves: a capture's images without its fragment, a lost fragment in the
+  // middle of an episode, a temporary file, no annotations.json / manifest.json yet.
+  fs::remove(killed + "/fragments/000004.json");
+  fs::remove(killed + "/fragments/000007.json");
+  for (const auto& e : fs::directory_iterator(killed + "/images/" + EpisodeSplit(Small(full).spec, 2))) {
+    if (e.path().filename().string().rfind("000007_", 0) == 0) fs::remove(e.path());
+  }
+  fs::remove(killed + "/annotations.json");
+  fs::remove(killed + "/manifest.json");
+  std::ofstream(killed + "/fragments/000007.json.tmp.99999") << "{\"partial";
+  const GenerateResult r = GenerateDataset(Small(killed));
+  EXPECT_EQ(r.done_now, 2);
+  EXPECT_EQ(r.skipped, 6);
+  ExpectSameTree(full, killed);
+}
+
+TEST(Generate, VerifyCatchesAFlippedByteAndAMissingFile) {
+  const std::string out = TempDir("verify");
+  GenerateDataset(Small(out, 3));
+  EXPECT_TRUE(VerifyDataset(out).ok());
+  const Json m = ReadJson(out + "/manifest.json");
+  EXPECT_EQ(m["counts"]["captures"], 3);
+  std::string victim;
+  for (const auto& f : m["files"]) {
+    if (f["path"].get<std::string>().find("_rgb.png") != std::string::npos) {
+      victim = f["path"];
+      break;
+    }
+  }
+  ASSERT_FALSE(victim.empty());
+  {
+    std::fstream f(out + "/" + victim, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(100);
+    char c = 0;
+    f.seekg(100);
+    f.get(c);
+    f.seekp(100);
+    f.put(static_cast<char>(c ^ 0x01));
+  }
+  VerifyReport r = VerifyDataset(out);
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.corrupt, std::vector<std::string>{victim});
+  fs::remove(out + "/fragments/000001.json");
+  r = VerifyDataset(out);
+  EXPECT_EQ(r.missing, std::vector<std::string>{"fragments/000001.json"});
+  EXPECT_THROW(VerifyDataset(TempDir("nothing")), InputError);
+}
+
+TEST(Generate, SplitsAreByEpisodeAndFoldsBalanced) {
+  DatasetSpec s;
+  s.seed = 5;
+  std::map<std::string, int> count;
+  for (int e = 0; e < 1000; ++e) ++count[EpisodeSplit(s, e)];
+  EXPECT_NEAR(count["train"], 800, 60);
+  EXPECT_NEAR(count["val"], 100, 40);
+  EXPECT_NEAR(count["test"], 100, 40);
+  s.folds = 5;
+  count.clear();
+  for (int e = 0; e < 100; ++e) ++count[EpisodeSplit(s, e)];
+  ASSERT_EQ(count.size(), 5u);
+  for (const auto& [k, n] : count) EXPECT_EQ(n, 20) << k;
+
+  const std::string out = TempDir("folds");
+  GenerateOptions o = Small(out, 6);
+  o.spec.folds = 5;
+  o.spec.episode_length = 2;
+  GenerateDataset(o);
+  for (const auto& im : ReadJson(out + "/annotations.json")["images"]) {
+    EXPECT_EQ(im["split"], EpisodeSplit(o.spec, im["episode"]));
+    EXPECT_EQ(im["file_name"].get<std::string>().rfind("images/" + im["split"].get<std::string>() + "/", 0), 0u);
+  }
+}
+
+TEST(Generate, RandomizationIsRecordedAndChangesPixels) {
+  const std::string plain = TempDir("plain"), rnd = TempDir("rnd");
+  GenerateDataset(Small(plain, 1));
+  GenerateOptions o = Small(rnd, 1);
+  o.spec.randomize = {true, true, true, true};
+  GenerateDataset(o);
+  const Json im = ReadJson(rnd + "/annotations.json")["images"][0];
+  EXPECT_EQ(im["randomization"]["applied"], Json::array({"lighting", "table", "camera", "noise"}));
+  EXPECT_GT(im["randomization"]["rgb_noise_sigma"].get<double>(), 0.0);
+  const cv::Mat a = cv::imread(plain + "/images/" + EpisodeSplit(o.spec, 0) + "/000000_rgb.png");
+  const cv::Mat b = cv::imread(rnd + "/images/" + EpisodeSplit(o.spec, 0) + "/000000_rgb.png");
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  EXPECT_GT(cv::norm(a, b, cv::NORM_L1), 0.0);
+}
+
+TEST(Generate, RefusesAnotherSpecInTheSameFolder) {
+  const std::string out = TempDir("other");
+  GenerateDataset(Small(out, 2));
+  GenerateOptions o = Small(out, 2);
+  o.spec.seed = 12;
+  EXPECT_THROW(GenerateDataset(o), InputError);
+  EXPECT_THROW(MergeDataset({TempDir("absent")}, TempDir("m")), InputError);
+  // A shard is missing: merge names the captures.
+  GenerateOptions half = Small(TempDir("half"));
+  half.num_shards = 2;
+  GenerateDataset(half);
+  try {
+    MergeDataset({half.out}, TempDir("m2"));
+    FAIL() << "merge of half the shards succeeded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("captures missing"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace simip::sim
