@@ -8,3 +8,8 @@ endfunction()
 
 simip_bench(render_bench)
 simip_bench(planner_bench)
+
+add_executable(dataset_bench dataset_bench.cc)
+target_link_libraries(dataset_bench PRIVATE simip::sim simip_app benchmark::benchmark)
+simip_target_defaults(dataset_bench)
+set_target_properties(dataset_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -129,9 +129,9 @@ cv::Mat Rle::Decode() const {
 
 Rle Rle::FromMask(const cv::Mat& mask) {
   CV_Assert(mask.type() == CV_8UC1);
-  cv::Mat bin = mask != 0;
+  // Runs of different non-zero values are adjacent and merge in the builder.
   RleBuilder b;
-  ForEachRun<uint8_t>(bin, [&](uint32_t, uint64_t start, uint64_t len) { b.Add(start, len); });
+  ForEachRun<uint8_t>(mask, [&](uint32_t, uint64_t start, uint64_t len) { b.Add(start, len); });
   return b.Finish(mask.rows, mask.cols);
 }
 
