@@ -12,14 +12,16 @@ namespace simip::app {
 const sim::AssetCatalogue& Catalogue(const CommonOptions& o) {
   if (o.assets.empty()) return sim::AssetCatalogue::Default();
   static std::unique_ptr<sim::AssetCatalogue> custom;
-  if (!custom) custom = std::make_unique<sim::AssetCatalogue>(sim::AssetCatalogue::LoadDir(o.assets));
+  if (!custom)
+    custom = std::make_unique<sim::AssetCatalogue>(sim::AssetCatalogue::LoadDir(o.assets));
   return *custom;
 }
 
 sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
                              bool random_scene) {
   if (random_scene) return sim::RandomScene(o.seed, Catalogue(o));
-  if (scene_path.empty()) throw InputError("SCENE", 0, "", "a scene file or --random-scene is required");
+  if (scene_path.empty())
+    throw InputError("SCENE", 0, "", "a scene file or --random-scene is required");
   return sim::LoadScene(scene_path, Catalogue(o));
 }
 

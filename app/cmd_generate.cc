@@ -45,9 +45,9 @@ std::vector<sim::SplitDef> ParseSplits(const std::string& arg) {
         problems.Add("--split", 0, "", "bad weight '" + w + "' (a positive number)");
       }
     }
-    const bool ok_name = !d.name.empty() && d.name.size() <= 32 &&
-                         d.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") ==
-                             std::string::npos;
+    const bool ok_name =
+        !d.name.empty() && d.name.size() <= 32 &&
+        d.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") == std::string::npos;
     if (!ok_name) problems.Add("--split", 0, "", "bad split name '" + d.name + "' ([a-z0-9_-]+)");
     for (const auto& o : out) {
       if (o.name == d.name) problems.Add("--split", 0, "", "split '" + d.name + "' given twice");
@@ -68,11 +68,16 @@ std::vector<sim::SplitDef> ParseSplits(const std::string& arg) {
 sim::Randomize ParseRandomize(const std::string& arg) {
   sim::Randomize r;
   for (const std::string& item : SplitList(arg)) {
-    if (item == "lighting") r.lighting = true;
-    else if (item == "table") r.table = true;
-    else if (item == "camera") r.camera = true;
-    else if (item == "noise") r.noise = true;
-    else if (item == "all") r = {true, true, true, true};
+    if (item == "lighting")
+      r.lighting = true;
+    else if (item == "table")
+      r.table = true;
+    else if (item == "camera")
+      r.camera = true;
+    else if (item == "noise")
+      r.noise = true;
+    else if (item == "all")
+      r = {true, true, true, true};
     else if (!item.empty()) {
       throw InputError("--randomize", 0, "",
                        "unknown '" + item + "' (lighting, table, camera, noise, all)");
@@ -111,9 +116,8 @@ int RunGenerate(const GenerateArgs& args) {
   o.shard_index = args.shard_index >= 0
                       ? args.shard_index
                       : EnvIndex("SLURM_ARRAY_TASK_ID", EnvIndex("JOB_COMPLETION_INDEX", 0));
-  o.num_shards = args.num_shards > 0
-                     ? args.num_shards
-                     : std::max(1, EnvIndex("SLURM_ARRAY_TASK_COUNT", 1));
+  o.num_shards =
+      args.num_shards > 0 ? args.num_shards : std::max(1, EnvIndex("SLURM_ARRAY_TASK_COUNT", 1));
   if (o.shard_index >= o.num_shards) {
     throw InputError("--shard-index", 0, "",
                      std::to_string(o.shard_index) + " is not below --num-shards " +
@@ -122,8 +126,9 @@ int RunGenerate(const GenerateArgs& args) {
   const sim::GenerateResult r = sim::GenerateDataset(o);
   if (!o.quiet) {
     const double rate = r.seconds > 0 ? r.done_now / r.seconds : 0;
-    std::printf("%d captures in %.1f s (%.2f captures/s, %d jobs)%s\n", r.done_now, r.seconds,
-                rate, o.jobs, r.skipped ? (", " + std::to_string(r.skipped) + " already there").c_str() : "");
+    std::printf("%d captures in %.1f s (%.2f captures/s, %d jobs)%s\n", r.done_now, r.seconds, rate,
+                o.jobs,
+                r.skipped ? (", " + std::to_string(r.skipped) + " already there").c_str() : "");
     if (r.merged) {
       std::printf("dataset in %s: annotations.json, manifest.json, images/\n", o.out.c_str());
     } else {

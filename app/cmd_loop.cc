@@ -81,7 +81,9 @@ int RunPlan(const PlanArgs& args) {
   const auto& catalogue = Catalogue(args.common);
   CheckPerception(args.perception);
   const auto method = planner::SearchMethodFromName(args.search);
-  if (!method) throw InputError("--search", 0, "", "unknown search '" + args.search + "' (dfs, best-first, random)");
+  if (!method)
+    throw InputError("--search", 0, "",
+                     "unknown search '" + args.search + "' (dfs, best-first, random)");
   const bool completion = OnOff("--completion", args.completion);
   const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
   const planner::PoseDictionary dict = LoadDictionary(args.posedict);
@@ -172,9 +174,12 @@ int RunBenchCommand(const BenchArgs& args) {
   o.shard_index = args.shard_index >= 0
                       ? args.shard_index
                       : EnvInt("SLURM_ARRAY_TASK_ID", EnvInt("JOB_COMPLETION_INDEX", 0));
-  o.num_shards = args.num_shards > 0 ? args.num_shards : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
+  o.num_shards =
+      args.num_shards > 0 ? args.num_shards : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
   if (o.shard_index >= o.num_shards) {
-    throw InputError("--shard-index", 0, "", std::to_string(o.shard_index) + " is not below --num-shards " + std::to_string(o.num_shards));
+    throw InputError("--shard-index", 0, "",
+                     std::to_string(o.shard_index) + " is not below --num-shards " +
+                         std::to_string(o.num_shards));
   }
   const int runs = loop::RunBench(o);
   if (!args.common.quiet) {
@@ -193,11 +198,15 @@ int RunMerge(const MergeArgs& args) {
   if (args.dirs.empty()) throw InputError("DIR", 0, "", "at least one bench directory is required");
   if (sim::IsDatasetDir(args.dirs[0])) {
     sim::MergeDataset(args.dirs, args.common.out, args.common.quiet);
-    if (!args.common.quiet) std::printf("merged %zu dirs into %s/annotations.json\n", args.dirs.size(), args.common.out.c_str());
+    if (!args.common.quiet)
+      std::printf("merged %zu dirs into %s/annotations.json\n", args.dirs.size(),
+                  args.common.out.c_str());
     return 0;
   }
   loop::MergeBench(args.dirs, args.common.out);
-  if (!args.common.quiet) std::printf("merged %zu dirs into %s/results.json\n", args.dirs.size(), args.common.out.c_str());
+  if (!args.common.quiet)
+    std::printf("merged %zu dirs into %s/results.json\n", args.dirs.size(),
+                args.common.out.c_str());
   return 0;
 }
 
@@ -206,7 +215,8 @@ int RunPosedict(const PosedictArgs& args) {
   sim::Renderer renderer(catalogue);
   const planner::PoseDictionary dict = loop::BuildPoseDictionary(catalogue, renderer);
   dict.Save(args.common.out);
-  if (!args.common.quiet) std::printf("%zu entries written to %s/\n", dict.size(), args.common.out.c_str());
+  if (!args.common.quiet)
+    std::printf("%zu entries written to %s/\n", dict.size(), args.common.out.c_str());
   return 0;
 }
 

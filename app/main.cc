@@ -1,10 +1,9 @@
 // simip — the command-line entry point. Only this file parses command lines.
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <string>
-
-#include <CLI/CLI.hpp>
 
 #include "app/commands.h"
 #include "app/runtime.h"
@@ -60,25 +59,33 @@ int main(int argc, char** argv) {
   AddCommon(c_run, run.common, "out/run");
   c_run->add_option("SCENE", run.scene, "scene file");
   c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
-  c_run->add_option("--method", run.method, "simip | simip-nocompletion | simip-replan | best-first | random")
+  c_run
+      ->add_option("--method", run.method,
+                   "simip | simip-nocompletion | simip-replan | best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
   c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
   c_run->add_option("--perception", run.perception, "oracle")->capture_default_str();
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
   c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
-  c_run->add_flag("--check-expect", run.check_expect, "exit 1 if the scene's expect block is not met");
+  c_run->add_flag("--check-expect", run.check_expect,
+                  "exit 1 if the scene's expect block is not met");
 
   simip::app::BenchArgs bench;
   auto* c_bench = app.add_subcommand("bench", "many seeded random scenes x methods, closed loop");
   AddCommon(c_bench, bench.common, "out/bench");
   bench.common.seed = 1;
-  c_bench->add_option("--scenes", bench.scenes, "number of random scenes")->check(CLI::Range(1, 1000000));
+  c_bench->add_option("--scenes", bench.scenes, "number of random scenes")
+      ->check(CLI::Range(1, 1000000));
   c_bench->add_option("--methods", bench.methods, "comma-separated methods")->capture_default_str();
   c_bench->add_option("--jobs", bench.jobs, "worker processes")->check(CLI::Range(1, 64));
-  c_bench->add_option("--shard-index", bench.shard_index, "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
+  c_bench
+      ->add_option("--shard-index", bench.shard_index,
+                   "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
       ->check(CLI::Range(0, 100000));
-  c_bench->add_option("--num-shards", bench.num_shards, "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
+  c_bench
+      ->add_option("--num-shards", bench.num_shards,
+                   "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
   c_bench->add_option("--scale", bench.scale, "resolution scale")->check(CLI::Range(0.125, 2.0));
   c_bench->add_option("--perception", bench.perception, "oracle")->capture_default_str();
@@ -94,21 +101,29 @@ int main(int argc, char** argv) {
   auto* c_generate = app.add_subcommand("generate", "synthetic dataset: COCO, amodal, affordances");
   AddCommon(c_generate, generate.common, "");
   c_generate->add_option("--scenes", generate.scenes, "number of captures")
-      ->required()->check(CLI::Range(1, 10000000));
+      ->required()
+      ->check(CLI::Range(1, 10000000));
   c_generate->add_option("--cameras", generate.cameras, "top | all")->capture_default_str();
   c_generate->add_option("--jobs", generate.jobs, "worker processes")->check(CLI::Range(1, 64));
-  c_generate->add_option("--shard-index", generate.shard_index, "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
+  c_generate
+      ->add_option("--shard-index", generate.shard_index,
+                   "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
       ->check(CLI::Range(0, 100000));
-  c_generate->add_option("--num-shards", generate.num_shards, "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
+  c_generate
+      ->add_option("--num-shards", generate.num_shards,
+                   "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
-  auto* o_split = c_generate->add_option("--split", generate.split, "splits: train,val,test or name:weight,…")
-      ->capture_default_str();
+  auto* o_split =
+      c_generate->add_option("--split", generate.split, "splits: train,val,test or name:weight,…")
+          ->capture_default_str();
   c_generate->add_option("--folds", generate.folds, "k folds instead of --split")
-      ->check(CLI::Range(2, 100))->excludes(o_split);
+      ->check(CLI::Range(2, 100))
+      ->excludes(o_split);
   c_generate->add_option("--randomize", generate.randomize, "lighting,table,camera,noise (or all)");
   c_generate->add_option("--scale", generate.scale, "resolution scale (1 = 1024x768)")
       ->check(CLI::Range(0.125, 2.0));
-  c_generate->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
+  c_generate
+      ->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
       ->check(CLI::Range(1, 1000));
   c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
       ->check(CLI::Range(0, 9));

@@ -4,9 +4,8 @@
 #include <unistd.h>
 
 #include <cstdlib>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 namespace simip::app {
 

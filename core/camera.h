@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
-
-#include <Eigen/Geometry>
 
 namespace simip {
 
@@ -13,9 +12,9 @@ struct Camera {
   std::string name;
   int width = 1024;
   int height = 768;
-  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  ///< intrinsics, pixels
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();         ///< intrinsics, pixels
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  ///< camera pose in world, metres
-  double near_m = 0.05;  ///< clip range used by the renderer
+  double near_m = 0.05;                                    ///< clip range used by the renderer
   double far_m = 5.0;
 
   /// Pixel of a world point and its depth along the optical axis (metres); nullopt when the

@@ -28,8 +28,8 @@ InputError::InputError(std::vector<InputProblem> problems)
     : std::runtime_error(Join(problems)), problems_(std::move(problems)) {}
 
 InputError::InputError(std::string file, int line, std::string field, std::string what)
-    : InputError(std::vector<InputProblem>{
-          {std::move(file), line, std::move(field), std::move(what)}}) {}
+    : InputError(
+          std::vector<InputProblem>{{std::move(file), line, std::move(field), std::move(what)}}) {}
 
 void ProblemList::Add(std::string file, int line, std::string field, std::string what) {
   problems_.push_back({std::move(file), line, std::move(field), std::move(what)});

@@ -1,5 +1,7 @@
 #include "core/json_doc.h"
 
+#include <sys/stat.h>
+
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -8,7 +10,6 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
-#include <sys/stat.h>
 
 namespace simip {
 namespace {
@@ -80,7 +81,8 @@ class Parser {
       n.type = JsonNode::Type::kNumber;
       n.number = ParseNumber();
     } else {
-      Fail(std::string("unexpected character '") + (std::isprint(static_cast<unsigned char>(c)) ? std::string(1, c) : "?") + "'");
+      Fail(std::string("unexpected character '") +
+           (std::isprint(static_cast<unsigned char>(c)) ? std::string(1, c) : "?") + "'");
     }
     return n;
   }
@@ -197,14 +199,30 @@ class Parser {
       if (pos_ >= s_.size()) Fail("unterminated string");
       char e = s_[pos_++];
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
         case 'u': {
           unsigned cp = ParseHex4();
           if (cp >= 0xD800 && cp < 0xDC00) {
@@ -218,7 +236,8 @@ class Parser {
           AppendUtf8(out, cp);
           break;
         }
-        default: Fail("bad escape in a string");
+        default:
+          Fail("bad escape in a string");
       }
     }
   }
@@ -263,8 +282,10 @@ class Parser {
 std::string TypeNameWithArticle(JsonNode::Type t) {
   switch (t) {
     case JsonNode::Type::kArray:
-    case JsonNode::Type::kObject: return std::string("an ") + JsonNode::TypeName(t);
-    default: return std::string("a ") + JsonNode::TypeName(t);
+    case JsonNode::Type::kObject:
+      return std::string("an ") + JsonNode::TypeName(t);
+    default:
+      return std::string("a ") + JsonNode::TypeName(t);
   }
 }
 
@@ -287,12 +308,18 @@ const JsonNode* JsonNode::Find(std::string_view key) const {
 
 const char* JsonNode::TypeName(Type t) {
   switch (t) {
-    case Type::kNull: return "null";
-    case Type::kBool: return "boolean";
-    case Type::kNumber: return "number";
-    case Type::kString: return "string";
-    case Type::kArray: return "array";
-    case Type::kObject: return "object";
+    case Type::kNull:
+      return "null";
+    case Type::kBool:
+      return "boolean";
+    case Type::kNumber:
+      return "number";
+    case Type::kString:
+      return "string";
+    case Type::kArray:
+      return "array";
+    case Type::kObject:
+      return "object";
   }
   return "?";
 }
@@ -354,7 +381,8 @@ const JsonNode* JsonObjectReader::Get(std::string_view key, bool required, JsonN
     used_[i] = true;
     const JsonNode& v = node_.members[i].second;
     if (v.type != type) {
-      Problem(key, "expected " + TypeNameWithArticle(type) + ", got " + TypeNameWithArticle(v.type));
+      Problem(key,
+              "expected " + TypeNameWithArticle(type) + ", got " + TypeNameWithArticle(v.type));
       return nullptr;
     }
     return &v;

@@ -110,8 +110,7 @@ SceneLabels LabelsFromJson(const Json& j, const std::string& file) {
     }
     if (j.contains("compartments")) {
       for (const auto& jc : j.at("compartments")) {
-        labels.compartments.push_back(
-            {jc.at("part").get<int>(), jc.at("name").get<std::string>()});
+        labels.compartments.push_back({jc.at("part").get<int>(), jc.at("name").get<std::string>()});
       }
     }
   } catch (const Json::exception& e) {

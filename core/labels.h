@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "core/camera.h"
 #include "core/io.h"
@@ -16,7 +15,7 @@ struct ObjectLabel {
   int id = 0;  ///< value in instance.png (1…); the box has an id too
   std::string name;
   ObjectClass cls = ObjectClass::kNone;
-  bool vertical = false;  ///< "lying": horizontal / vertical
+  bool vertical = false;       ///< "lying": horizontal / vertical
   int bbox[4] = {0, 0, 0, 0};  ///< top view visible bbox x, y, w, h (px); zeros if unseen
   int visible_px = 0;          ///< top view
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();

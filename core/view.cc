@@ -4,14 +4,22 @@ namespace simip {
 
 const char* ClassName(ObjectClass c) {
   switch (c) {
-    case ObjectClass::kNone: return "none";
-    case ObjectClass::kCan: return "can";
-    case ObjectClass::kCup: return "cup";
-    case ObjectClass::kPlate: return "plate";
-    case ObjectClass::kBowl: return "bowl";
-    case ObjectClass::kApple: return "apple";
-    case ObjectClass::kCuboid: return "cuboid";
-    case ObjectClass::kBox: return "box";
+    case ObjectClass::kNone:
+      return "none";
+    case ObjectClass::kCan:
+      return "can";
+    case ObjectClass::kCup:
+      return "cup";
+    case ObjectClass::kPlate:
+      return "plate";
+    case ObjectClass::kBowl:
+      return "bowl";
+    case ObjectClass::kApple:
+      return "apple";
+    case ObjectClass::kCuboid:
+      return "cuboid";
+    case ObjectClass::kBox:
+      return "box";
   }
   return "none";
 }

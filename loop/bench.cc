@@ -93,7 +93,8 @@ int RunBench(const BenchOptions& o) {
   std::vector<std::pair<int, int>> work;
   for (int i : ShardIndices(o)) {
     for (size_t m = 0; m < o.methods.size(); ++m) {
-      if (!fs::exists(RunFile(o.out, i, o.methods[m].name))) work.emplace_back(i, static_cast<int>(m));
+      if (!fs::exists(RunFile(o.out, i, o.methods[m].name)))
+        work.emplace_back(i, static_cast<int>(m));
     }
   }
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(work.size())));
@@ -197,7 +198,8 @@ Json AggregateRuns(const std::vector<Json>& runs_in, uint64_t seed, int scenes,
         steps_ok += s["executed_ok"].get<bool>();
         iou.push_back(s["mask_iou"].get<double>());
         iou_by_step[std::min(k, 7)].push_back(s["mask_iou"].get<double>());
-        if (s["centroid_err_mm"].get<double>() >= 0) centroid.push_back(s["centroid_err_mm"].get<double>());
+        if (s["centroid_err_mm"].get<double>() >= 0)
+          centroid.push_back(s["centroid_err_mm"].get<double>());
         psnr.push_back(s["psnr_db"].get<double>());
       }
       const double pm = r["timing_ms"]["plan"].get<double>();
@@ -291,12 +293,14 @@ void MergeBench(const std::vector<std::string>& dirs, const std::string& out) {
       }
       runs.push_back(std::move(j));
     }
-    for (const auto& e : fs::directory_iterator(dir + "/samples", ec)) samples.push_back(e.path().string());
+    for (const auto& e : fs::directory_iterator(dir + "/samples", ec))
+      samples.push_back(e.path().string());
   }
   // Method order: the canonical order of MethodNames(), then any others.
   std::vector<std::string> order;
   for (const auto& m : MethodNames()) {
-    if (std::find(method_order.begin(), method_order.end(), m) != method_order.end()) order.push_back(m);
+    if (std::find(method_order.begin(), method_order.end(), m) != method_order.end())
+      order.push_back(m);
   }
   for (const auto& m : method_order) {
     if (std::find(order.begin(), order.end(), m) == order.end()) order.push_back(m);

@@ -20,7 +20,7 @@ struct BenchOptions {
   double scale = 1.0;
   bool timing = true;
   bool quiet = false;
-  int samples = 4;          ///< scenes whose images go into the report
+  int samples = 4;           ///< scenes whose images go into the report
   std::string posedict_dir;  ///< pose dictionary directory
   std::string assets_dir;    ///< empty = bundled
 };

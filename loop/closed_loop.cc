@@ -2,9 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <set>
-
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "core/rng.h"
 #include "loop/bench.h"
@@ -146,7 +145,8 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   plan_opt.seed = opt.seed;
 
   t0 = Clock::now();
-  planner::Plan plan = planner::PlanView(cap.views[0], &cap.labels, perception, dictionary, plan_opt);
+  planner::Plan plan =
+      planner::PlanView(cap.views[0], &cap.labels, perception, dictionary, plan_opt);
   run.plan_ms += Ms(t0, Clock::now());
   run.plan = plan;
   run.imagined_success = plan.imagined_success();
@@ -199,7 +199,8 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
       rec.iou_per_object[layer.name] = iou;
       if (layer.id == ps.object_id) {
         rec.mask_iou = iou;
-        const double px = CentroidDistancePx(imagined_inst == layer.id, actual.instance == layer.id);
+        const double px =
+            CentroidDistancePx(imagined_inst == layer.id, actual.instance == layer.id);
         rec.centroid_err_mm = px < 0 ? -1 : px * 1000.0 / rig.top.K(0, 0);
       }
     }

@@ -2,10 +2,9 @@
 
 #include <cstdint>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/io.h"
 #include "planner/search.h"
@@ -29,10 +28,10 @@ std::vector<std::string> MethodNames();
 struct LoopOptions {
   Method method;
   uint64_t seed = 0;
-  double scale = 1.0;        ///< camera resolution scale (1 = 1024×768)
-  bool keep_images = true;   ///< keep imagined/actual images for compare_step_k.png
-  bool timing = true;        ///< false: all timing fields are 0 (byte-identical outputs)
-  int max_steps = 12;        ///< executed steps at most (re-planning may go on)
+  double scale = 1.0;       ///< camera resolution scale (1 = 1024×768)
+  bool keep_images = true;  ///< keep imagined/actual images for compare_step_k.png
+  bool timing = true;       ///< false: all timing fields are 0 (byte-identical outputs)
+  int max_steps = 12;       ///< executed steps at most (re-planning may go on)
   sim::ExecutorOptions executor;
 };
 
@@ -41,9 +40,9 @@ struct StepRecord {
   planner::PlanStep planned;
   sim::ExecutionResult exec;
   bool executed_ok = false;
-  std::string failure;  ///< "" or fell_off | not_released | tipped | missed_target | disturbed
+  std::string failure;   ///< "" or fell_off | not_released | tipped | missed_target | disturbed
   std::string ended_in;  ///< container after the step ("" = on the table)
-  double mask_iou = 0;         ///< moved object, imagined vs rendered
+  double mask_iou = 0;   ///< moved object, imagined vs rendered
   double centroid_err_mm = 0;  ///< moved object, on the table plane
   double psnr_db = 0;          ///< whole top view
   std::map<std::string, double> iou_per_object;

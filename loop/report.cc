@@ -1,10 +1,9 @@
 #include <cstdio>
-#include <fstream>
 #include <filesystem>
-#include <sstream>
-
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "loop/bench.h"
 
@@ -62,10 +61,14 @@ std::string ImgTag(const cv::Mat& img, int width_px) {
 std::string Escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -152,17 +155,20 @@ std::string ResultsMarkdown(const Json& r) {
         "PSNR median (dB) | plan ms median | plan ms / step median |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
-    const double im = m["plan_success_imagined"].get<double>(), ex = m["plan_success_executed"].get<double>();
+    const double im = m["plan_success_imagined"].get<double>(),
+                 ex = m["plan_success_executed"].get<double>();
     md << "| " << name << " | " << m["runs"] << " | " << Percent(im) << " | " << Percent(ex)
-       << " | " << Num(100 * (im - ex), "%.2f") << " | " << Percent(m["step_success_executed"].get<double>())
-       << " | " << Num(m["mask_iou_median"].get<double>()) << " | "
+       << " | " << Num(100 * (im - ex), "%.2f") << " | "
+       << Percent(m["step_success_executed"].get<double>()) << " | "
+       << Num(m["mask_iou_median"].get<double>()) << " | "
        << Num(m["centroid_err_mm_median"].get<double>(), "%.1f") << " | "
        << Num(m["psnr_db_median"].get<double>(), "%.1f") << " | "
        << Num(m["plan_ms_median"].get<double>(), "%.1f") << " | "
        << Num(m["plan_ms_per_step_median"].get<double>(), "%.1f") << " |\n";
   }
   md << "\n## Success by plan length (the paper's Table III)\n\n";
-  md << "| method | | 0 step | 1 step | 2 steps | 3 steps | 4 steps | 5 steps | 6 steps | 7+ steps | total |\n";
+  md << "| method | | 0 step | 1 step | 2 steps | 3 steps | 4 steps | 5 steps | 6 steps | 7+ steps "
+        "| total |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
     std::string cases = "| " + name + " | total cases |", imag = "| | success (imagined) |",
@@ -188,9 +194,15 @@ std::string ResultsMarkdown(const Json& r) {
     for (int k = 1; k <= 7; ++k) {
       const std::string key = std::to_string(k);
       const bool any = m["by_step"].contains(key);
-      cases += " " + (any ? std::to_string(m["by_step"][key]["cases"].get<int>()) : std::string("0")) + " |";
-      imag += " " + (any ? Percent(m["by_step"][key]["valid_imagined"].get<double>()) : std::string("–")) + " |";
-      exec += " " + (any ? Percent(m["by_step"][key]["success"].get<double>()) : std::string("–")) + " |";
+      cases += " " +
+               (any ? std::to_string(m["by_step"][key]["cases"].get<int>()) : std::string("0")) +
+               " |";
+      imag +=
+          " " +
+          (any ? Percent(m["by_step"][key]["valid_imagined"].get<double>()) : std::string("–")) +
+          " |";
+      exec += " " + (any ? Percent(m["by_step"][key]["success"].get<double>()) : std::string("–")) +
+              " |";
     }
     md << cases << " " << m["steps"] << " |\n"
        << imag << " |\n"
@@ -221,7 +233,8 @@ cv::Mat PlotSuccessByLength(const Json& r) {
   std::vector<std::string> x;
   for (int i = 0; i <= 7; ++i) x.push_back(i == 7 ? "7+" : std::to_string(i));
   cv::Mat img;
-  const cv::Rect p = Axes(img, "Executed plan success by plan length", "plan length (steps); bars: success rate", 8, x, 1.0);
+  const cv::Rect p = Axes(img, "Executed plan success by plan length",
+                          "plan length (steps); bars: success rate", 8, x, 1.0);
   const int slot = p.width / 8, bw = std::max(3, (slot - 10) / std::max<int>(1, names.size()));
   for (size_t m = 0; m < names.size(); ++m) {
     for (int len = 0; len <= 7; ++len) {
@@ -252,8 +265,11 @@ cv::Mat PlotFidelityByStep(const Json& r) {
       const std::string key = std::to_string(k);
       if (!bs.contains(key)) continue;
       const int xx = p.x + p.width * (2 * (k - 1) + 1) / 14;
-      iou.emplace_back(xx, p.y + p.height - static_cast<int>(p.height * bs[key]["mask_iou_median"].get<double>()));
-      ok.emplace_back(xx, p.y + p.height - static_cast<int>(p.height * bs[key]["success"].get<double>()));
+      iou.emplace_back(
+          xx,
+          p.y + p.height - static_cast<int>(p.height * bs[key]["mask_iou_median"].get<double>()));
+      ok.emplace_back(
+          xx, p.y + p.height - static_cast<int>(p.height * bs[key]["success"].get<double>()));
     }
     cv::polylines(img, iou, false, kColors[m % 6], 3, cv::LINE_AA);
     cv::polylines(img, ok, false, kColors[m % 6], 1, cv::LINE_AA);
@@ -319,8 +335,9 @@ std::string RunReportHtml(const Json& run, const std::string& dir) {
     h << "<tr><td>" << s["index"] << "</td><td>" << Escape(s["object"].get<std::string>())
       << "</td><td>" << Escape(s["target"].get<std::string>()) << "</td><td>" << s["executed_ok"]
       << "</td><td>" << Escape(s["failure"].get<std::string>()) << "</td><td>"
-      << Num(s["mask_iou"].get<double>()) << "</td><td>" << Num(s["centroid_err_mm"].get<double>(), "%.1f")
-      << "</td><td>" << Num(s["psnr_db"].get<double>(), "%.1f") << "</td></tr>";
+      << Num(s["mask_iou"].get<double>()) << "</td><td>"
+      << Num(s["centroid_err_mm"].get<double>(), "%.1f") << "</td><td>"
+      << Num(s["psnr_db"].get<double>(), "%.1f") << "</td></tr>";
   }
   h << "</table>" << SampleHtml(dir, "Plan (imagined) and execution (physics)")
     << "</body></html>\n";

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
 #include "core/rng.h"
@@ -125,12 +127,22 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
     c.verdict = Verdict::kCannotFlip;
     return c;
   }
-  const Appearance& pose = Pose(a.object_id, a.flip, a.rotate_deg);
-  c.placed_bbox = PlacedBox(pose.mask.size(), a.target_px);
   const cv::Rect image(0, 0, scene_.width(), scene_.height());
-  if (!image.contains(a.target_px) || (c.placed_bbox & image) != c.placed_bbox) {
+  if (!image.contains(a.target_px)) {
     c.verdict = Verdict::kOutsideImage;
     return c;
+  }
+  // Perspective-aware layers (SurfaceModel) are checked where the object would really be;
+  // flat layers as in the paper, by shifting the patch.
+  const SurfaceModel* model = nullptr;
+  double yaw = a.rotate_deg * CV_PI / 180.0;
+  if (l->model) {
+    if (a.flip) {
+      model = dictionary_->Find(l->name, !l->vertical)->model.get();
+    } else {
+      model = l->model.get();
+      yaw += l->yaw_rad;
+    }
   }
   const std::vector<int> sub = scene_.Subtree(a.object_id);
   const cv::Mat& aff = AffordanceWithout(a.object_id);
@@ -141,7 +153,39 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
   c.target_layer = inst.at<uint16_t>(0, 0);
   c.target_part = c.target_layer ? 0 : scene_.background_part.at<uchar>(a.target_px);
   c.into_hole = c.target_layer != 0 && (v & kHole);
-  c.conflict_px = CountConflict(pose.mask, c.placed_bbox.tl(), aff, exact ? -1 : threshold_);
+  cv::Point2d centroid;
+  if (model) {
+    Eigen::Vector3d origin = OriginForTarget(scene_.camera, cv::Point2d(a.target_px),
+                                             DepthWithout(a.object_id, a.target_px));
+    if (c.into_hole) {
+      // Into a container: onto its floor, on its axis (ParsedScene::MoveSubtree does the same).
+      const Layer* t = scene_.Find(c.target_layer);
+      if (t && t->model && t->model->hole_floor >= 0) {
+        origin = t->origin_W + Eigen::Vector3d(0, 0, t->model->hole_floor);
+      }
+    }
+    c.placed_bbox = model->ImageBox(origin, yaw);
+    if ((c.placed_bbox & image) != c.placed_bbox) {
+      c.verdict = Verdict::kOutsideImage;
+      return c;
+    }
+    c.conflict_px = CountConflict3D(*model, origin, yaw, c.placed_bbox, a.object_id, aff,
+                                    exact ? -1 : threshold_);
+    const auto o = scene_.camera.Project(origin);
+    centroid = o ? cv::Point2d(o->x(), o->y()) : cv::Point2d(a.target_px);
+  } else {
+    const Appearance& pose = Pose(a.object_id, a.flip, a.rotate_deg);
+    c.placed_bbox = PlacedBox(pose.mask.size(), a.target_px);
+    if ((c.placed_bbox & image) != c.placed_bbox) {
+      c.verdict = Verdict::kOutsideImage;
+      return c;
+    }
+    c.conflict_px = CountConflict(pose.mask, c.placed_bbox.tl(), aff, exact ? -1 : threshold_);
+    const cv::Moments m = cv::moments(pose.mask, true);
+    centroid = cv::Point2d(c.placed_bbox.tl()) +
+               (m.m00 > 0 ? cv::Point2d(m.m10 / m.m00, m.m01 / m.m00)
+                          : cv::Point2d((pose.mask.cols - 1) / 2.0, (pose.mask.rows - 1) / 2.0));
+  }
   if (!(v & kPlaceBits) || (v & kObstruct)) {
     c.verdict = Verdict::kNotOnPlace;
     return c;
@@ -150,17 +194,65 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
     c.verdict = Verdict::kConflict;
     return c;
   }
-  if (!c.into_hole) {
-    const cv::Moments m = cv::moments(pose.mask, true);
-    const cv::Point2d centroid =
-        m.m00 > 0 ? cv::Point2d(m.m10 / m.m00, m.m01 / m.m00)
-                  : cv::Point2d((pose.mask.cols - 1) / 2.0, (pose.mask.rows - 1) / 2.0);
-    if (!scene_.InBox(centroid + cv::Point2d(c.placed_bbox.tl()))) {
-      c.verdict = Verdict::kOutsideBox;
-      return c;
-    }
+  if (!c.into_hole && !scene_.InBox(centroid)) {
+    c.verdict = Verdict::kOutsideBox;
+    return c;
   }
   return c;
+}
+
+int Imagination::CountConflict3D(const SurfaceModel& model, const Eigen::Vector3d& origin,
+                                 double yaw, cv::Rect roi, int id, const cv::Mat& aff,
+                                 int limit) const {
+  // The paper's conflict area, measured where the object really is: obstruct pixels whose 3-D
+  // point (depth image + camera) lies inside the object's footprint (grown by the clearance)
+  // and above its support. A tall object seen over a low wall in the image is no conflict;
+  // touching the wall is.
+  // Obstacles inside the footprint may be tall (a wall seen at 7 cm projects further out than
+  // the footprint at the floor): look at the image of the footprint's column up to 25 cm.
+  roi |= model.ImageBox(origin, yaw, 0.25);
+  roi = cv::Rect(roi.x - 2, roi.y - 2, roi.width + 4, roi.height + 4) &
+        cv::Rect(0, 0, scene_.width(), scene_.height());
+  if (roi.area() == 0) return 0;
+  cv::Mat depth;
+  scene_.ComposeRoi(roi, scene_.Subtree(id), nullptr, nullptr, nullptr, nullptr, &depth);
+  std::vector<cv::Point2f> foot = model.FootprintW(origin, yaw);
+  if (options_.clearance_m > 0 && !foot.empty()) {
+    cv::Point2f c(0, 0);
+    for (const auto& q : foot) c += q;
+    c *= 1.0f / static_cast<float>(foot.size());
+    for (auto& q : foot) {
+      const cv::Point2f d = q - c;
+      const float n = std::sqrt(d.dot(d));
+      if (n > 1e-6f) q += d * (static_cast<float>(options_.clearance_m) / n);
+    }
+  }
+  float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;
+  for (const auto& q : foot) {
+    x0 = std::min(x0, q.x);
+    y0 = std::min(y0, q.y);
+    x1 = std::max(x1, q.x);
+    y1 = std::max(y1, q.y);
+  }
+  const Eigen::Matrix3d M = scene_.camera.X_WC.linear() * scene_.camera.K.inverse();
+  const Eigen::Vector3d o = scene_.camera.X_WC.translation();
+  // Anything solid above the support inside the footprint is in the way, however tall.
+  const double z_lo = origin.z() + 0.002;
+  int count = 0;
+  for (int y = 0; y < roi.height; ++y) {
+    const uchar* a = aff.ptr<uchar>(roi.y + y) + roi.x;
+    const float* d = depth.ptr<float>(y);
+    for (int x = 0; x < roi.width; ++x) {
+      if (!(a[x] & kObstruct) || !(d[x] > 0)) continue;
+      const Eigen::Vector3d p = o + M * Eigen::Vector3d(roi.x + x, roi.y + y, 1.0) * d[x];
+      const cv::Point2f q(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      if (p.z() < z_lo) continue;
+      if (q.x < x0 || q.x > x1 || q.y < y0 || q.y > y1) continue;
+      if (cv::pointPolygonTest(foot, q, false) < 0) continue;
+      if (++count > limit && limit >= 0) return count;
+    }
+  }
+  return count;
 }
 
 ParsedScene Imagination::Apply(const Action& a) const {
@@ -176,6 +268,8 @@ ParsedScene Imagination::Apply(const Action& a) const {
     l->base = e->appearance;
     l->vertical = !l->vertical;
     l->angle_deg = 0.0;
+    if (l->model) l->model = e->model;
+    l->yaw_rad = 0.0;
     l->Update();
   }
   s.MoveSubtree(a.object_id, a.rotate_deg, cv::Point2d(a.target_px));

@@ -17,6 +17,10 @@ struct ValidityOptions {
   int conflict_threshold_px = 30;
   /// Scale the threshold by (width/1024)².
   bool scale_with_resolution = true;
+  /// Perspective-aware check only: the object's footprint is grown by this much before the
+  /// conflict is counted, so that a placement that is valid leaves room for a real gripper's
+  /// error instead of touching the wall. Metres.
+  double clearance_m = 0.003;
 
   int ThresholdFor(int image_width) const;
 };
@@ -96,6 +100,8 @@ class Imagination {
   double DepthWithout(int id, cv::Point p) const;
 
  private:
+  int CountConflict3D(const SurfaceModel& model, const Eigen::Vector3d& origin, double yaw,
+                      cv::Rect roi, int id, const cv::Mat& aff, int limit) const;
   void BuildRegions();
   void BuildRegionsIn(cv::Rect roi);
 

@@ -376,6 +376,14 @@ ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels)
     }
     l.pivot = cv::Point2d(box.x + (box.width - 1) / 2.0, box.y + (box.height - 1) / 2.0);
     l.Update();
+    if (options_.perspective) {
+      // The surface it rests on: the background (objects removed) under the patch centre.
+      const cv::Point c(box.x + box.width / 2, box.y + box.height / 2);
+      const float bd = scene.background_depth.at<float>(c);
+      const double support_z = bd > 0 ? scene.camera.Unproject(c.x, c.y, bd).z() : 0.0;
+      l.model =
+          SurfaceModel::FromPatch(l.base, box.tl(), scene.camera, support_z, l.cls, &l.origin_W);
+    }
     cv::Mat vis_patch = cv::Mat::zeros(l.bbox.size(), CV_8UC1);
     const cv::Rect inter = l.bbox & full;
     cv::Mat vis_inter = view.instance(inter) == id;

@@ -28,6 +28,9 @@ struct PerceptionOptions {
   enum class Inpaint { kNavierStokes, kTelea };
   Inpaint inpaint = Inpaint::kNavierStokes;
   double inpaint_radius_px = 3.0;
+  /// Perspective-aware imagination: give every layer a 3-D surface model from the depth image
+  /// (see SurfaceModel). Off: layers move as flat patches, exactly as in the paper.
+  bool perspective = true;
 };
 
 /// Turns a top view into a ParsedScene. Implementations: OraclePerception (label images); a

@@ -45,6 +45,8 @@ bool PoseDictionary::AddObservation(const View& view, const SceneLabels& labels,
   if (!view.affordance.empty()) view.affordance(box).copyTo(a.affordance, a.mask);
   a.depth = cv::Mat::zeros(box.size(), CV_32FC1);
   if (!view.depth.empty()) view.depth(box).copyTo(a.depth, a.mask);
+  e.tl = box.tl();
+  e.model = SurfaceModel::FromPatch(a, e.tl, view.camera, 0.0, e.cls, nullptr);
   Put(std::move(e));
   return true;
 }
@@ -88,6 +90,7 @@ void PoseDictionary::Save(const std::string& dir) const {
     j["mask"] = stem + "_mask.png";
     j["affordance"] = stem + "_affordance.png";
     j["depth"] = stem + "_depth.png";
+    if (e.tl.x >= 0) j["tl"] = {e.tl.x, e.tl.y};
     index["entries"].push_back(j);
   }
   WriteJsonAtomic(dir + "/posedict.json", index);
@@ -122,6 +125,11 @@ PoseDictionary PoseDictionary::Load(const std::string& dir) {
         if (auto f = r.String(k, true)) files[k] = *f;
       }
       PoseEntry e;
+      if (r.Has("tl")) {
+        if (auto tl = r.Numbers("tl", false, 2, 0, 100000)) {
+          e.tl = cv::Point(static_cast<int>((*tl)[0]), static_cast<int>((*tl)[1]));
+        }
+      }
       if (cls) {
         e.cls = ClassFromName(*cls);
         if (e.cls == ObjectClass::kNone) r.Problem("class", "unknown class \"" + *cls + "\"");
@@ -159,6 +167,10 @@ PoseDictionary PoseDictionary::Load(const std::string& dir) {
       cv::Mat d16 = load("depth", cv::IMREAD_UNCHANGED, CV_16UC1);
       if (!ok) continue;
       d16.convertTo(a.depth, CV_32FC1, 1.0 / kDepthScale);
+      // The dictionary is seen with the default top camera at the stored resolution.
+      if (e.tl.x >= 0) {
+        e.model = SurfaceModel::FromPatch(a, e.tl, CameraRig::Default().top, 0.0, e.cls, nullptr);
+      }
       dict.Put(std::move(e));
     }
   }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,6 +18,11 @@ struct PoseEntry {
   ObjectClass cls = ObjectClass::kNone;
   bool vertical = false;
   Appearance appearance;  ///< depth is the object standing on the table
+  /// Top-left pixel of the patch in the view it was seen in (-1: unknown); with the depth it
+  /// gives the entry's 3-D surface model.
+  cv::Point tl{-1, -1};
+  /// The entry's 3-D surface model (resting on the table), built on load/add; may be null.
+  std::shared_ptr<const SurfaceModel> model;
 };
 
 /// The paper's pose dictionary: (object name, pose) → RGB, mask and affordance patches. A flip

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 
 namespace simip::planner {
@@ -111,7 +112,202 @@ cv::Rect PlacedBox(cv::Size size, cv::Point2d centre) {
                   size.height);
 }
 
+std::shared_ptr<const SurfaceModel> SurfaceModel::FromPatch(const Appearance& a, cv::Point tl,
+                                                            const Camera& camera, double support_z,
+                                                            ObjectClass cls,
+                                                            Eigen::Vector3d* origin_W) {
+  if (a.depth.empty() || a.mask.empty()) return nullptr;
+  auto m = std::make_shared<SurfaceModel>();
+  m->camera = camera;
+  std::vector<Eigen::Vector3d> pts;
+  const Eigen::Matrix3d Kinv = camera.K.inverse();
+  const Eigen::Isometry3d& X = camera.X_WC;
+  for (int y = 0; y < a.mask.rows; ++y) {
+    const uchar* mk = a.mask.ptr<uchar>(y);
+    const float* d = a.depth.ptr<float>(y);
+    for (int x = 0; x < a.mask.cols; ++x) {
+      if (!mk[x] || !(d[x] > 0)) continue;
+      pts.push_back(X * (Kinv * Eigen::Vector3d(tl.x + x, tl.y + y, 1.0) * d[x]));
+      m->rgb.push_back(a.rgb.empty() ? cv::Vec3b(0, 0, 0) : a.rgb.at<cv::Vec3b>(y, x));
+      m->aff.push_back(a.affordance.empty() ? 0 : a.affordance.at<uchar>(y, x));
+    }
+  }
+  if (pts.size() < 20) return nullptr;
+  double zmax = -1e9;
+  for (const auto& p : pts) zmax = std::max(zmax, p.z());
+  // The origin sits on the support under the centre of the top surface (for the shapes here,
+  // the footprint centre).
+  Eigen::Vector2d c(0, 0);
+  int n_top = 0;
+  for (const auto& p : pts) {
+    if (p.z() >= zmax - 0.002) {
+      c += p.head<2>();
+      ++n_top;
+    }
+  }
+  c /= std::max(1, n_top);
+  const Eigen::Vector3d origin(c.x(), c.y(), std::min(support_z, zmax - 0.002));
+  m->height = static_cast<float>(zmax - origin.z());
+  m->extrude = cls != ObjectClass::kApple;
+  int votes[16] = {};
+  for (uchar v : m->aff) {
+    if (v & kObstruct) ++votes[v & 15];
+  }
+  m->side_aff = static_cast<uchar>(std::max_element(votes, votes + 16) - votes);
+  if (votes[m->side_aff] == 0) m->side_aff = kGrasp | kObstruct;
+  m->p_O.reserve(pts.size());
+  for (const auto& p : pts) {
+    const Eigen::Vector3d q = p - origin;
+    m->p_O.emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()),
+                        static_cast<float>(q.z()));
+  }
+  for (size_t i = 0; i < m->p_O.size(); ++i) {
+    if (m->aff[i] & kHole) {
+      m->hole_floor = m->hole_floor < 0 ? m->p_O[i].z : std::min(m->hole_floor, m->p_O[i].z);
+    }
+  }
+  std::vector<cv::Point2f> xy;
+  xy.reserve(m->p_O.size());
+  for (const auto& q : m->p_O) xy.emplace_back(q.x, q.y);
+  cv::convexHull(xy, m->footprint_O);
+  if (origin_W) *origin_W = origin;
+  return m;
+}
+
+std::vector<cv::Point2f> SurfaceModel::FootprintW(const Eigen::Vector3d& origin_W,
+                                                  double yaw_rad) const {
+  const float cs = static_cast<float>(std::cos(yaw_rad)),
+              sn = static_cast<float>(std::sin(yaw_rad));
+  std::vector<cv::Point2f> out;
+  for (const auto& q : footprint_O) {
+    out.emplace_back(static_cast<float>(origin_W.x()) + cs * q.x - sn * q.y,
+                     static_cast<float>(origin_W.y()) + sn * q.x + cs * q.y);
+  }
+  return out;
+}
+
+Appearance SurfaceModel::Render(const Eigen::Vector3d& origin_W, double yaw_rad,
+                                cv::Rect* bbox) const {
+  const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
+  const Eigen::Matrix3d KR = camera.K * X_CW.linear();
+  const Eigen::Vector3d Kt = camera.K * X_CW.translation();
+  const double cs = std::cos(yaw_rad), sn = std::sin(yaw_rad);
+  const Eigen::Vector3d cam = camera.X_WC.translation();
+  const size_t n = p_O.size();
+  std::vector<cv::Point2f> uv(n);
+  std::vector<float> depth(n);
+  std::vector<cv::Point2f> hull_in;
+  hull_in.reserve(extrude ? 2 * n : n);
+  auto project = [&](double x, double y, double z, float* d) {
+    const Eigen::Vector3d h = KR * Eigen::Vector3d(x, y, z) + Kt;
+    if (d) *d = static_cast<float>(h.z());
+    return cv::Point2f(static_cast<float>(h.x() / h.z()), static_cast<float>(h.y() / h.z()));
+  };
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Point3f& q = p_O[i];
+    const double x = origin_W.x() + cs * q.x - sn * q.y;
+    const double y = origin_W.y() + sn * q.x + cs * q.y;
+    uv[i] = project(x, y, origin_W.z() + q.z, &depth[i]);
+    hull_in.push_back(uv[i]);
+    // Back faces seen from the new place are culled: walls are taken as facing away from the
+    // object's axis (towards it for the inside of a hole), the apple as a sphere.
+    if (q.z < height - 0.003f) {
+      Eigen::Vector3d nrm(cs * q.x - sn * q.y, sn * q.x + cs * q.y, 0.0);
+      if (!extrude) nrm.z() = q.z - height / 2.0;
+      if (aff[i] & kHole) nrm = -nrm;
+      const Eigen::Vector3d to_cam = cam - Eigen::Vector3d(x, y, origin_W.z() + q.z);
+      if (nrm.dot(to_cam) < 0) depth[i] = -1.0f;
+    }
+    if (extrude && q.z > 0.004f) hull_in.push_back(project(x, y, origin_W.z(), nullptr));
+  }
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(hull_in, hull);
+  cv::Rect box = cv::boundingRect(hull);
+  box.width += 1;
+  box.height += 1;
+  Appearance a;
+  a.mask = cv::Mat::zeros(box.size(), CV_8UC1);
+  std::vector<cv::Point> poly;
+  for (const auto& p : hull) {
+    poly.emplace_back(static_cast<int>(std::lround(p.x)) - box.x,
+                      static_cast<int>(std::lround(p.y)) - box.y);
+  }
+  cv::fillConvexPoly(a.mask, poly, 255);
+  a.rgb = cv::Mat::zeros(box.size(), CV_8UC3);
+  a.affordance = cv::Mat::zeros(box.size(), CV_8UC1);
+  a.depth = cv::Mat::zeros(box.size(), CV_32FC1);
+  cv::Mat splat = cv::Mat::zeros(box.size(), CV_8UC1);
+  // Z-buffered splat: the nearest point wins a pixel.
+  for (size_t i = 0; i < n; ++i) {
+    const int x = static_cast<int>(std::lround(uv[i].x)) - box.x;
+    const int y = static_cast<int>(std::lround(uv[i].y)) - box.y;
+    if (depth[i] < 0 || x < 0 || y < 0 || x >= box.width || y >= box.height) continue;
+    float& d = a.depth.at<float>(y, x);
+    if (splat.at<uchar>(y, x) && d <= depth[i]) continue;
+    d = depth[i];
+    splat.at<uchar>(y, x) = 255;
+    a.rgb.at<cv::Vec3b>(y, x) = rgb[i];
+    a.affordance.at<uchar>(y, x) = aff[i];
+  }
+  splat &= a.mask;
+  a.mask |= splat;
+  // Pixels next to splats are sampling gaps; the rest of the silhouette is surface seen only
+  // from the new place (walls): nearest colour, darker, with the wall affordance.
+  cv::Mat near;
+  cv::dilate(splat, near, cv::Mat(), cv::Point(-1, -1), 1);
+  const cv::Mat walls = a.mask & ~near;
+  // Nearest *splatted* pixel: everything else is a hole for the fill.
+  const cv::Mat unsplat = ~splat;
+  std::vector<cv::Mat> ch;
+  cv::split(a.rgb, ch);
+  FillNearest({&a.affordance, &a.depth, &ch[0], &ch[1], &ch[2]}, unsplat);
+  cv::merge(ch, a.rgb);
+  a.rgb.setTo(0, ~a.mask);
+  a.affordance.setTo(0, ~a.mask);
+  a.depth.setTo(0, ~a.mask);
+  cv::Mat dark;
+  a.rgb.convertTo(dark, -1, 0.8);
+  dark.copyTo(a.rgb, walls);
+  a.affordance.setTo(side_aff, walls);
+  if (bbox) *bbox = box;
+  return a;
+}
+
+Eigen::Vector3d OriginForTarget(const Camera& camera, cv::Point2d to, double surface_depth) {
+  if (surface_depth > 0) return camera.Unproject(to.x, to.y, surface_depth);
+  const auto p = camera.IntersectPlaneZ(to.x, to.y, 0.0);
+  return p ? *p : Eigen::Vector3d::Zero();
+}
+
+cv::Rect SurfaceModel::ImageBox(const Eigen::Vector3d& origin_W, double yaw_rad,
+                                double column_m) const {
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  const double top = origin_W.z() + (column_m >= 0 ? column_m : height);
+  for (const cv::Point2f& q : FootprintW(origin_W, yaw_rad)) {
+    for (double z : {origin_W.z(), top}) {
+      const auto uv = camera.Project(Eigen::Vector3d(q.x, q.y, z));
+      if (!uv) continue;
+      x0 = std::min(x0, uv->x());
+      y0 = std::min(y0, uv->y());
+      x1 = std::max(x1, uv->x());
+      y1 = std::max(y1, uv->y());
+    }
+  }
+  if (x0 > x1) return {};
+  return cv::Rect(
+      cv::Point(static_cast<int>(std::floor(x0)), static_cast<int>(std::floor(y0))),
+      cv::Point(static_cast<int>(std::ceil(x1)) + 1, static_cast<int>(std::ceil(y1)) + 1));
+}
+
 void Layer::Update() {
+  if (model) {
+    rendered = model->Render(origin_W, yaw_rad, &bbox);
+    const cv::Moments m = cv::moments(rendered.mask, true);
+    centroid = m.m00 > 0
+                   ? cv::Point2d(bbox.x + m.m10 / m.m00, bbox.y + m.m01 / m.m00)
+                   : cv::Point2d(bbox.x + (bbox.width - 1) / 2.0, bbox.y + (bbox.height - 1) / 2.0);
+    return;
+  }
   cv::Point2d pv;
   rendered = RotateAppearance(base, angle_deg, &pv);
   bbox = cv::Rect(static_cast<int>(std::lround(pivot.x - pv.x)),
@@ -173,6 +369,11 @@ void ParsedScene::ComposeRoi(cv::Rect roi, const std::vector<int>& exclude, cv::
   if (part_out) *part_out = background_part(roi).clone();
   if (instance) *instance = cv::Mat::zeros(roi.size(), CV_16UC1);
   if (depth) *depth = background_depth(roi).clone();
+  // Depth-tested compositing between layers: a layer pixel wins where it is nearer to the
+  // camera than another layer's (so a cup's rim hides the apple inside it); pixels without
+  // depth fall back to drawing order. The background never hides a layer: under objects it is
+  // inpainted, not seen.
+  cv::Mat zbuf = cv::Mat::zeros(roi.size(), CV_32FC1);
   for (int id : DrawOrder()) {
     if (std::find(exclude.begin(), exclude.end(), id) != exclude.end()) continue;
     const Layer* l = Find(id);
@@ -180,12 +381,28 @@ void ParsedScene::ComposeRoi(cv::Rect roi, const std::vector<int>& exclude, cv::
     if (inter.area() == 0) continue;
     const cv::Rect src = inter - l->bbox.tl();
     const cv::Rect dst = inter - roi.tl();
-    const cv::Mat m = l->rendered.mask(src);
-    if (rgb) l->rendered.rgb(src).copyTo((*rgb)(dst), m);
-    if (aff) l->rendered.affordance(src).copyTo((*aff)(dst), m);
-    if (part_out) (*part_out)(dst).setTo(0, m);
-    if (instance) (*instance)(dst).setTo(id, m);
-    if (depth && !l->rendered.depth.empty()) l->rendered.depth(src).copyTo((*depth)(dst), m);
+    // Flat (paper) layers keep the depth they were seen with, which means nothing after a move.
+    const bool has_depth = l->model && !l->rendered.depth.empty();
+    for (int y = 0; y < inter.height; ++y) {
+      const uchar* m = l->rendered.mask.ptr<uchar>(src.y + y) + src.x;
+      const float* ld = has_depth ? l->rendered.depth.ptr<float>(src.y + y) + src.x : nullptr;
+      float* z = zbuf.ptr<float>(dst.y + y) + dst.x;
+      for (int x = 0; x < inter.width; ++x) {
+        if (!m[x]) continue;
+        const float d = ld ? ld[x] : 0.0f;
+        if (d > 0 && z[x] > 0 && d > z[x]) continue;
+        if (d > 0) z[x] = d;
+        const int sx = src.x + x, sy = src.y + y, dx = dst.x + x, dy = dst.y + y;
+        if (rgb) rgb->at<cv::Vec3b>(dy, dx) = l->rendered.rgb.at<cv::Vec3b>(sy, sx);
+        if (aff) aff->at<uchar>(dy, dx) = l->rendered.affordance.at<uchar>(sy, sx);
+        if (part_out) part_out->at<uchar>(dy, dx) = 0;
+        if (instance) instance->at<uint16_t>(dy, dx) = static_cast<uint16_t>(id);
+        if (depth && d > 0) depth->at<float>(dy, dx) = d;
+        if (depth && !ld && !l->rendered.depth.empty()) {
+          depth->at<float>(dy, dx) = l->rendered.depth.at<float>(sy, sx);
+        }
+      }
+    }
   }
 }
 
@@ -209,6 +426,43 @@ void ParsedScene::MoveSubtree(int id, double delta_deg, cv::Point2d to) {
   Layer* root = Find(id);
   if (!root) return;
   const std::vector<int> sub = Subtree(id);
+  if (root->model) {
+    // 3-D move: the footprint centre goes onto the surface seen at `to` (the scene without the
+    // moving objects); what it carries moves rigidly with it.
+    const cv::Point tp(static_cast<int>(std::lround(to.x)), static_cast<int>(std::lround(to.y)));
+    cv::Mat d;
+    ComposeRoi(cv::Rect(tp, cv::Size(1, 1)), sub, nullptr, nullptr, nullptr, nullptr, &d);
+    const double depth = d.empty() ? 0.0 : d.at<float>(0, 0);
+    Eigen::Vector3d new_origin = OriginForTarget(camera, to, depth);
+    // Into a hole: onto the container's floor, on its axis.
+    cv::Mat under, under_aff;
+    ComposeRoi(cv::Rect(tp, cv::Size(1, 1)), sub, nullptr, &under_aff, nullptr, &under, nullptr);
+    if (!under.empty() && (under_aff.at<uchar>(0, 0) & kHole)) {
+      const Layer* t = Find(under.at<uint16_t>(0, 0));
+      if (t && t->model && t->model->hole_floor >= 0) {
+        new_origin = t->origin_W + Eigen::Vector3d(0, 0, t->model->hole_floor);
+      }
+    }
+    const Eigen::Vector3d old_origin = root->origin_W;
+    const double t = delta_deg * CV_PI / 180.0;
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const cv::Point2d c0 = root->centroid;
+    for (int s : sub) {
+      Layer* l = Find(s);
+      if (l->model) {
+        l->origin_W = new_origin + R * (l->origin_W - old_origin);
+        l->yaw_rad += t;
+      }
+      l->angle_deg = std::fmod(l->angle_deg + delta_deg + 360.0, 360.0);
+      if (!l->model) l->pivot += to - c0;
+      l->Update();
+      if (l->model) {
+        l->pivot = cv::Point2d(l->bbox.x + (l->bbox.width - 1) / 2.0,
+                               l->bbox.y + (l->bbox.height - 1) / 2.0);
+      }
+    }
+    return;
+  }
   const cv::Point2d c0(root->bbox.x + (root->bbox.width - 1) / 2.0,
                        root->bbox.y + (root->bbox.height - 1) / 2.0);
   const double t = delta_deg * CV_PI / 180.0;

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <Eigen/Geometry>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -30,6 +32,43 @@ Appearance RotateAppearance(const Appearance& a, double angle_deg, cv::Point2d* 
 /// The box of `size` whose centre ((w-1)/2, (h-1)/2) is at `centre`, rounded to pixels.
 cv::Rect PlacedBox(cv::Size size, cv::Point2d centre);
 
+/// Perspective-aware imagination: the visible surface of an object as 3-D points, recovered
+/// from the depth image and the top camera model. An imagined move re-projects the points
+/// through the camera at the new pose instead of shifting pixels, so a tall object seen far from
+/// the image centre shows the side it would really show there. The silhouette is the convex
+/// hull of the projected points and, for prismatic objects (vertical walls: cups, can, bowl,
+/// plate, cuboids), of the same points dropped onto the support; the apple is not extruded.
+struct SurfaceModel {
+  Camera camera;                 ///< the camera the points were seen with
+  std::vector<cv::Point3f> p_O;  ///< object frame: origin on the support under the top centre
+  std::vector<cv::Vec3b> rgb;
+  std::vector<uchar> aff;
+  float height = 0;  ///< top above the support, m
+  bool extrude = true;
+  uchar side_aff = 0;                    ///< affordance of surfaces seen only after a move (walls)
+  std::vector<cv::Point2f> footprint_O;  ///< convex hull of the points' xy, object frame, m
+  float hole_floor = -1;  ///< containers: height of the lowest visible hole point, else −1
+
+  /// From an appearance patch whose top-left is `tl` in the image of `camera`; `support_z` is the
+  /// height of the surface the object rests on. Null when the patch has too little depth.
+  static std::shared_ptr<const SurfaceModel> FromPatch(const Appearance& a, cv::Point tl,
+                                                       const Camera& camera, double support_z,
+                                                       ObjectClass cls, Eigen::Vector3d* origin_W);
+  /// Renders the object with its frame at `origin_W` turned by `yaw_rad` (CCW from above):
+  /// bbox-sized patches; `bbox` receives the image box.
+  Appearance Render(const Eigen::Vector3d& origin_W, double yaw_rad, cv::Rect* bbox) const;
+  /// Image box of the object at a pose (footprint at the support and at the top, or at
+  /// `column_m` above the support when given), px.
+  cv::Rect ImageBox(const Eigen::Vector3d& origin_W, double yaw_rad, double column_m = -1) const;
+  /// The footprint polygon in world xy at a pose.
+  std::vector<cv::Point2f> FootprintW(const Eigen::Vector3d& origin_W, double yaw_rad) const;
+};
+
+/// Where a model's origin (the centre of its footprint on its support) goes for target pixel
+/// `to`: the surface point seen there, with optical-axis depth `surface_depth` (0: the table
+/// plane). The executor maps the plan's `place_px` the same way.
+Eigen::Vector3d OriginForTarget(const Camera& camera, cv::Point2d to, double surface_depth);
+
 /// One object of a parsed or imagined scene, as a layer over the background.
 struct Layer {
   int id = 0;  ///< instance id of the perceived object
@@ -50,7 +89,13 @@ struct Layer {
   std::vector<int> children;  ///< ids, bottom to top
   bool inside_box = false;    ///< centroid inside the box region (derived from images)
 
-  /// Recomputes the rendered patches and bbox from base/angle/pivot.
+  /// 3-D model (may be null: then the layer moves as a flat patch, as in the paper).
+  std::shared_ptr<const SurfaceModel> model;
+  Eigen::Vector3d origin_W = Eigen::Vector3d::Zero();  ///< model frame origin in the world
+  double yaw_rad = 0.0;                                ///< model rotation, CCW from above
+
+  /// Recomputes the rendered patches and bbox: from the model when there is one, else from
+  /// base/angle/pivot.
   void Update();
 };
 

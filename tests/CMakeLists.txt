@@ -24,7 +24,7 @@ foreach(scene ${SIMIP_SCENES})
     get_filename_component(stem ${scene} NAME_WE)
     add_test(NAME scenario.${stem}
       COMMAND simip run ${scene} --out ${PROJECT_BINARY_DIR}/scenario/${stem} --quiet
-              --check-expect --no-timing)
+              --check-expect --no-timing --method best-first)
     set_tests_properties(scenario.${stem} PROPERTIES LABELS scenario TIMEOUT 120)
   endif()
 endforeach()

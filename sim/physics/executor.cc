@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 namespace simip::sim {
 namespace {
@@ -55,7 +56,9 @@ ExecutionResult ExecuteAction(World& world, const ActionCommand& cmd, const Came
   const bool was_vertical =
       a.has_vertical && std::abs((start.linear() * Eigen::Vector3d::UnitX()).z()) > 0.7071;
   const bool vertical = cmd.flip ? !was_vertical : was_vertical;
-  const double yaw = Yaw(start) + cmd.rotate_deg * std::numbers::pi / 180.0;
+  // The plan's angle is relative to the current heading, or, with a flip, to the pose
+  // dictionary's canonical heading (world yaw 0) — the flipped look comes from there.
+  const double yaw = (cmd.flip ? 0.0 : Yaw(start)) + cmd.rotate_deg * std::numbers::pi / 180.0;
   // Target orientation: the pose rotation (upright or flipped) then the new yaw.
   const Eigen::Matrix3d R_target =
       Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
@@ -66,13 +69,43 @@ ExecutionResult ExecuteAction(World& world, const ActionCommand& cmd, const Came
   const int u = std::clamp(static_cast<int>(std::lround(cmd.place_u)), 0, depth.cols - 1);
   const int v = std::clamp(static_cast<int>(std::lround(cmd.place_v)), 0, depth.rows - 1);
   const float d = depth.at<float>(v, u);
-  const double surface_z = d > 0 ? top.Unproject(u, v, d).z() : 0.0;
-  const double height = a.RestingHeight(vertical);
-  auto hit = top.IntersectPlaneZ(cmd.place_u, cmd.place_v, surface_z + height);
-  if (!hit) hit = top.IntersectPlaneZ(cmd.place_u, cmd.place_v, surface_z);
-  const Eigen::Vector2d xy = hit ? Eigen::Vector2d(hit->head<2>()) : Eigen::Vector2d::Zero();
+  const auto hit = d > 0 ? std::optional<Eigen::Vector3d>(top.Unproject(u, v, d))
+                         : top.IntersectPlaneZ(cmd.place_u, cmd.place_v, 0.0);
+  Eigen::Vector2d xy = hit ? Eigen::Vector2d(hit->head<2>()) : Eigen::Vector2d::Zero();
+  // A pixel inside a container's opening means "into the container": align with its axis, as a
+  // gripper placing into a cup would.
+  double surface_z = hit ? hit->z() : 0.0;
+  for (int b = 0; b < world.num_bodies(); ++b) {
+    const AssetDef& ca = world.asset(b);
+    if (b == body || !ca.is_container()) continue;
+    const Eigen::Isometry3d X_WT = world.Pose(b);
+    if ((X_WT.linear() * Eigen::Vector3d::UnitZ()).z() < 0.9) continue;
+    const Eigen::Vector3d p_T = X_WT.inverse() * Eigen::Vector3d(xy.x(), xy.y(), surface_z);
+    if (std::hypot(p_T.x(), p_T.y()) < ca.inner_radius() && p_T.z() > 0 && p_T.z() < ca.height) {
+      xy = X_WT.translation().head<2>();
+      surface_z = (X_WT * Eigen::Vector3d(0, 0, ca.bottom)).z();
+      break;
+    }
+  }
   r.target_W = Eigen::Vector3d(xy.x(), xy.y(), surface_z);
 
+  // What the object carries (resting in it) must not count as touching down.
+  std::vector<int> carried;
+  {
+    const auto states = world.State();
+    std::vector<std::string> names = {cmd.object};
+    for (bool grew = true; grew;) {
+      grew = false;
+      for (const auto& s : states) {
+        if (std::find(names.begin(), names.end(), s.name) == names.end() &&
+            std::find(names.begin(), names.end(), s.container) != names.end()) {
+          names.push_back(s.name);
+          carried.push_back(world.FindBody(s.name));
+          grew = true;
+        }
+      }
+    }
+  }
   world.SetKinematic(body, true);
   const int steps0 = world.steps_taken();
   auto pose_at = [&](const Eigen::Matrix3d& R, const Eigen::Vector2d& centre, double low_z) {
@@ -85,25 +118,33 @@ ExecutionResult ExecuteAction(World& world, const ActionCommand& cmd, const Came
   };
 
   // Lift straight up.
-  const Eigen::Vector2d start_xy = FootprintCentre(a, start.linear()) + start.translation().head<2>();
+  const Eigen::Vector2d start_xy =
+      FootprintCentre(a, start.linear()) + start.translation().head<2>();
   const Eigen::Isometry3d lifted = pose_at(start.linear(), start_xy, opt.carry_height_m);
   for (int i = 1; i <= opt.lift_steps; ++i) {
-    world.SetPose(body, Interpolate(start, lifted, Smooth(static_cast<double>(i) / opt.lift_steps)));
+    world.SetPose(body,
+                  Interpolate(start, lifted, Smooth(static_cast<double>(i) / opt.lift_steps)));
     world.Step();
   }
   // Turn, flip and move above the target.
   const Eigen::Isometry3d above = pose_at(R_target, xy, opt.carry_height_m);
   for (int i = 1; i <= opt.move_steps; ++i) {
-    world.SetPose(body, Interpolate(lifted, above, Smooth(static_cast<double>(i) / opt.move_steps)));
+    world.SetPose(body,
+                  Interpolate(lifted, above, Smooth(static_cast<double>(i) / opt.move_steps)));
     world.Step();
   }
-  // Lower until contact.
+  // Lower until contact (or until the lowest point reaches the surface seen under the pixel),
+  // slowing down over the last 2 cm so that the release does not bounce.
   Eigen::Isometry3d X = above;
+  const double low_target = surface_z + 0.0005;
   for (int i = 0; i < opt.lower_max_steps; ++i) {
-    X.translation().z() -= opt.lower_speed_m_per_step;
+    const double low = X.translation().z() + LowestZ(a, X.linear());
+    const double speed =
+        low - low_target > 0.02 ? opt.lower_speed_m_per_step : opt.lower_speed_m_per_step / 5.0;
+    X.translation().z() -= std::min(speed, std::max(0.0, low - low_target) + 1e-4);
     world.SetPose(body, X);
     world.Step();
-    if (world.InContact(body)) {
+    if (world.InContact(body, carried) || low - low_target <= 0.0) {
       r.released = true;
       break;
     }

@@ -55,11 +55,12 @@ Eigen::Vector3d CenterOfMass(const AssetDef& a) {
       const double ri = a.radius - a.wall;
       const double m_wall = (a.radius * a.radius - ri * ri) * (a.height - a.bottom);
       const double m_bottom = a.radius * a.radius * a.bottom;
-      const double z = (m_wall * (a.bottom + a.height) / 2 + m_bottom * a.bottom / 2) /
-                       (m_wall + m_bottom);
+      const double z =
+          (m_wall * (a.bottom + a.height) / 2 + m_bottom * a.bottom / 2) / (m_wall + m_bottom);
       return Eigen::Vector3d(0, 0, z);
     }
-    default: return a.LocalBounds().center();
+    default:
+      return a.LocalBounds().center();
   }
 }
 
@@ -100,8 +101,8 @@ struct World::Impl {
     return s;
   }
 
-  btRigidBody* AddRigid(btCollisionShape* shape, double mass, const btTransform& X,
-                        double friction, double rolling, double restitution) {
+  btRigidBody* AddRigid(btCollisionShape* shape, double mass, const btTransform& X, double friction,
+                        double rolling, double restitution) {
     btVector3 inertia(0, 0, 0);
     if (mass > 0) shape->calculateLocalInertia(mass, inertia);
     auto* ms = new btDefaultMotionState(X);
@@ -144,8 +145,8 @@ struct World::Impl {
           btTransform t;
           t.setIdentity();
           t.setRotation(btQuaternion(btVector3(0, 0, 1), th));
-          t.setOrigin(btVector3(rm * std::cos(th), rm * std::sin(th),
-                                a.bottom + wall_h / 2 - c.z()));
+          t.setOrigin(
+              btVector3(rm * std::cos(th), rm * std::sin(th), a.bottom + wall_h / 2 - c.z()));
           compound->addChildShape(t, seg);
         }
         auto* floor = Keep(new btCylinderShapeZ(btVector3(a.radius, a.radius, a.bottom / 2)));
@@ -202,8 +203,8 @@ World::World(const SceneSpec& scene, const AssetCatalogue& catalogue, const Worl
   m.world.setGravity(btVector3(0, 0, -options.gravity));
   m.world.getSolverInfo().m_numIterations = 20;
 
-  auto* table_shape = m.Keep(new btBoxShape(
-      btVector3(kTableHalfXPhys, kTableHalfYPhys, kTableThickness / 2)));
+  auto* table_shape =
+      m.Keep(new btBoxShape(btVector3(kTableHalfXPhys, kTableHalfYPhys, kTableThickness / 2)));
   btTransform tt;
   tt.setIdentity();
   tt.setOrigin(btVector3(0, 0, -kTableThickness / 2));
@@ -347,12 +348,16 @@ void World::SetKinematic(int body, bool kinematic) {
   SetPose(body, X);
 }
 
-bool World::InContact(int body) const {
+bool World::InContact(int body, const std::vector<int>& ignore) const {
   const btRigidBody* rb = impl_->bodies.at(body).rb;
   btDispatcher* d = impl_->world.getDispatcher();
   for (int i = 0; i < d->getNumManifolds(); ++i) {
     const btPersistentManifold* mf = d->getManifoldByIndexInternal(i);
     if (mf->getBody0() != rb && mf->getBody1() != rb) continue;
+    const btCollisionObject* other = mf->getBody0() == rb ? mf->getBody1() : mf->getBody0();
+    bool ignored = false;
+    for (int k : ignore) ignored |= impl_->bodies.at(k).rb == other;
+    if (ignored) continue;
     for (int k = 0; k < mf->getNumContacts(); ++k) {
       if (mf->getContactPoint(k).getDistance() <= 0.001) return true;
     }
@@ -390,7 +395,8 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
     s.on_table = c_W.z() > -0.02 && std::abs(c_W.x()) < kTableHalfXPhys &&
                  std::abs(c_W.y()) < kTableHalfYPhys;
     // Vertical: the asset's long (x) axis points more up than sideways.
-    if (a.has_vertical) s.vertical = std::abs((s.X_WO.linear() * Eigen::Vector3d::UnitX()).z()) > 0.7071;
+    if (a.has_vertical)
+      s.vertical = std::abs((s.X_WO.linear() * Eigen::Vector3d::UnitX()).z()) > 0.7071;
     s.inside_box = false;
     s.container.clear();
     if (box) {

@@ -1,10 +1,9 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "sim/spec/asset.h"
 #include "sim/spec/scene_spec.h"
@@ -19,12 +18,12 @@ constexpr double kTableHalfYPhys = 0.41;
 struct WorldOptions {
   double step_hz = 240.0;
   double gravity = 9.81;
-  int settle_max_steps = 2400;     ///< 10 s simulated
+  int settle_max_steps = 2400;  ///< 10 s simulated
   int settle_min_steps = 24;
-  int settle_quiet_steps = 12;     ///< consecutive quiet steps that count as settled
-  double settle_lin_vel = 0.004;   ///< m/s
-  double settle_ang_vel = 0.05;    ///< rad/s
-  double margin = 0.001;           ///< collision margin, m
+  int settle_quiet_steps = 12;    ///< consecutive quiet steps that count as settled
+  double settle_lin_vel = 0.004;  ///< m/s
+  double settle_ang_vel = 0.05;   ///< rad/s
+  double margin = 0.001;          ///< collision margin, m
   double linear_damping = 0.05;
   double angular_damping = 0.1;
   double spinning_friction = 0.002;
@@ -32,15 +31,15 @@ struct WorldOptions {
 
 /// The state of one body read back from physics.
 struct BodyState {
-  std::string name;   ///< object name, or the box asset name for the box
+  std::string name;  ///< object name, or the box asset name for the box
   std::string asset;
-  int id = 0;         ///< instance id used by the renderer (box = 1, objects 2…)
+  int id = 0;  ///< instance id used by the renderer (box = 1, objects 2…)
   ObjectClass cls = ObjectClass::kNone;
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  ///< object frame in world
-  bool vertical = false;      ///< the object's long axis is closer to vertical than horizontal
-  bool inside_box = false;    ///< within the box's inner walls, below the rim (+ 2 cm)
-  std::string container;      ///< "box_a/compartment_2", an object name, or ""
-  bool on_table = true;       ///< false if it fell off the table
+  bool vertical = false;    ///< the object's long axis is closer to vertical than horizontal
+  bool inside_box = false;  ///< within the box's inner walls, below the rim (+ 2 cm)
+  std::string container;    ///< "box_a/compartment_2", an object name, or ""
+  bool on_table = true;     ///< false if it fell off the table
   bool is_box = false;
 };
 
@@ -82,8 +81,9 @@ class World {
   Eigen::Vector3d AngularVelocity(int body) const;
   /// Makes a body kinematic (moved by SetPose, pushes others) or dynamic again.
   void SetKinematic(int body, bool kinematic);
-  /// True if the body touches any other body or the table (contact distance ≤ 1 mm).
-  bool InContact(int body) const;
+  /// True if the body touches any other body or the table (contact distance ≤ 1 mm), not
+  /// counting the bodies in `ignore` (e.g. what it carries).
+  bool InContact(int body, const std::vector<int>& ignore = {}) const;
   double dt() const;
 
  private:

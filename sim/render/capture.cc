@@ -2,9 +2,8 @@
 
 #include <cmath>
 #include <exception>
-#include <thread>
-
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "core/io.h"
 

@@ -25,9 +25,7 @@ class Builder {
     return static_cast<uint32_t>(m_.vertices.size() - 1);
   }
 
-  void Tri(uint32_t a, uint32_t b, uint32_t c) {
-    m_.indices.insert(m_.indices.end(), {a, b, c});
-  }
+  void Tri(uint32_t a, uint32_t b, uint32_t c) { m_.indices.insert(m_.indices.end(), {a, b, c}); }
 
   void Quad(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
             const Eigen::Vector3d& d, const Eigen::Vector3d& n, const Eigen::Vector3f& col,
@@ -46,14 +44,11 @@ class Builder {
       return Eigen::Vector3d(c.x() + x * h.x(), c.y() + y * h.y(), c.z() + z * h.z());
     };
     Quad(P(-1, -1, 1), P(1, -1, 1), P(1, 1, 1), P(-1, 1, 1), {0, 0, 1}, col_top, label_top);
-    Quad(P(-1, -1, -1), P(-1, 1, -1), P(1, 1, -1), P(1, -1, -1), {0, 0, -1}, col_side,
-         label_side);
-    Quad(P(-1, -1, -1), P(1, -1, -1), P(1, -1, 1), P(-1, -1, 1), {0, -1, 0}, col_side,
-         label_side);
+    Quad(P(-1, -1, -1), P(-1, 1, -1), P(1, 1, -1), P(1, -1, -1), {0, 0, -1}, col_side, label_side);
+    Quad(P(-1, -1, -1), P(1, -1, -1), P(1, -1, 1), P(-1, -1, 1), {0, -1, 0}, col_side, label_side);
     Quad(P(1, 1, -1), P(-1, 1, -1), P(-1, 1, 1), P(1, 1, 1), {0, 1, 0}, col_side, label_side);
     Quad(P(1, -1, -1), P(1, 1, -1), P(1, 1, 1), P(1, -1, 1), {1, 0, 0}, col_side, label_side);
-    Quad(P(-1, 1, -1), P(-1, -1, -1), P(-1, -1, 1), P(-1, 1, 1), {-1, 0, 0}, col_side,
-         label_side);
+    Quad(P(-1, 1, -1), P(-1, -1, -1), P(-1, -1, 1), P(-1, 1, 1), {-1, 0, 0}, col_side, label_side);
   }
 
   /// Disc at height z facing `nz` (+1 up, −1 down), or an annulus when r_in > 0.
@@ -73,9 +68,10 @@ class Builder {
     }
     for (int i = 0; i < n; ++i) {
       const double t0 = 2 * std::numbers::pi * i / n, t1 = 2 * std::numbers::pi * (i + 1) / n;
-      Quad({r_in * std::cos(t0), r_in * std::sin(t0), z}, {r_out * std::cos(t0), r_out * std::sin(t0), z},
-           {r_out * std::cos(t1), r_out * std::sin(t1), z}, {r_in * std::cos(t1), r_in * std::sin(t1), z},
-           normal, col, label);
+      Quad({r_in * std::cos(t0), r_in * std::sin(t0), z},
+           {r_out * std::cos(t0), r_out * std::sin(t0), z},
+           {r_out * std::cos(t1), r_out * std::sin(t1), z},
+           {r_in * std::cos(t1), r_in * std::sin(t1), z}, normal, col, label);
     }
   }
 

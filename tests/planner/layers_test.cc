@@ -162,7 +162,7 @@ TEST(Perception, BackgroundIsInpaintedAndBoxRegionFound) {
   SynthScene sc = EasyScene();
   SceneLabels labels;
   const View v = RenderSynthetic(sc, &labels);
-  const ParsedScene s = OraclePerception().Parse(v, &labels);
+  const ParsedScene s = OraclePerception(FlatPerception()).Parse(v, &labels);
   EXPECT_EQ(s.box_name, "box_a");
   EXPECT_EQ(s.layers.size(), 3u);
   // Where the apple was, the background is table colour and has no affordance.
@@ -178,7 +178,7 @@ TEST(Perception, BackgroundIsInpaintedAndBoxRegionFound) {
   // An empty-scene render, when supplied, is the background as is.
   SynthScene empty = sc;
   empty.objects.clear();
-  PerceptionOptions o;
+  PerceptionOptions o = FlatPerception();
   o.empty_background = RenderSynthetic(empty, nullptr).rgb;
   const ParsedScene e = OraclePerception(o).Parse(v, &labels);
   EXPECT_EQ(cv::norm(e.background, o.empty_background, cv::NORM_INF), 0);
@@ -196,7 +196,7 @@ TEST(Perception, CompletionUsesAmodalExtentAndDictionary) {
   const int visible_px = cv::countNonZero(v.instance == cuboid_id);
   ASSERT_LT(visible_px, amodal_px - 500);
 
-  PerceptionOptions on;
+  PerceptionOptions on = FlatPerception();
   on.dictionary = &dict;
   const ParsedScene with = OraclePerception(on).Parse(v, &labels);
   const Layer* c = with.Find(cuboid_id);
@@ -207,7 +207,7 @@ TEST(Perception, CompletionUsesAmodalExtentAndDictionary) {
   EXPECT_NEAR(hidden[0], 180, 10);
   EXPECT_NEAR(hidden[2], 20, 10);
 
-  PerceptionOptions off;
+  PerceptionOptions off = FlatPerception();
   off.completion = false;
   const ParsedScene without = OraclePerception(off).Parse(v, &labels);
   EXPECT_EQ(cv::countNonZero(without.Find(cuboid_id)->rendered.mask), visible_px);

@@ -22,7 +22,7 @@ using namespace testing;
 Plan HardPlan(const PoseDictionary* dict, View* view) {
   SceneLabels labels;
   *view = RenderSynthetic(HardScene(), &labels);
-  PerceptionOptions po;
+  PerceptionOptions po = FlatPerception();
   po.dictionary = dict;
   PlannerOptions opt;
   opt.method = SearchMethod::kBestFirst;
@@ -79,7 +79,7 @@ TEST(PlanOutput, RotationAndFlipLines) {
   sc.objects = {Cuboid({700, 500}, 0)};
   SceneLabels labels;
   const View v = RenderSynthetic(sc, &labels);
-  PerceptionOptions po;
+  PerceptionOptions po = FlatPerception();
   po.dictionary = &dict;
   PlannerOptions opt;
   opt.allow_flip = false;

@@ -23,7 +23,7 @@ Plan PlanFor(const SynthScene& sc, SearchMethod m, uint64_t seed, const PoseDict
   scaled.height = width * 3 / 4;
   SceneLabels labels;
   const View v = RenderSynthetic(scaled, &labels);
-  PerceptionOptions po;
+  PerceptionOptions po = FlatPerception();
   po.dictionary = dict;
   PlannerOptions opt;
   opt.method = m;
@@ -168,7 +168,7 @@ TEST(Search, BudgetExhaustionIsTimeoutNotWallTime) {
   opt.max_checks = 3;
   SceneLabels labels;
   const View v = RenderSynthetic(HardScene(), &labels);
-  const Plan p = RunPlanner(OraclePerception().Parse(v, &labels), nullptr, opt);
+  const Plan p = RunPlanner(OraclePerception(FlatPerception()).Parse(v, &labels), nullptr, opt);
   EXPECT_EQ(p.status, PlanStatus::kTimeout);
 }
 
@@ -221,7 +221,7 @@ class FixedPerception : public Perception {
 TEST(Perception, InterfaceTakesOtherImplementations) {
   SceneLabels labels;
   const View v = testing::RenderSynthetic(testing::EasyScene(), &labels);
-  const FixedPerception p(OraclePerception().Parse(v, &labels));
+  const FixedPerception p(OraclePerception(FlatPerception()).Parse(v, &labels));
   const Plan plan = PlanView(v, nullptr, p, nullptr, PlannerOptions{});
   EXPECT_EQ(plan.perception, "learned");
   EXPECT_EQ(plan.status, PlanStatus::kSolved);
@@ -229,7 +229,7 @@ TEST(Perception, InterfaceTakesOtherImplementations) {
 
 TEST(Perception, WithoutLabelsNamesComeFromClasses) {
   const View v = testing::RenderSynthetic(testing::EasyScene(), nullptr);
-  const ParsedScene s = OraclePerception().Parse(v, nullptr);
+  const ParsedScene s = OraclePerception(FlatPerception()).Parse(v, nullptr);
   ASSERT_EQ(s.layers.size(), 3u);
   EXPECT_EQ(s.box_name, "box");
   int cups = 0;

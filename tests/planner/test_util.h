@@ -7,6 +7,15 @@
 
 namespace simip::planner::testing {
 
+/// The synthetic scenes are drawn orthographically (flat shapes at one depth each), so the
+/// perspective-aware surface models do not apply to them: these tests use the paper's flat
+/// layers. The surface models are tested on real renders in tests/loop.
+inline PerceptionOptions FlatPerception() {
+  PerceptionOptions o;
+  o.perspective = false;
+  return o;
+}
+
 inline SynthObject Apple(cv::Point2d c) {
   SynthObject o;
   o.name = "red_apple";
@@ -92,7 +101,7 @@ inline ParsedScene Parse(const SynthScene& s, bool completion = true,
                          const PoseDictionary* dict = nullptr) {
   SceneLabels labels;
   const View v = RenderSynthetic(s, &labels);
-  PerceptionOptions o;
+  PerceptionOptions o = FlatPerception();
   o.completion = completion;
   o.dictionary = dict;
   return OraclePerception(o).Parse(v, &labels);

@@ -31,12 +31,14 @@ class ExecutorTest : public ::testing::Test {
     world_ = std::make_unique<World>(scene_, cat_);
     world_->Settle();
   }
-  /// Pixel where an object of `height` resting on the floor of `compartment` shows its top.
+  /// Pixel where the floor centre of `compartment` is seen (`height` is unused: the plan's
+  /// place pixel names the surface point the footprint centre goes to).
   Eigen::Vector2d PixelOfCompartment(const std::string& compartment, double height) {
+    (void)height;
     const AssetDef& box = cat_.Get("box_a");
     const Compartment* c = box.FindCompartment(compartment);
     const Eigen::Vector2d mid = (c->min_m + c->max_m) / 2;
-    const auto uv = top_.Project(Eigen::Vector3d(mid.x() - 0.22, mid.y() + 0.05, box.bottom + height));
+    const auto uv = top_.Project(Eigen::Vector3d(mid.x() - 0.22, mid.y() + 0.05, box.bottom));
     return uv->head<2>();
   }
   cv::Mat Depth() {
