@@ -582,6 +582,8 @@ class PackEstimator {
     defs_.resize(n, nullptr);
     parent_.assign(n, kTable);
     vertical_.assign(n, false);
+    yaw_.assign(n, 0.0);
+    box_yaw_ = scene.box.yaw_deg;
     comp_of_.assign(n, -1);
     if (!ok_) return;
     comp_used_.assign(box_->compartments.size(), false);
@@ -590,6 +592,7 @@ class PackEstimator {
       defs_[i] = catalogue.Find(o.asset);
       if (!defs_[i]) ok_ = false;
       vertical_[i] = o.vertical;
+      yaw_[i] = o.yaw_deg;
       if (o.placed_xy) continue;
       const size_t slash = o.in.find('/');
       if (slash != std::string::npos) {
@@ -666,12 +669,25 @@ class PackEstimator {
     return h;
   }
 
+  /// The planner's action model: turns in 15° steps from the object's heading (from the pose
+  /// dictionary's heading, world yaw 0, after a flip), footprint checked in 3-D with a few mm of
+  /// clearance. So an elongated object fits a narrow compartment only if some 15° step brings
+  /// it close enough to the compartment's axes.
   bool FitsCompartment(size_t i, bool vertical, size_t c) const {
-    const double h = GroupHeight(i, vertical);
-    if (h >= kEstimateCameraHeight) return false;
-    const double m = kEstimateCameraHeight / (kEstimateCameraHeight - h);
-    return FitsInCompartment(*defs_[i], vertical, box_->compartments[c], kClearance, m,
-                             kEstimateCompartmentScale);
+    const AssetDef& a = *defs_[i];
+    if (GroupHeight(i, vertical) >= kEstimateCameraHeight) return false;
+    const Compartment& comp = box_->compartments[c];
+    const Eigen::Vector2d room = comp.max_m - comp.min_m - Eigen::Vector2d::Constant(2 * kPlannerClearance);
+    if (a.round()) return 2 * a.FootprintRadius(vertical) <= std::min(room.x(), room.y());
+    const Eigen::Vector2d half = a.FootprintHalfExtents(vertical);
+    const double heading = (vertical == vertical_[i] ? yaw_[i] : 0.0) - box_yaw_;
+    for (int k = 0; k < 24; ++k) {
+      const double t = (heading + 15.0 * k) * std::numbers::pi / 180.0;
+      const double cs = std::abs(std::cos(t)), sn = std::abs(std::sin(t));
+      const Eigen::Vector2d size(2 * (half.x() * cs + half.y() * sn), 2 * (half.x() * sn + half.y() * cs));
+      if (size.x() <= room.x() && size.y() <= room.y()) return true;
+    }
+    return false;
   }
 
   std::vector<bool> Poses(size_t i) const {
@@ -740,6 +756,8 @@ class PackEstimator {
   std::vector<const AssetDef*> defs_;
   std::vector<int> parent_;  // object index, kTable or kInBox
   std::vector<bool> vertical_;
+  std::vector<double> yaw_;
+  double box_yaw_ = 0;
   std::vector<int> comp_of_;  // compartment assigned by the search, -1 if none
   std::vector<bool> comp_used_;
   std::vector<size_t> items_;

@@ -127,6 +127,9 @@ struct RandomSceneOptions {
 SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
                       const RandomSceneOptions& options = {});
 
+/// Clearance per side the packing estimate leaves, as the planner's 3-D validity does (its
+/// footprint clearance plus a millimetre), metres.
+constexpr double kPlannerClearance = 0.004;
 /// Top camera height used by EstimatePackable's perspective rule (DESIGN.md §3), metres.
 constexpr double kEstimateCameraHeight = 1.0;
 /// Apparent magnification of a compartment in the top view (its rim is about 7 cm up).

@@ -318,10 +318,12 @@ TEST(EstimatePackable, EmptyAndPackedScenes) {
       EstimatePackable(Parse(R"({"asset": "blue_bowl", "in": "box_a/compartment_2"})"), Cat()));
 }
 
-TEST(EstimatePackable, PlateFitsBoxBButNotBoxC) {
+TEST(EstimatePackable, PlateNeedsMoreRoomThanAnyCompartmentLeaves) {
+  // 170 mm plus the planner's clearance on both sides is more than box_b's 172 mm.
   const std::string plate = R"({"asset": "blue_plate", "x": 0.25, "y": 0})";
-  EXPECT_TRUE(EstimatePackable(Parse(plate, "box_b"), Cat()));
+  EXPECT_FALSE(EstimatePackable(Parse(plate, "box_b"), Cat()));
   EXPECT_FALSE(EstimatePackable(Parse(plate, "box_c"), Cat()));
+  EXPECT_FALSE(EstimatePackable(Parse(plate, "box_a"), Cat()));
 }
 
 TEST(EstimatePackable, BowlNeedsTheOneLargeCompartmentOfBoxA) {
