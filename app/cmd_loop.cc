@@ -139,9 +139,12 @@ int RunRun(const RunArgs& args) {
     std::printf("executed: %d/%zu steps as planned; executed success %s%s%s\n", ok,
                 run.steps.size(), run.executed_success ? "yes" : "no",
                 run.failure_class.empty() ? "" : ", failure ", run.failure_class.c_str());
-    std::printf("images: %s/step_00.png … compare_step_k.png; %s/run.json\n",
-                args.common.out.c_str(), args.common.out.c_str());
-    if (scene.has_expect) std::printf("expect: %s\n", expect.empty() ? "met" : expect.c_str());
+    std::printf("images: %s/step_00.png … %s/compare_step_%zu.png; report: %s/report.html\n",
+                args.common.out.c_str(), args.common.out.c_str(), run.steps.size(),
+                args.common.out.c_str());
+    if (scene.has_expect && args.check_expect) {
+      std::printf("expect: %s\n", expect.empty() ? "met" : expect.c_str());
+    }
   }
   if (args.check_expect && !expect.empty()) {
     std::fprintf(stderr, "expectation not met: %s\n", expect.c_str());

@@ -269,6 +269,10 @@ Appearance SurfaceModel::Render(const Eigen::Vector3d& origin_W, double yaw_rad,
   a.rgb.convertTo(dark, -1, 0.8);
   dark.copyTo(a.rgb, walls);
   a.affordance.setTo(side_aff, walls);
+  // Filled-in walls are guesses: give them the support's depth so that they never hide what
+  // rests inside the object (the apple in a cup).
+  const Eigen::Vector3d o_C = X_CW * origin_W;
+  a.depth.setTo(static_cast<float>(o_C.z()), walls);
   if (bbox) *bbox = box;
   return a;
 }

@@ -12,6 +12,7 @@ endfunction()
 add_subdirectory(spec)
 add_subdirectory(sim)
 add_subdirectory(planner)
+add_subdirectory(loop)
 add_subdirectory(dataset)
 
 # Every bundled scene with an `expect` block is a scenario test: plan, execute in physics and

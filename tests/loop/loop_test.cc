@@ -1,0 +1,101 @@
+// Planner and closed loop on real renders: the conformance threshold of issue 3 over rendered
+// random scenes, and imagination vs physics fidelity.
+#include <gtest/gtest.h>
+
+#include "loop/bench.h"
+#include "loop/closed_loop.h"
+#include "planner/perception.h"
+#include "planner/pose_dictionary.h"
+#include "planner/search.h"
+#include "sim/physics/world.h"
+#include "sim/render/capture.h"
+
+namespace simip::loop {
+namespace {
+
+const sim::AssetCatalogue& Cat() { return sim::AssetCatalogue::Default(); }
+
+const planner::PoseDictionary& Dict() {
+  static const planner::PoseDictionary d =
+      planner::PoseDictionary::Load(std::string(SIMIP_SOURCE_DIR) + "/models/posedict");
+  return d;
+}
+
+sim::Renderer& SharedRenderer() {
+  static sim::Renderer r(Cat());
+  return r;
+}
+
+// Over 50 rendered random scenes that the generator marks packable, dfs reaches an imagined
+// "nothing outside" in at least 90% (seeded, so the figure is the same on every run).
+TEST(PlannerOnRenders, DfsPacksNinetyPercentOfPackableScenesInImagination) {
+  int packed = 0, scenes = 0;
+  for (int i = 0; i < 50; ++i) {
+    const sim::SceneSpec scene = BenchScene(1, i, Cat());
+    ASSERT_TRUE(sim::EstimatePackable(scene, Cat()));
+    sim::World world(scene, Cat());
+    world.Settle();
+    const sim::Capture cap =
+        sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
+    planner::PerceptionOptions po;
+    po.dictionary = &Dict();
+    planner::PlannerOptions opt;
+    opt.method = planner::SearchMethod::kDfs;
+    opt.seed = 1000 + i;
+    const planner::Plan plan =
+        planner::PlanView(cap.views[0], &cap.labels, planner::OraclePerception(po), &Dict(), opt);
+    ++scenes;
+    if (planner::ImaginedOutsideCount(plan) == 0 && planner::FirstInvalidStep(plan, opt) < 0) {
+      ++packed;
+    }
+  }
+  EXPECT_GE(packed, 45) << packed << " of " << scenes;
+}
+
+RunResult RunDesignExample(const std::string& method) {
+  const sim::SceneSpec scene =
+      sim::LoadScene(std::string(SIMIP_SOURCE_DIR) + "/scenes/design_example.json", Cat());
+  LoopOptions lo;
+  lo.method = *MethodFromName(method);
+  lo.timing = false;
+  lo.keep_images = false;
+  return RunClosedLoop(scene, Cat(), &Dict(), SharedRenderer(), lo);
+}
+
+// What the planner imagined is what physics did: each moved object's imagined mask overlaps its
+// render after execution with IoU ≥ 0.75 (0.85 on average; a cup carrying an apple is the
+// hardest case), centroids within 5 mm. The 240-scene bench median is the headline figure.
+TEST(ClosedLoop, ImaginationMatchesPhysicsOnTheDesignExample) {
+  const RunResult run = RunDesignExample("simip");
+  EXPECT_TRUE(run.imagined_success);
+  EXPECT_TRUE(run.executed_success) << run.failure_class;
+  ASSERT_FALSE(run.steps.empty());
+  double sum = 0;
+  for (const StepRecord& s : run.steps) sum += s.mask_iou;
+  EXPECT_GE(sum / run.steps.size(), 0.85);
+  for (const StepRecord& s : run.steps) {
+    EXPECT_TRUE(s.executed_ok) << s.planned.object << ": " << s.failure;
+    EXPECT_GE(s.mask_iou, 0.75) << s.planned.object;
+    EXPECT_LT(s.centroid_err_mm, 5.0) << s.planned.object;
+    EXPECT_GT(s.psnr_db, 25.0) << s.planned.object;
+  }
+  EXPECT_TRUE(run.outside_after.empty());
+}
+
+TEST(ClosedLoop, SameInputsSameRunJson) {
+  EXPECT_EQ(RunToJson(RunDesignExample("simip")).dump(), RunToJson(RunDesignExample("simip")).dump());
+}
+
+TEST(ClosedLoop, ReplanningMethodReplansAfterEveryStep) {
+  const RunResult run = RunDesignExample("simip-replan");
+  EXPECT_TRUE(run.executed_success) << run.failure_class;
+  EXPECT_EQ(run.replans, static_cast<int>(run.steps.size()) - 1 + (run.outside_after.empty() ? 0 : 1));
+}
+
+TEST(ClosedLoop, RandomBaselineTakesAsManyStepsAsObjectsOutside) {
+  const RunResult run = RunDesignExample("random");
+  EXPECT_EQ(run.steps.size(), run.outside_before.size() - 1);  // the apple rides in the cup
+}
+
+}  // namespace
+}  // namespace simip::loop
