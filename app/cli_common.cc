@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "core/errors.h"
@@ -23,6 +24,17 @@ sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_pa
   if (scene_path.empty())
     throw InputError("SCENE", 0, "", "a scene file or --random-scene is required");
   return sim::LoadScene(scene_path, Catalogue(o));
+}
+
+int EnvInt(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  if (!v || !*v) return fallback;
+  char* end = nullptr;
+  const long x = std::strtol(v, &end, 10);
+  if (*end != '\0' || x < 0 || x > 1000000) {
+    throw InputError(name, 0, "", std::string("not a non-negative integer: '") + v + "'");
+  }
+  return static_cast<int>(x);
 }
 
 Progress::Progress(std::string what, int total, bool quiet)

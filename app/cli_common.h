@@ -23,6 +23,10 @@ const sim::AssetCatalogue& Catalogue(const CommonOptions& o);
 sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
                              bool random_scene);
 
+/// A non-negative integer from the environment (`fallback` when unset or empty); throws
+/// InputError naming the variable when it is not one.
+int EnvInt(const char* name, int fallback);
+
 /// Progress line on stderr, only when stderr is a terminal and not --quiet.
 class Progress {
  public:

@@ -10,17 +10,6 @@
 namespace simip::app {
 namespace {
 
-int EnvIndex(const char* name, int fallback) {
-  const char* v = std::getenv(name);
-  if (!v || !*v) return fallback;
-  char* end = nullptr;
-  const long x = std::strtol(v, &end, 10);
-  if (*end != '\0' || x < 0 || x > 1000000) {
-    throw InputError(name, 0, "", std::string("not a non-negative integer: '") + v + "'");
-  }
-  return static_cast<int>(x);
-}
-
 std::vector<std::string> SplitList(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -115,9 +104,9 @@ int RunGenerate(const GenerateArgs& args) {
   }
   o.shard_index = args.shard_index >= 0
                       ? args.shard_index
-                      : EnvIndex("SLURM_ARRAY_TASK_ID", EnvIndex("JOB_COMPLETION_INDEX", 0));
+                      : EnvInt("SLURM_ARRAY_TASK_ID", EnvInt("JOB_COMPLETION_INDEX", 0));
   o.num_shards =
-      args.num_shards > 0 ? args.num_shards : std::max(1, EnvIndex("SLURM_ARRAY_TASK_COUNT", 1));
+      args.num_shards > 0 ? args.num_shards : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
   if (o.shard_index >= o.num_shards) {
     throw InputError("--shard-index", 0, "",
                      std::to_string(o.shard_index) + " is not below --num-shards " +

@@ -41,17 +41,6 @@ bool OnOff(const std::string& flag, const std::string& v) {
   throw InputError(flag, 0, "", "expected on or off, got '" + v + "'");
 }
 
-int EnvInt(const char* name, int fallback) {
-  const char* v = std::getenv(name);
-  if (!v || !*v) return fallback;
-  char* end = nullptr;
-  const long x = std::strtol(v, &end, 10);
-  if (*end != '\0' || x < 0 || x > 1000000) {
-    throw InputError(name, 0, "", std::string("not a non-negative integer: '") + v + "'");
-  }
-  return static_cast<int>(x);
-}
-
 /// Does the run meet the scene's `expect` block? Empty string if yes, else what failed.
 std::string CheckExpect(const sim::SceneSpec& scene, const loop::RunResult& run) {
   std::ostringstream why;

@@ -5,6 +5,7 @@ add_library(simip_core
   json_doc.cc
   labels.cc
   rng.cc
+  sha256.cc
   view.cc
 )
 add_library(simip::core ALIAS simip_core)

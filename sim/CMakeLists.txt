@@ -18,7 +18,6 @@ endif()
 add_library(simip_sim
   dataset/coco.cc
   dataset/generator.cc
-  dataset/sha256.cc
   physics/executor.cc
   physics/world.cc
   render/capture.cc

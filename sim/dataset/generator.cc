@@ -29,7 +29,7 @@
 #include "core/labels.h"
 #include "core/rng.h"
 #include "sim/dataset/coco.h"
-#include "sim/dataset/sha256.h"
+#include "core/sha256.h"
 #include "sim/physics/executor.h"
 #include "sim/render/capture.h"
 

@@ -4,7 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/rng.h"
-#include "sim/dataset/sha256.h"
+#include "core/sha256.h"
 
 namespace simip::sim {
 namespace {

@@ -4,7 +4,7 @@
 #include <string>
 #include <string_view>
 
-namespace simip::sim {
+namespace simip {
 
 /// Incremental SHA-256 (FIPS 180-4), so large files hash in constant memory.
 class Sha256 {
@@ -25,4 +25,4 @@ class Sha256 {
 /// SHA-256 of a file read in chunks; throws InputError if it cannot be read.
 std::string Sha256File(const std::string& path, uint64_t* bytes = nullptr);
 
-}  // namespace simip::sim
+}  // namespace simip
