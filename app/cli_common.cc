@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -35,6 +36,17 @@ int EnvInt(const char* name, int fallback) {
     throw InputError(name, 0, "", std::string("not a non-negative integer: '") + v + "'");
   }
   return static_cast<int>(x);
+}
+
+void ResolveShard(int index_flag, int count_flag, int* index, int* count) {
+  *index = index_flag >= 0 ? index_flag
+                           : EnvInt("SLURM_ARRAY_TASK_ID", EnvInt("JOB_COMPLETION_INDEX", 0));
+  *count = count_flag > 0 ? count_flag : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
+  if (*index >= *count) {
+    throw InputError(
+        "--shard-index", 0, "",
+        std::to_string(*index) + " is not below --num-shards " + std::to_string(*count));
+  }
 }
 
 Progress::Progress(std::string what, int total, bool quiet)

@@ -27,6 +27,10 @@ sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_pa
 /// InputError naming the variable when it is not one.
 int EnvInt(const char* name, int fallback);
 
+/// This process's shard: the flags when given (≥ 0 / > 0), else SLURM_ARRAY_TASK_ID or
+/// JOB_COMPLETION_INDEX and SLURM_ARRAY_TASK_COUNT. Throws InputError if index ≥ count.
+void ResolveShard(int index_flag, int count_flag, int* index, int* count);
+
 /// Progress line on stderr, only when stderr is a terminal and not --quiet.
 class Progress {
  public:

@@ -102,16 +102,7 @@ int RunGenerate(const GenerateArgs& args) {
   } else {
     s.splits = ParseSplits(args.split);
   }
-  o.shard_index = args.shard_index >= 0
-                      ? args.shard_index
-                      : EnvInt("SLURM_ARRAY_TASK_ID", EnvInt("JOB_COMPLETION_INDEX", 0));
-  o.num_shards =
-      args.num_shards > 0 ? args.num_shards : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
-  if (o.shard_index >= o.num_shards) {
-    throw InputError("--shard-index", 0, "",
-                     std::to_string(o.shard_index) + " is not below --num-shards " +
-                         std::to_string(o.num_shards));
-  }
+  ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   const sim::GenerateResult r = sim::GenerateDataset(o);
   if (!o.quiet) {
     const double rate = r.seconds > 0 ? r.done_now / r.seconds : 0;

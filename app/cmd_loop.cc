@@ -163,16 +163,7 @@ int RunBenchCommand(const BenchArgs& args) {
     o.methods.push_back(*m);
   }
   if (o.methods.empty()) throw InputError("--methods", 0, "", "no method given");
-  o.shard_index = args.shard_index >= 0
-                      ? args.shard_index
-                      : EnvInt("SLURM_ARRAY_TASK_ID", EnvInt("JOB_COMPLETION_INDEX", 0));
-  o.num_shards =
-      args.num_shards > 0 ? args.num_shards : std::max(1, EnvInt("SLURM_ARRAY_TASK_COUNT", 1));
-  if (o.shard_index >= o.num_shards) {
-    throw InputError("--shard-index", 0, "",
-                     std::to_string(o.shard_index) + " is not below --num-shards " +
-                         std::to_string(o.num_shards));
-  }
+  ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   const int runs = loop::RunBench(o);
   if (!args.common.quiet) {
     if (o.num_shards == 1) {
