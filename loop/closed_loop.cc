@@ -219,11 +219,11 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   bool all_on_table = true;
   for (const auto& s : states) all_on_table &= s.is_box || s.on_table;
   run.executed_success = run.outside_after.empty() && all_on_table;
+  // Why it failed: the first step that did not go as planned, if the plan itself was complete
+  // (or re-planned as it went); otherwise the planner.
   if (!run.executed_success) {
-    if (!run.imagined_success && !opt.method.replan) {
-      run.failure_class = "planning";
-    } else {
-      run.failure_class = "planning";
+    run.failure_class = "planning";
+    if (run.imagined_success || opt.method.replan) {
       for (const auto& s : run.steps) {
         if (!s.executed_ok) {
           run.failure_class = "physics:" + s.failure;
