@@ -91,20 +91,8 @@ ExecutionResult ExecuteAction(World& world, const ActionCommand& cmd, const Came
 
   // What the object carries (resting in it) must not count as touching down.
   std::vector<int> carried;
-  {
-    const auto states = world.State();
-    std::vector<std::string> names = {cmd.object};
-    for (bool grew = true; grew;) {
-      grew = false;
-      for (const auto& s : states) {
-        if (std::find(names.begin(), names.end(), s.name) == names.end() &&
-            std::find(names.begin(), names.end(), s.container) != names.end()) {
-          names.push_back(s.name);
-          carried.push_back(world.FindBody(s.name));
-          grew = true;
-        }
-      }
-    }
+  for (const std::string& n : CarriedWith(world.State(), cmd.object)) {
+    if (n != cmd.object) carried.push_back(world.FindBody(n));
   }
   world.SetKinematic(body, true);
   const int steps0 = world.steps_taken();

@@ -2,6 +2,7 @@
 
 #include <btBulletDynamicsCommon.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -380,6 +381,22 @@ std::vector<BodyState> World::State() const {
     out.push_back(s);
   }
   ClassifyContainment(out, *impl_->catalogue);
+  return out;
+}
+
+std::vector<std::string> CarriedWith(const std::vector<BodyState>& states,
+                                     const std::string& name) {
+  std::vector<std::string> out = {name};
+  auto in = [&](const std::string& n) { return std::find(out.begin(), out.end(), n) != out.end(); };
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& s : states) {
+      if (!in(s.name) && in(s.container)) {
+        out.push_back(s.name);
+        grew = true;
+      }
+    }
+  }
   return out;
 }
 

@@ -91,6 +91,9 @@ class World {
   std::unique_ptr<Impl> impl_;
 };
 
+/// `name` and everything resting in it, directly or through a chain of containers.
+std::vector<std::string> CarriedWith(const std::vector<BodyState>& states, const std::string& name);
+
 /// Computes inside_box / container / vertical / on_table for `states` from geometry alone.
 void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& catalogue);
 
