@@ -36,18 +36,6 @@ const sim::BodyState* FindId(const std::vector<sim::BodyState>& s, int id) {
   return nullptr;
 }
 
-/// `name` and everything resting in it, by the containment of `states`.
-std::set<std::string> Subtree(const std::vector<sim::BodyState>& states, const std::string& name) {
-  std::set<std::string> out = {name};
-  for (bool grew = true; grew;) {
-    grew = false;
-    for (const auto& s : states) {
-      if (!out.count(s.name) && out.count(s.container)) grew = out.insert(s.name).second;
-    }
-  }
-  return out;
-}
-
 std::vector<std::string> Outside(const std::vector<sim::BodyState>& states) {
   std::vector<std::string> out;
   for (const auto& s : states) {
@@ -68,7 +56,8 @@ void Judge(const std::vector<sim::BodyState>& before, const std::vector<sim::Bod
     return;
   }
   rec.ended_in = moved->container;
-  const std::set<std::string> carried = Subtree(before, step.object);
+  const std::vector<std::string> carried_list = sim::CarriedWith(before, step.object);
+  const std::set<std::string> carried(carried_list.begin(), carried_list.end());
   for (const auto& s : after) {
     if (!s.is_box && !s.on_table) {
       rec.failure = "fell_off";
@@ -296,21 +285,20 @@ cv::Mat CompareImage(const StepRecord& step) {
   cv::resize(row, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
   const int w = step.imagined_rgb.cols / 2;
   const char* captions[3] = {"imagined", "actual (physics)", "difference x3"};
-  for (int i = 0; i < 3; ++i) {
-    cv::putText(small, captions[i], cv::Point(i * w + 8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-                cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
-    cv::putText(small, captions[i], cv::Point(i * w + 8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-                cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  }
+  // White text with a black outline, readable on any background.
+  auto caption = [&](const char* text, cv::Point at, double scale) {
+    cv::putText(small, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0), 3,
+                cv::LINE_AA);
+    cv::putText(small, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255), 1,
+                cv::LINE_AA);
+  };
+  for (int i = 0; i < 3; ++i) caption(captions[i], cv::Point(i * w + 8, 22), 0.6);
   char line[160];
   std::snprintf(line, sizeof line, "%s -> %s: %s  IoU %.3f  centroid %.1f mm  PSNR %.1f dB",
                 step.planned.object.c_str(), step.planned.target.c_str(),
                 step.executed_ok ? "ok" : step.failure.c_str(), step.mask_iou, step.centroid_err_mm,
                 step.psnr_db);
-  cv::putText(small, line, cv::Point(8, small.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
-  cv::putText(small, line, cv::Point(8, small.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  caption(line, cv::Point(8, small.rows - 10), 0.5);
   return small;
 }
 
