@@ -72,7 +72,7 @@ int RunPlan(const PlanArgs& args) {
   const auto method = planner::SearchMethodFromName(args.search);
   if (!method)
     throw InputError("--search", 0, "",
-                     "unknown search '" + args.search + "' (dfs, best-first, random)");
+                     "unknown search '" + args.search + "' (greedy, dfs, best-first, random)");
   const bool completion = OnOff("--completion", args.completion);
   const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
   const planner::PoseDictionary dict = LoadDictionary(args.posedict);

@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
   AddCommon(c_plan, plan.common, "out/plan");
   c_plan->add_option("SCENE", plan.scene, "scene file");
   c_plan->add_flag("--random-scene", plan.random_scene, "draw a random scene from --seed");
-  c_plan->add_option("--search", plan.search, "dfs | best-first | random")->capture_default_str();
+  c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
+      ->capture_default_str();
   c_plan->add_option("--completion", plan.completion, "on | off")->capture_default_str();
   c_plan->add_option("--perception", plan.perception, "oracle")->capture_default_str();
   c_plan->add_option("--posedict", plan.posedict, "pose dictionary directory");
@@ -61,7 +62,7 @@ int main(int argc, char** argv) {
   c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
   c_run
       ->add_option("--method", run.method,
-                   "simip | simip-nocompletion | simip-replan | best-first | random")
+                   "simip | simip-greedy | simip-nocompletion | simip-replan | best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
   c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();

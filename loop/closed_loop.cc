@@ -92,12 +92,13 @@ void Judge(const std::vector<sim::BodyState>& before, const std::vector<sim::Bod
 }  // namespace
 
 std::vector<std::string> MethodNames() {
-  return {"simip", "simip-nocompletion", "simip-replan", "best-first", "random"};
+  return {"simip", "simip-greedy", "simip-nocompletion", "simip-replan", "best-first", "random"};
 }
 
 std::optional<Method> MethodFromName(const std::string& name) {
   using planner::SearchMethod;
   if (name == "simip") return Method{name, SearchMethod::kDfs, true, false};
+  if (name == "simip-greedy") return Method{name, SearchMethod::kGreedy, true, false};
   if (name == "simip-nocompletion") return Method{name, SearchMethod::kDfs, false, false};
   if (name == "simip-replan") return Method{name, SearchMethod::kDfs, true, true};
   if (name == "best-first") return Method{name, SearchMethod::kBestFirst, true, false};

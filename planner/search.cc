@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "core/rng.h"
 
@@ -64,6 +65,11 @@ struct Context {
   PoseCache cache;
   AngleSets angles;
   std::map<int, cv::Rect> part_boxes;
+  /// Backtracking: scenes already expanded without success, keyed by which object went onto
+  /// which target (the same placements in another order lead to the same scene).
+  std::set<std::string> failed;
+  /// dfs: objects with no valid placement in the start scene (left out of the goal).
+  std::set<int> given_up;
   int64_t checks = 0;
   int nodes = 0;
   bool timed_out = false;
@@ -209,7 +215,7 @@ void Finish(Plan& plan, const ParsedScene& last) {
   plan.remaining = Names(last, last.OutsideObjects());
 }
 
-void RunDfs(Context& ctx, Plan& plan) {
+void RunGreedy(Context& ctx, Plan& plan) {
   std::shared_ptr<const ParsedScene> state = plan.scenes.front();
   for (int step = 0;; ++step) {
     const std::vector<int> outside = state->OutsideObjects();
@@ -294,6 +300,127 @@ void RunRandom(Context& ctx, Plan& plan) {
   Finish(plan, *state);
 }
 
+struct Partial {
+  std::vector<PlanStep> steps;
+  std::vector<std::shared_ptr<const ParsedScene>> path;
+  std::vector<size_t> chosen;
+};
+
+// The path of a backtracking search: the steps taken so far, the imagined scenes after each and
+// their tree branches; `deepest` keeps the longest path seen, so a failed search still packs as
+// much as it can.
+struct SearchPath {
+  Partial current;
+  Partial deepest;
+};
+
+using ExpandFn = bool (*)(Context&, Plan&, const std::shared_ptr<const ParsedScene>&, int,
+                          SearchPath&);
+
+// Node bookkeeping shared by the backtracking searches; false when the budget is spent.
+bool EnterNode(Context& ctx, SearchPath& sp) {
+  if (sp.current.steps.size() > sp.deepest.steps.size()) sp.deepest = sp.current;
+  if (++ctx.nodes > ctx.opt.max_nodes) {
+    ctx.timed_out = true;
+    return false;
+  }
+  return true;
+}
+
+std::string PlacementKey(int object_id, int target_layer, const std::string& target) {
+  return std::to_string(object_id) + ">" + (target_layer ? std::to_string(target_layer) : target);
+}
+
+// Takes action `a` (recorded as a tree branch), expands the scene it leads to, and undoes the
+// step again when that fails.
+bool Descend(Context& ctx, Plan& plan, Imagination& im,
+             const std::shared_ptr<const ParsedScene>& state, int depth, const Action& a,
+             const ActionCheck& c, SearchPath& sp, ExpandFn expand) {
+  std::vector<std::string> placed;
+  for (const PlanStep& st : sp.current.steps)
+    placed.push_back(PlacementKey(st.object_id, st.target_layer, st.target));
+  const PlanStep step = MakeStep(ctx, im, a, c, sp.current.steps.size());
+  placed.push_back(PlacementKey(step.object_id, step.target_layer, step.target));
+  std::sort(placed.begin(), placed.end());
+  std::string key;
+  for (const std::string& k : placed) key += k + ";";
+  if (ctx.failed.count(key)) return false;
+  const size_t branch = plan.tree.size();
+  Record(plan, depth, state, a, c, false);
+  Partial& cur = sp.current;
+  cur.steps.push_back(step);
+  auto next = std::make_shared<const ParsedScene>(im.Apply(a));
+  cur.path.push_back(next);
+  cur.chosen.push_back(branch);
+  if (expand(ctx, plan, next, depth + 1, sp)) return true;
+  if (!ctx.timed_out) ctx.failed.insert(key);
+  cur.steps.pop_back();
+  cur.path.pop_back();
+  cur.chosen.pop_back();
+  return false;
+}
+
+// The paper's randomised depth-first search with backtracking. Objects in random order, each
+// object's place regions in random order, the first valid (point, flip, rotation) in a region is
+// taken at once and the search goes deeper. Its first descent is exactly `greedy`; where that
+// ends with objects left over, the search returns to the latest choice and tries the next
+// region, then the next object.
+bool ExpandDfs(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& state, int depth,
+               SearchPath& sp) {
+  std::vector<int> order;
+  for (int id : state->OutsideObjects()) {
+    if (!ctx.given_up.count(id)) order.push_back(id);
+  }
+  if (order.empty()) return true;
+  if (!EnterNode(ctx, sp)) return false;
+  Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.opt.seed, 2 * depth + 1),
+                 ctx.opt.jitter_points, &ctx.cache);
+  Rng rng(Rng::Derive(ctx.opt.seed, 2 * depth + 2));
+  rng.Shuffle(order);
+  // Forward check: every object outside needs one valid placement here, or this scene is a dead
+  // end. At the start scene an object without any is given up (the plan packs the others).
+  struct Candidates {
+    std::vector<PlaceRegion> regions;
+    size_t first = 0;  ///< index of the first region with a valid placement
+    std::optional<std::pair<Action, ActionCheck>> found;
+  };
+  std::vector<Candidates> cand(order.size());
+  std::vector<int> keep;
+  for (size_t i = 0; i < order.size(); ++i) {
+    const int id = order[i];
+    Candidates& c = cand[i];
+    c.regions = im.RegionsFor(id);
+    rng.Shuffle(c.regions);
+    std::pair<Action, ActionCheck> fail{Action{id, 0, false, {}}, ActionCheck{}};
+    fail.second.verdict = Verdict::kNotOnPlace;
+    for (; c.first < c.regions.size() && !c.found; ++c.first) {
+      c.found = FirstValid(ctx, im, id, {c.regions[c.first]}, &fail);
+      if (ctx.timed_out) return false;
+    }
+    if (c.found) {
+      --c.first;
+      continue;
+    }
+    if (!c.regions.empty()) Record(plan, depth, state, fail.first, fail.second, false);
+    if (depth > 0) return false;
+    ctx.given_up.insert(id);
+  }
+  for (size_t i = 0; i < order.size(); ++i) {
+    Candidates& c = cand[i];
+    if (!c.found) continue;
+    for (size_t r = c.first; r < c.regions.size(); ++r) {
+      auto found = r == c.first ? c.found : FirstValid(ctx, im, order[i], {c.regions[r]}, nullptr);
+      if (ctx.timed_out) return false;
+      if (!found) continue;
+      if (Descend(ctx, plan, im, state, depth, found->first, found->second, sp, ExpandDfs)) {
+        return true;
+      }
+      if (ctx.timed_out) return false;
+    }
+  }
+  return false;
+}
+
 // Best-first with backtracking: at each scene, every (object, region) pair gets its first valid
 // placement; objects with fewer options go first (most constrained, larger first on ties), and
 // within an object compartments go before stacking and the region that leaves the least free
@@ -307,23 +434,11 @@ struct Option {
   double leftover = 0;
 };
 
-struct Partial {
-  std::vector<PlanStep> steps;
-  std::vector<std::shared_ptr<const ParsedScene>> path;
-  std::vector<size_t> chosen;
-};
-
-bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& state, int depth,
-            std::vector<PlanStep>& steps, std::vector<std::shared_ptr<const ParsedScene>>& path,
-            std::vector<size_t>& chosen_branches, Partial& deepest) {
+bool ExpandBestFirst(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& state,
+                     int depth, SearchPath& sp) {
   const std::vector<int> outside = state->OutsideObjects();
   if (outside.empty()) return true;
-  // Keep the deepest path: on failure the plan packs as much as it can.
-  if (steps.size() > deepest.steps.size()) deepest = {steps, path, chosen_branches};
-  if (++ctx.nodes > ctx.opt.max_nodes) {
-    ctx.timed_out = true;
-    return false;
-  }
+  if (!EnterNode(ctx, sp)) return false;
   Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.opt.seed, 2 * depth + 1),
                  ctx.opt.jitter_points, &ctx.cache);
   std::vector<Option> options;
@@ -370,44 +485,30 @@ bool Expand(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene>& 
     Record(plan, depth, state, options[i].action, options[i].check, false);
   }
   for (const Option& o : options) {
-    const size_t branch = plan.tree.size();
-    Record(plan, depth, state, o.action, o.check, false);
-    steps.push_back(MakeStep(ctx, im, o.action, o.check, steps.size()));
-    auto next = std::make_shared<const ParsedScene>(im.Apply(o.action));
-    path.push_back(next);
-    chosen_branches.push_back(branch);
-    if (Expand(ctx, plan, next, depth + 1, steps, path, chosen_branches, deepest)) return true;
+    if (Descend(ctx, plan, im, state, depth, o.action, o.check, sp, ExpandBestFirst)) return true;
     if (ctx.timed_out) return false;
-    steps.pop_back();
-    path.pop_back();
-    chosen_branches.pop_back();
   }
   return false;
 }
 
-void RunBestFirst(Context& ctx, Plan& plan) {
+void RunBacktracking(Context& ctx, Plan& plan, ExpandFn expand) {
   std::shared_ptr<const ParsedScene> start = plan.scenes.front();
   if (start->OutsideObjects().empty()) {
     plan.status = PlanStatus::kAlreadyPacked;
     Finish(plan, *start);
     return;
   }
-  std::vector<PlanStep> steps;
-  std::vector<std::shared_ptr<const ParsedScene>> path;
-  std::vector<size_t> chosen;
-  Partial deepest;
-  const bool ok = Expand(ctx, plan, start, 0, steps, path, chosen, deepest);
-  if (ok) {
+  SearchPath sp;
+  const bool ok = expand(ctx, plan, start, 0, sp);
+  if (ok && ctx.given_up.empty()) {
     plan.status = PlanStatus::kSolved;
   } else {
     plan.status = ctx.timed_out ? PlanStatus::kTimeout : PlanStatus::kNoValidAction;
-    steps = deepest.steps;
-    path = deepest.path;
-    chosen = deepest.chosen;
+    if (!ok) sp.current = sp.deepest;
   }
-  plan.steps = steps;
-  for (auto& p : path) plan.scenes.push_back(p);
-  for (size_t b : chosen) plan.tree[b].chosen = true;
+  plan.steps = sp.current.steps;
+  for (auto& p : sp.current.path) plan.scenes.push_back(p);
+  for (size_t b : sp.current.chosen) plan.tree[b].chosen = true;
   Finish(plan, *plan.scenes.back());
 }
 
@@ -415,6 +516,8 @@ void RunBestFirst(Context& ctx, Plan& plan) {
 
 const char* SearchMethodName(SearchMethod m) {
   switch (m) {
+    case SearchMethod::kGreedy:
+      return "greedy";
     case SearchMethod::kDfs:
       return "dfs";
     case SearchMethod::kBestFirst:
@@ -426,7 +529,8 @@ const char* SearchMethodName(SearchMethod m) {
 }
 
 std::optional<SearchMethod> SearchMethodFromName(const std::string& name) {
-  for (SearchMethod m : {SearchMethod::kDfs, SearchMethod::kBestFirst, SearchMethod::kRandom}) {
+  for (SearchMethod m : {SearchMethod::kGreedy, SearchMethod::kDfs, SearchMethod::kBestFirst,
+                         SearchMethod::kRandom}) {
     if (name == SearchMethodName(m)) return m;
   }
   return std::nullopt;
@@ -466,11 +570,14 @@ Plan RunPlanner(const ParsedScene& scene, const PoseDictionary* dictionary,
   plan.objects_outside = Names(*start, start->OutsideObjects());
   Context ctx(dictionary, options);
   switch (options.method) {
+    case SearchMethod::kGreedy:
+      RunGreedy(ctx, plan);
+      break;
     case SearchMethod::kDfs:
-      RunDfs(ctx, plan);
+      RunBacktracking(ctx, plan, ExpandDfs);
       break;
     case SearchMethod::kBestFirst:
-      RunBestFirst(ctx, plan);
+      RunBacktracking(ctx, plan, ExpandBestFirst);
       break;
     case SearchMethod::kRandom:
       RunRandom(ctx, plan);

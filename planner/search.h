@@ -18,10 +18,13 @@
 
 namespace simip::planner {
 
-/// `dfs`: the paper's randomised greedy depth-first search. `best-first`: ours — most
-/// constrained object first, best-fitting region first, backtracking within a node budget.
+/// `greedy`: the paper's search read literally — random object, random place region, the first
+/// valid rotation/flip is taken and never revised; it stops at the first scene where nothing
+/// can be placed. `dfs`: the same randomised depth-first search with backtracking (its first
+/// descent is `greedy`; a dead end returns to the latest choice), within the node budget.
+/// `best-first`: ours — most constrained object first, best-fitting region first, backtracking.
 /// `random`: the paper's baseline.
-enum class SearchMethod { kDfs, kBestFirst, kRandom };
+enum class SearchMethod { kGreedy, kDfs, kBestFirst, kRandom };
 const char* SearchMethodName(SearchMethod m);
 std::optional<SearchMethod> SearchMethodFromName(const std::string& name);
 
@@ -39,7 +42,7 @@ struct PlannerOptions {
   int jitter_points = 4;
   /// Budget of validity checks over the whole search; exceeding it gives `timeout`.
   int64_t max_checks = 400000;
-  /// best-first: budget of expanded scenes (backtracking).
+  /// dfs, best-first: budget of expanded scenes (backtracking).
   int max_nodes = 400;
 };
 

@@ -431,8 +431,10 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
         }
       }
     }
-    // Inside a container object: centre within its inner radius, above its floor and below
-    // its rim plus half our own height; the innermost (smallest) container wins.
+    // Inside a container object: centre within its inner radius, bottom on or above its floor
+    // (so a bowl holding a cup is not "in" the cup) and centre below its rim plus half our own
+    // height; the innermost (smallest) container wins.
+    const double half_h = a.RestingHeight(s.vertical) / 2;
     double best_r = 1e9;
     for (const auto& t : states) {
       if (&t == &s || t.is_box) continue;
@@ -441,8 +443,9 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
       const Eigen::Vector3d p_T = t.X_WO.inverse() * c_W;
       const Eigen::Vector3d up_T = t.X_WO.linear().transpose() * Eigen::Vector3d::UnitZ();
       if (up_T.z() < 0.9) continue;  // tipped containers hold nothing
-      if (std::hypot(p_T.x(), p_T.y()) < ta.inner_radius() && p_T.z() > ta.bottom &&
-          p_T.z() < ta.height + a.RestingHeight(s.vertical) / 2 && ta.inner_radius() < best_r) {
+      if (std::hypot(p_T.x(), p_T.y()) < ta.inner_radius() &&
+          p_T.z() - half_h > ta.bottom - 0.006 && p_T.z() < ta.height + half_h &&
+          ta.inner_radius() < best_r) {
         best_r = ta.inner_radius();
         s.container = t.name;
       }

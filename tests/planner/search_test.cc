@@ -105,8 +105,8 @@ TEST_P(Conformance, WorksAtHalfResolution) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllMethods, Conformance,
-                         ::testing::Values(SearchMethod::kDfs, SearchMethod::kBestFirst,
-                                           SearchMethod::kRandom),
+                         ::testing::Values(SearchMethod::kGreedy, SearchMethod::kDfs,
+                                           SearchMethod::kBestFirst, SearchMethod::kRandom),
                          [](const auto& param_info) {
                            std::string n = SearchMethodName(param_info.param);
                            std::erase(n, '-');
@@ -119,6 +119,56 @@ TEST(Search, DfsSolvesTheEasySceneForEverySeed) {
     const Plan p = PlanFor(EasyScene(), SearchMethod::kDfs, seed, &dict);
     EXPECT_EQ(p.status, PlanStatus::kSolved) << "seed " << seed;
     EXPECT_EQ(p.steps.size(), 3u);
+  }
+}
+
+TEST(Search, DfsFirstDescentIsTheGreedyPlan) {
+  const PoseDictionary dict = TestDictionary();
+  for (uint64_t seed = 0; seed < 6; ++seed) {
+    const Plan g = PlanFor(EasyScene(), SearchMethod::kGreedy, seed, &dict);
+    const Plan d = PlanFor(EasyScene(), SearchMethod::kDfs, seed, &dict);
+    ASSERT_EQ(g.status, PlanStatus::kSolved) << "seed " << seed;
+    ASSERT_EQ(d.steps.size(), g.steps.size()) << "seed " << seed;
+    for (size_t k = 0; k < g.steps.size(); ++k) {
+      EXPECT_EQ(d.steps[k].object, g.steps[k].object);
+      EXPECT_EQ(d.steps[k].place_px, g.steps[k].place_px);
+      EXPECT_EQ(d.steps[k].rotate_deg, g.steps[k].rotate_deg);
+      EXPECT_EQ(d.steps[k].flip, g.steps[k].flip);
+    }
+  }
+}
+
+TEST(Search, DfsBacktracksWhereGreedyGetsStuck) {
+  // One small compartment: the cup must go in before the apple (which then goes into the cup).
+  // Greedy stops when it puts the apple in first; dfs backtracks.
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(90, 130, 100, 100)};
+  sc.objects = {Apple({620, 180}), Cup({780, 180})};
+  int greedy_stuck = 0;
+  for (uint64_t seed = 0; seed < 8; ++seed) {
+    const Plan g = PlanFor(sc, SearchMethod::kGreedy, seed, nullptr);
+    greedy_stuck += g.status != PlanStatus::kSolved;
+    const Plan d = PlanFor(sc, SearchMethod::kDfs, seed, nullptr);
+    ASSERT_EQ(d.status, PlanStatus::kSolved) << seed;
+    EXPECT_EQ(d.steps.size(), 2u);
+    EXPECT_EQ(FirstInvalidStep(d, PlannerOptions{}), -1);
+  }
+  EXPECT_GT(greedy_stuck, 0);
+}
+
+TEST(Search, DfsPacksTheRestWhenOneObjectFitsNowhere) {
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(90, 130, 100, 100)};
+  SynthObject ball = Apple({620, 400});
+  ball.name = "big_ball";
+  ball.radius = 90;
+  sc.objects = {ball, Apple({780, 180})};
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    const Plan p = PlanFor(sc, SearchMethod::kDfs, seed, nullptr);
+    EXPECT_EQ(p.status, PlanStatus::kNoValidAction);
+    ASSERT_EQ(p.steps.size(), 1u);
+    EXPECT_EQ(p.steps[0].object, "red_apple");
+    EXPECT_EQ(p.remaining, std::vector<std::string>{"big_ball"});
   }
 }
 
@@ -135,7 +185,7 @@ TEST(Search, NoValidActionNamesWhatRemains) {
   SynthScene sc = DefaultBoxScene();
   sc.floors = {cv::Rect(90, 130, 40, 40)};  // too small for anything but nothing else
   sc.objects = {Cup({780, 180})};
-  for (SearchMethod m : {SearchMethod::kDfs, SearchMethod::kBestFirst}) {
+  for (SearchMethod m : {SearchMethod::kGreedy, SearchMethod::kDfs, SearchMethod::kBestFirst}) {
     const Plan p = PlanFor(sc, m, 0, nullptr);
     EXPECT_EQ(p.status, PlanStatus::kNoValidAction);
     EXPECT_TRUE(p.steps.empty());

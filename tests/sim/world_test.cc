@@ -1,8 +1,9 @@
+#include "sim/physics/world.h"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
 
-#include "sim/physics/world.h"
 #include "sim/spec/scene_spec.h"
 
 namespace simip::sim {
@@ -54,6 +55,23 @@ TEST(World, SettlesAndReportsContainment) {
   EXPECT_NEAR(apple.z(), 0.004, 0.003);  // on the cup's 4 mm floor
 }
 
+TEST(World, ABowlHoldingACupIsNotInTheCup) {
+  const SceneSpec spec = ParseScene(R"({
+    "format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": -0.22, "y": 0.05, "yaw_deg": 0},
+    "objects": [
+      {"name": "blue_bowl", "asset": "blue_bowl", "x": 0.15, "y": -0.10, "yaw_deg": 0},
+      {"name": "blue_cup", "asset": "blue_cup", "in": "blue_bowl"}
+    ]
+  })",
+                                    "bowl.json", AssetCatalogue::Default());
+  World world(spec, AssetCatalogue::Default());
+  ASSERT_TRUE(world.Settle().settled);
+  const auto s = world.State();
+  EXPECT_EQ(Find(s, "blue_cup").container, "blue_bowl");
+  EXPECT_EQ(Find(s, "blue_bowl").container, "");
+}
+
 TEST(World, RebuiltWorldsAreBitIdentical) {
   const SceneSpec scene = Example();
   std::vector<std::vector<BodyState>> runs;
@@ -99,7 +117,9 @@ TEST(World, VerticalCuboidStaysVertical) {
   const Eigen::AlignedBox3d b = a.LocalBounds();
   double lo = 1e9, hi = -1e9;
   for (int i = 0; i < 8; ++i) {
-    const double z = (Find(s, "blue_cuboid").X_WO * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i))).z();
+    const double z =
+        (Find(s, "blue_cuboid").X_WO * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)))
+            .z();
     lo = std::min(lo, z);
     hi = std::max(hi, z);
   }
