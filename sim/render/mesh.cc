@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include "sim/spec/box_geometry.h"
 
@@ -25,7 +26,21 @@ class Builder {
     return static_cast<uint32_t>(m_.vertices.size() - 1);
   }
 
-  void Tri(uint32_t a, uint32_t b, uint32_t c) { m_.indices.insert(m_.indices.end(), {a, b, c}); }
+  /// A triangle wound counter-clockwise seen from the side its vertex normals point to, so
+  /// every closed shape is consistently oriented and back faces can be culled.
+  void Tri(uint32_t a, uint32_t b, uint32_t c) {
+    const auto P = [&](uint32_t i) {
+      const float* p = m_.vertices[i].p;
+      return Eigen::Vector3d(p[0], p[1], p[2]);
+    };
+    const auto N = [&](uint32_t i) {
+      const float* n = m_.vertices[i].n;
+      return Eigen::Vector3d(n[0], n[1], n[2]);
+    };
+    const Eigen::Vector3d face = (P(b) - P(a)).cross(P(c) - P(a));
+    if (face.dot(N(a) + N(b) + N(c)) < 0) std::swap(b, c);
+    m_.indices.insert(m_.indices.end(), {a, b, c});
+  }
 
   void Quad(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
             const Eigen::Vector3d& d, const Eigen::Vector3d& n, const Eigen::Vector3f& col,

@@ -111,8 +111,8 @@ GLuint Link(const char* vs, const char* fs) {
 }
 
 /// OpenGL projection from pinhole intrinsics. Pixel row v maps to window row v (no y flip),
-/// so glReadPixels returns the image top row first; the mirror this implies is harmless
-/// because face culling is off.
+/// so glReadPixels returns the image top row first. The mirror this implies turns the meshes'
+/// counter-clockwise front faces clockwise on screen (glFrontFace(GL_CW)).
 Eigen::Matrix4f Projection(const Camera& c) {
   const double W = c.width, H = c.height, n = c.near_m, f = c.far_m;
   const double fx = c.K(0, 0), fy = c.K(1, 1), cx = c.K(0, 2), cy = c.K(1, 2), s = c.K(0, 1);
@@ -323,7 +323,12 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   m.EnsureFbo(w, h);
   glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
   glViewport(0, 0, w, h);
-  glDisable(GL_CULL_FACE);
+  // Every mesh is closed and consistently wound, so the first surface along any ray is a front
+  // face: culling back faces changes no pixel (nor any amodal silhouette) and halves the
+  // fragment work.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  glFrontFace(GL_CW);
   glDisable(GL_DITHER);
 
   const Eigen::Matrix4f P = Projection(camera);
