@@ -21,6 +21,9 @@ namespace {
 
 constexpr int kMaxAmodalObjects = 32;
 
+// Lighting is computed per vertex (the meshes' flat faces have one normal per face, so only the
+// apple's sphere is interpolated differently from per-pixel shading); the fragment shader only
+// writes the targets, which keeps llvmpipe's per-fragment work to four interpolants.
 const char* kVertexShader = R"(#version 450 core
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_nrm;
@@ -29,48 +32,42 @@ layout(location = 3) in uint a_label;
 uniform mat4 u_M;
 uniform mat4 u_V;
 uniform mat4 u_P;
-out vec3 v_nrm;
-out vec3 v_col;
-out vec3 v_posW;
+uniform vec3 u_light;
+uniform vec3 u_cam;
+uniform float u_ambient;
+uniform float u_diffuse;
+uniform vec3 u_tint;
+uniform uint u_instance;
+uniform uint u_class;
+out vec3 v_rgb;
 out float v_depth;
 flat out uint v_label;
 void main() {
   vec4 pw = u_M * vec4(a_pos, 1.0);
   vec4 pc = u_V * pw;
-  v_posW = pw.xyz;
-  v_nrm = mat3(u_M) * a_nrm;
-  v_col = a_col;
-  v_label = a_label;
+  vec3 n = normalize(mat3(u_M) * a_nrm);
+  if (dot(n, u_cam - pw.xyz) < 0.0) n = -n;
+  float d = max(dot(n, u_light), 0.0);
+  v_rgb = sqrt(clamp(a_col * u_tint * (u_ambient + u_diffuse * d), 0.0, 1.0));
+  v_label = u_instance | (u_class << 16) | ((a_label & 15u) << 20) |
+            (((a_label >> 8) & 255u) << 24);
   v_depth = pc.z;
   gl_Position = u_P * pc;
 }
 )";
 
 const char* kShadeShader = R"(#version 450 core
-in vec3 v_nrm;
-in vec3 v_col;
-in vec3 v_posW;
+in vec3 v_rgb;
 in float v_depth;
 flat in uint v_label;
-uniform uint u_instance;
-uniform uint u_class;
-uniform vec3 u_light;
-uniform vec3 u_cam;
-uniform float u_ambient;
-uniform float u_diffuse;
-uniform vec3 u_tint;
 uniform uint u_bit;
 layout(r32ui, binding = 0) uniform uimage2D u_amodal;
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out uint o_label;
 layout(location = 2) out float o_depth;
 void main() {
-  vec3 n = normalize(v_nrm);
-  if (dot(n, u_cam - v_posW) < 0.0) n = -n;
-  float d = max(dot(n, u_light), 0.0);
-  vec3 c = v_col * u_tint * (u_ambient + u_diffuse * d);
-  o_color = vec4(sqrt(clamp(c, 0.0, 1.0)), 1.0);
-  o_label = u_instance | (u_class << 16) | ((v_label & 15u) << 20) | (((v_label >> 8) & 255u) << 24);
+  o_color = vec4(v_rgb, 1.0);
+  o_label = v_label;
   o_depth = v_depth;
   // Amodal masks in the same pass: without early_fragment_tests the depth test runs after the
   // shader, so hidden fragments still set their object's bit.
