@@ -21,6 +21,7 @@ int RunRender(const RenderArgs& args) {
   const sim::Capture capture =
       sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance);
   sim::WriteCapture(args.common.out, capture);
+  if (!args.top_only) sim::WriteIpm(args.common.out, capture);
   if (args.random_scene) {
     WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   }

@@ -6,6 +6,7 @@
 #include "app/runtime.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
+#include "sim/render/ipm.h"
 #include "sim/render/renderer.h"
 
 namespace simip::sim {
@@ -40,7 +41,10 @@ void BM_RenderTop(benchmark::State& state) {
   state.counters["triangles"] = static_cast<double>(r.triangles());
   state.SetLabel("seed " + std::to_string(kSeed));
 }
-BENCHMARK(BM_RenderTop)->ArgsProduct({{512, 1024}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderTop)
+    ->ArgsProduct({{512, 1024}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_RenderAllFive(benchmark::State& state) {
   const auto& cat = AssetCatalogue::Default();
@@ -52,6 +56,17 @@ void BM_RenderAllFive(benchmark::State& state) {
   state.SetLabel("seed " + std::to_string(kSeed));
 }
 BENCHMARK(BM_RenderAllFive)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_InversePerspective(benchmark::State& state) {
+  const auto& cat = AssetCatalogue::Default();
+  Renderer r(cat);
+  const CameraRig rig = CameraRig::Default();
+  const Capture c = CaptureState(Settled(kSeed), cat, r, rig, true);
+  const std::vector<View> sides(c.views.begin() + 1, c.views.end());
+  for (auto _ : state) benchmark::DoNotOptimize(InversePerspectiveTopView(sides, rig.top));
+  state.SetLabel("seed " + std::to_string(kSeed));
+}
+BENCHMARK(BM_InversePerspective)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_DropAndSettle(benchmark::State& state) {
   const auto& cat = AssetCatalogue::Default();

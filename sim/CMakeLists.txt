@@ -22,6 +22,7 @@ add_library(simip_sim
   physics/world.cc
   render/capture.cc
   render/mesh.cc
+  render/ipm.cc
   render/renderer.cc
 )
 add_library(simip::sim ALIAS simip_sim)

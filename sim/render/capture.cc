@@ -3,9 +3,11 @@
 #include <cmath>
 #include <exception>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 #include <thread>
 
 #include "core/io.h"
+#include "sim/render/ipm.h"
 
 namespace simip::sim {
 
@@ -81,6 +83,16 @@ void WriteView(const std::string& dir, const View& view) {
   for (const auto& [id, mask] : view.amodal) {
     WritePngAtomic(dir + "/amodal/" + std::to_string(id) + ".png", mask);
   }
+}
+
+void WriteIpm(const std::string& dir, const Capture& capture) {
+  if (capture.views.size() < 2) throw std::invalid_argument("IPM needs the side views");
+  const std::vector<View> sides(capture.views.begin() + 1, capture.views.end());
+  const IpmView ipm = InversePerspectiveTopView(sides, capture.views[0].camera);
+  MakeDirs(dir + "/ipm");
+  WritePngAtomic(dir + "/ipm/rgb.png", ipm.rgb);
+  WritePngAtomic(dir + "/ipm/instance.png", ipm.instance);
+  WritePngAtomic(dir + "/ipm/views.png", ipm.views);
 }
 
 void WriteCapture(const std::string& dir, const Capture& capture) {

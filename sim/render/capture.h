@@ -35,6 +35,11 @@ Capture CaptureState(const std::vector<BodyState>& states, const AssetCatalogue&
 /// Every file is written atomically.
 void WriteCapture(const std::string& dir, const Capture& capture);
 
+/// Writes `<dir>/ipm/rgb.png`, `instance.png` (uint16) and `views.png` (side views per pixel):
+/// the top view made from the four side views by inverse perspective mapping. Needs a capture
+/// with all cameras (views[1..4]); the top camera gives the output geometry.
+void WriteIpm(const std::string& dir, const Capture& capture);
+
 /// Writes one view's images under `dir` (no labels.json).
 void WriteView(const std::string& dir, const View& view);
 
