@@ -62,9 +62,10 @@ Capture CaptureState(const std::vector<BodyState>& states, const AssetCatalogue&
                      const Appearance& appearance, const RenderFlags& flags) {
   Capture c;
   renderer.SetScene(DrawablesFromState(states), appearance);
-  std::vector<Camera> cams = {rig.top};
-  if (all_cameras) cams.insert(cams.end(), std::begin(rig.side), std::end(rig.side));
-  c.views = renderer.RenderAll(cams, flags);
+  c.views.push_back(renderer.Render(rig.top, flags));
+  if (all_cameras) {
+    for (const auto& cam : rig.side) c.views.push_back(renderer.Render(cam, flags));
+  }
   c.labels = MakeLabels(states, catalogue, c.views);
   return c;
 }

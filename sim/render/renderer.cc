@@ -179,18 +179,8 @@ struct Renderer::Impl {
   OSMesaContext ctx = nullptr;
   unsigned char dummy[4 * 4 * 4] = {};
   GLuint shade = 0;
-  /// Two sets of render targets: RenderAll draws view k + 1 into one while view k is read back
-  /// from the other, so llvmpipe's threads and the unpacking overlap.
-  struct Target {
-    GLuint fbo = 0, tex[4] = {}, depth_rb = 0;
-    int w = 0, h = 0;
-    // What the submitted frame needs for its read-back.
-    Camera camera;
-    RenderFlags flags;
-    bool table_fills_view = false;
-    int amodal_count = 0;
-  };
-  Target targets[2];
+  GLuint fbo = 0, tex[4] = {}, depth_rb = 0;
+  int fbo_w = 0, fbo_h = 0;
   std::map<std::string, GpuMesh> meshes;
   GpuMesh table;
   std::vector<Drawable> drawables;
@@ -239,39 +229,35 @@ struct Renderer::Impl {
     return meshes.emplace(asset, Upload(BuildAssetMesh(catalogue->Get(asset)))).first->second;
   }
 
-  void EnsureFbo(Target& t, int w, int h) {
-    if (t.fbo && w == t.w && h == t.h) return;
-    if (t.fbo) {
-      glDeleteFramebuffers(1, &t.fbo);
-      glDeleteTextures(4, t.tex);
-      glDeleteRenderbuffers(1, &t.depth_rb);
+  void EnsureFbo(int w, int h) {
+    if (fbo && w == fbo_w && h == fbo_h) return;
+    if (fbo) {
+      glDeleteFramebuffers(1, &fbo);
+      glDeleteTextures(4, tex);
+      glDeleteRenderbuffers(1, &depth_rb);
     }
-    glGenFramebuffers(1, &t.fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
-    glGenTextures(4, t.tex);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glGenTextures(4, tex);
     // Attachments 0–2 are render targets; tex[3] is the amodal bit image (image unit 0).
     const GLenum formats[4] = {GL_RGBA8, GL_R32UI, GL_R32F, GL_R32UI};
     for (int i = 0; i < 4; ++i) {
-      glBindTexture(GL_TEXTURE_2D, t.tex[i]);
+      glBindTexture(GL_TEXTURE_2D, tex[i]);
       glTexStorage2D(GL_TEXTURE_2D, 1, formats[i], w, h);
       if (i < 3) {
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D, t.tex[i],
-                               0);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, GL_TEXTURE_2D, tex[i], 0);
       }
     }
-    glGenRenderbuffers(1, &t.depth_rb);
-    glBindRenderbuffer(GL_RENDERBUFFER, t.depth_rb);
+    glGenRenderbuffers(1, &depth_rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t.depth_rb);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
       throw std::runtime_error("framebuffer incomplete");
     }
-    t.w = w;
-    t.h = h;
+    fbo_w = w;
+    fbo_h = h;
   }
-
-  void Submit(Target& t, const Camera& camera, const RenderFlags& flags);
-  View Collect(Target& t);
 };
 
 Renderer::Renderer(const AssetCatalogue& catalogue) : impl_(std::make_unique<Impl>()) {
@@ -327,11 +313,12 @@ void Renderer::SetScene(std::vector<Drawable> drawables, const Appearance& appea
   impl_->appearance = appearance;
 }
 
-void Renderer::Impl::Submit(Target& t, const Camera& camera, const RenderFlags& flags) {
-  Impl& m = *this;
+View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
+  Impl& m = *impl_;
+  m.MakeCurrent();
   const int w = camera.width, h = camera.height;
-  EnsureFbo(t, w, h);
-  glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+  m.EnsureFbo(w, h);
+  glBindFramebuffer(GL_FRAMEBUFFER, m.fbo);
   glViewport(0, 0, w, h);
   // Every mesh is closed and consistently wound, so the first surface along any ray is a front
   // face: culling back faces changes no pixel (nor any amodal silhouette) and halves the
@@ -365,8 +352,8 @@ void Renderer::Impl::Submit(Target& t, const Camera& camera, const RenderFlags& 
   glClearBufferfv(GL_COLOR, 2, zero_f);
   const bool amodal = flags.amodal && !m.drawables.empty();
   if (amodal) {
-    glClearTexImage(t.tex[3], 0, GL_RED_INTEGER, GL_UNSIGNED_INT, zero_u);
-    glBindImageTexture(0, t.tex[3], 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+    glClearTexImage(m.tex[3], 0, GL_RED_INTEGER, GL_UNSIGNED_INT, zero_u);
+    glBindImageTexture(0, m.tex[3], 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
   }
   glClearDepth(1.0);
   glClear(GL_DEPTH_BUFFER_BIT);
@@ -409,21 +396,7 @@ void Renderer::Impl::Submit(Target& t, const Camera& camera, const RenderFlags& 
     glUniform1ui(loc_bit, static_cast<int>(i) < amodal_count ? 1u << i : 0u);
     draw(m.meshes.at(d.asset), d.X_WO, loc_M);
   }
-  glBindVertexArray(0);
-  glFlush();  // start llvmpipe's threads on this frame
-  t.camera = camera;
-  t.flags = flags;
-  t.table_fills_view = table_fills_view;
-  t.amodal_count = amodal_count;
-}
 
-View Renderer::Impl::Collect(Target& t) {
-  const Camera& camera = t.camera;
-  const RenderFlags& flags = t.flags;
-  const bool table_fills_view = t.table_fills_view;
-  const bool amodal = t.amodal_count > 0;
-  const int w = camera.width, h = camera.height;
-  glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
   View view;
   view.camera = camera;
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -463,15 +436,15 @@ View Renderer::Impl::Collect(Target& t) {
   }
 
   if (amodal) {
-    const int count = t.amodal_count;
+    const int count = amodal_count;
     glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
     cv::Mat bits(h, w, CV_32SC1);
-    glBindTexture(GL_TEXTURE_2D, t.tex[3]);
+    glBindTexture(GL_TEXTURE_2D, m.tex[3]);
     glGetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, bits.data);
     std::vector<uint8_t*> dst(count);
     for (int i = 0; i < count; ++i) {
       cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
-      view.amodal[drawables[i].instance] = mask;
+      view.amodal[m.drawables[i].instance] = mask;
       dst[i] = mask.data;
     }
     const auto* b = reinterpret_cast<const uint32_t*>(bits.data);
@@ -485,29 +458,9 @@ View Renderer::Impl::Collect(Target& t) {
       }
     }
   }
+  glBindVertexArray(0);
   if (glGetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL error while rendering");
   return view;
-}
-
-View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
-  impl_->MakeCurrent();
-  impl_->Submit(impl_->targets[0], camera, flags);
-  return impl_->Collect(impl_->targets[0]);
-}
-
-std::vector<View> Renderer::RenderAll(const std::vector<Camera>& cameras,
-                                      const RenderFlags& flags) {
-  Impl& m = *impl_;
-  m.MakeCurrent();
-  std::vector<View> views;
-  views.reserve(cameras.size());
-  if (cameras.empty()) return views;
-  m.Submit(m.targets[0], cameras[0], flags);
-  for (size_t k = 0; k < cameras.size(); ++k) {
-    if (k + 1 < cameras.size()) m.Submit(m.targets[(k + 1) % 2], cameras[k + 1], flags);
-    views.push_back(m.Collect(m.targets[k % 2]));
-  }
-  return views;
 }
 
 }  // namespace simip::sim

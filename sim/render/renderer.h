@@ -52,9 +52,6 @@ class Renderer {
   void SetScene(std::vector<Drawable> drawables, const Appearance& appearance = {});
   /// Renders one camera. Throws std::runtime_error on a GL failure.
   View Render(const Camera& camera, const RenderFlags& flags = {});
-  /// Renders several cameras, the same views as Render one by one, faster: the next view is
-  /// drawn while the previous one is read back and unpacked.
-  std::vector<View> RenderAll(const std::vector<Camera>& cameras, const RenderFlags& flags = {});
 
   /// "vendor | renderer | version" of the GL context.
   std::string GlInfo();

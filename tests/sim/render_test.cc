@@ -53,9 +53,7 @@ TEST_F(RenderTest, InstanceMaskMatchesProjectedGeometry) {
   EXPECT_EQ(disagree_inside_band, 0);
   EXPECT_NEAR(pixels, cv::contourArea(poly), 0.01 * cv::contourArea(poly));
   // Class and affordance follow the instance exactly; amodal equals visible when unoccluded.
-  EXPECT_EQ(
-      cv::countNonZero((v.class_id == static_cast<int>(ObjectClass::kCuboid)) != (v.instance == 7)),
-      0);
+  EXPECT_EQ(cv::countNonZero((v.class_id == static_cast<int>(ObjectClass::kCuboid)) != (v.instance == 7)), 0);
   EXPECT_EQ(cv::countNonZero((v.affordance == (kGrasp | kObstruct)) != (v.instance == 7)), 0);
   EXPECT_EQ(cv::countNonZero(v.amodal.at(7) != (v.instance == 7)), 0);
   // Depth of the top face: camera at 1 m, face at 44 mm.
@@ -103,32 +101,6 @@ TEST_F(RenderTest, SameSceneSameBytes) {
   const View b = renderer_->Render(CameraRig::Default().top);
   EXPECT_EQ(cv::countNonZero(a.rgb.reshape(1) != b.rgb.reshape(1)), 0);
   EXPECT_EQ(cv::countNonZero(a.instance != b.instance), 0);
-}
-
-TEST_F(RenderTest, RenderAllGivesTheViewsOfRenderOneByOne) {
-  renderer_->SetScene({{"box_a", At(-0.2, 0.05, 0), 1, ObjectClass::kBox},
-                       {"black_can", At(0.1, 0.1, 10), 2, ObjectClass::kCan},
-                       {"yellow_cup", At(0.12, 0.12, 0), 3, ObjectClass::kCup}});
-  const CameraRig rig = CameraRig::Default(0.5);
-  std::vector<Camera> cams = {rig.top};
-  cams.insert(cams.end(), std::begin(rig.side), std::end(rig.side));
-  const std::vector<View> all = renderer_->RenderAll(cams);
-  ASSERT_EQ(all.size(), cams.size());
-  auto same = [](const cv::Mat& a, const cv::Mat& b) {
-    return a.size() == b.size() && a.type() == b.type() &&
-           cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
-  };
-  for (size_t k = 0; k < cams.size(); ++k) {
-    const View one = renderer_->Render(cams[k]);
-    EXPECT_TRUE(same(all[k].rgb, one.rgb)) << k;
-    EXPECT_TRUE(same(all[k].instance, one.instance)) << k;
-    EXPECT_TRUE(same(all[k].depth, one.depth)) << k;
-    EXPECT_TRUE(same(all[k].affordance, one.affordance)) << k;
-    ASSERT_EQ(all[k].amodal.size(), one.amodal.size()) << k;
-    for (const auto& [id, mask] : one.amodal) EXPECT_TRUE(same(all[k].amodal.at(id), mask)) << k;
-  }
-  // Side views differ from the top view (each view came from its own camera).
-  EXPECT_FALSE(same(all[0].instance, all[1].instance));
 }
 
 }  // namespace
