@@ -1,10 +1,13 @@
 #include "sim/render/capture.h"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
 #include <exception>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <thread>
+#include <unordered_map>
 
 #include "core/io.h"
 #include "sim/render/ipm.h"
@@ -25,6 +28,31 @@ SceneLabels MakeLabels(const std::vector<BodyState>& states, const AssetCatalogu
   SceneLabels labels;
   for (const auto& v : views) labels.cameras.push_back(v.camera);
   const View* top = views.empty() ? nullptr : &views[0];
+  // Visible pixels and bounding box of every instance id, in one pass over the top view.
+  struct Extent {
+    int n = 0, x0 = INT_MAX, y0 = INT_MAX, x1 = -1, y1 = -1;
+  };
+  std::unordered_map<int, Extent> extent;
+  if (top && !top->instance.empty()) {
+    for (int y = 0; y < top->instance.rows; ++y) {
+      const uint16_t* row = top->instance.ptr<uint16_t>(y);
+      int x = 0;
+      while (x < top->instance.cols) {
+        const uint16_t id = row[x];
+        int end = x + 1;
+        while (end < top->instance.cols && row[end] == id) ++end;
+        if (id) {
+          Extent& e = extent[id];
+          e.n += end - x;
+          e.x0 = std::min(e.x0, x);
+          e.x1 = std::max(e.x1, end - 1);
+          e.y0 = std::min(e.y0, y);
+          e.y1 = std::max(e.y1, y);
+        }
+        x = end;
+      }
+    }
+  }
   for (const auto& s : states) {
     ObjectLabel o;
     o.id = s.id;
@@ -34,16 +62,13 @@ SceneLabels MakeLabels(const std::vector<BodyState>& states, const AssetCatalogu
     o.X_WO = s.X_WO;
     o.inside_box = s.inside_box;
     o.container = s.container;
-    if (top && !top->instance.empty()) {
-      cv::Mat mask = top->instance == s.id;
-      o.visible_px = cv::countNonZero(mask);
-      if (o.visible_px > 0) {
-        const cv::Rect r = cv::boundingRect(mask);
-        o.bbox[0] = r.x;
-        o.bbox[1] = r.y;
-        o.bbox[2] = r.width;
-        o.bbox[3] = r.height;
-      }
+    if (auto it = extent.find(s.id); it != extent.end()) {
+      const Extent& e = it->second;
+      o.visible_px = e.n;
+      o.bbox[0] = e.x0;
+      o.bbox[1] = e.y0;
+      o.bbox[2] = e.x1 - e.x0 + 1;
+      o.bbox[3] = e.y1 - e.y0 + 1;
     }
     labels.objects.push_back(o);
     if (s.is_box) {

@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <exception>
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <thread>
 
 #include "core/rng.h"
 #include "sim/physics/world.h"
@@ -399,22 +401,36 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
 
   View view;
   view.camera = camera;
+  // Read every target first (the GL calls stay on this thread), then unpack on two threads:
+  // llvmpipe's threads are idle by now, and the two halves write disjoint images.
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  {
-    // RGBA is llvmpipe's native layout: reading it is a copy, reading BGR a slow conversion.
-    cv::Mat rgba(h, w, CV_8UC4);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
-    cv::cvtColor(rgba, view.rgb, cv::COLOR_RGBA2BGR);
-  }
-
+  // RGBA is llvmpipe's native layout: reading it is a copy, reading BGR a slow conversion.
+  cv::Mat rgba(h, w, CV_8UC4);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+  cv::Mat packed, bits;
   if (flags.labels) {
-    cv::Mat packed(h, w, CV_32SC1);
+    packed.create(h, w, CV_32SC1);
     glReadBuffer(GL_COLOR_ATTACHMENT1);
     glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_INT, packed.data);
     view.depth.create(h, w, CV_32FC1);
     glReadBuffer(GL_COLOR_ATTACHMENT2);
     glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, view.depth.data);
+  }
+  if (amodal) {
+    glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
+    bits.create(h, w, CV_32SC1);
+    glBindTexture(GL_TEXTURE_2D, m.tex[3]);
+    glGetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, bits.data);
+    for (int i = 0; i < amodal_count; ++i) {
+      view.amodal[m.drawables[i].instance] = cv::Mat(h, w, CV_8UC1);
+    }
+  }
+  const size_t n = static_cast<size_t>(w) * h;
+
+  auto unpack_labels = [&] {
+    cv::cvtColor(rgba, view.rgb, cv::COLOR_RGBA2BGR);
+    if (!flags.labels) return;
     view.instance.create(h, w, CV_16UC1);
     view.class_id.create(h, w, CV_8UC1);
     view.affordance.create(h, w, CV_8UC1);
@@ -424,7 +440,6 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
     uint8_t* cls = view.class_id.data;
     uint8_t* aff = view.affordance.data;
     uint8_t* part = view.part.data;
-    const size_t n = static_cast<size_t>(w) * h;
     if (table_fills_view) FillTableDepth(camera, view.depth);
     for (size_t i = 0; i < n; ++i) {
       const uint32_t v = src[i];
@@ -433,22 +448,16 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
       aff[i] = static_cast<uint8_t>((v >> 20) & 0xF);
       part[i] = static_cast<uint8_t>(v >> 24);
     }
-  }
-
-  if (amodal) {
-    const int count = amodal_count;
-    glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
-    cv::Mat bits(h, w, CV_32SC1);
-    glBindTexture(GL_TEXTURE_2D, m.tex[3]);
-    glGetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, bits.data);
-    std::vector<uint8_t*> dst(count);
-    for (int i = 0; i < count; ++i) {
-      cv::Mat mask = cv::Mat::zeros(h, w, CV_8UC1);
-      view.amodal[m.drawables[i].instance] = mask;
+  };
+  auto unpack_amodal = [&] {
+    if (!amodal) return;
+    std::vector<uint8_t*> dst(amodal_count);
+    for (int i = 0; i < amodal_count; ++i) {
+      cv::Mat& mask = view.amodal[m.drawables[i].instance];
+      mask.setTo(0);
       dst[i] = mask.data;
     }
     const auto* b = reinterpret_cast<const uint32_t*>(bits.data);
-    const size_t n = static_cast<size_t>(w) * h;
     for (size_t p = 0; p < n; ++p) {
       uint32_t v = b[p];
       while (v) {
@@ -457,6 +466,26 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
         v &= v - 1;
       }
     }
+  };
+  if (amodal) {
+    std::exception_ptr failure;
+    std::thread helper([&] {
+      try {
+        unpack_amodal();
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    });
+    try {
+      unpack_labels();
+    } catch (...) {
+      helper.join();
+      throw;
+    }
+    helper.join();
+    if (failure) std::rethrow_exception(failure);
+  } else {
+    unpack_labels();
   }
   glBindVertexArray(0);
   if (glGetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL error while rendering");
