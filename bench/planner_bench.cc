@@ -43,7 +43,8 @@ std::vector<Case>& Cases() {
       int outside = 0;
       for (const auto& s : states) outside += !s.is_box && !s.inside_box;
       if (outside < 1 || outside > 7) continue;
-      out.push_back({sim::CaptureState(states, cat, renderer, CameraRig::Default(), false), outside});
+      out.push_back(
+          {sim::CaptureState(states, cat, renderer, CameraRig::Default(), false), outside});
     }
     return out;
   }();
@@ -77,10 +78,11 @@ void BM_Plan(benchmark::State& state) {
     ++plans;
   }
   state.counters["steps_per_plan"] = static_cast<double>(steps) / std::max(1, plans);
-  state.SetLabel(std::string(planner::SearchMethodName(method)) + ", seed " + std::to_string(kSeed) +
-                 ", " + std::to_string(cases.size()) + " scenes");
+  state.SetLabel(std::string(planner::SearchMethodName(method)) + ", seed " +
+                 std::to_string(kSeed) + ", " + std::to_string(cases.size()) + " scenes");
 }
 BENCHMARK(BM_Plan)
+    ->Arg(static_cast<int>(planner::SearchMethod::kGreedy))
     ->Arg(static_cast<int>(planner::SearchMethod::kDfs))
     ->Arg(static_cast<int>(planner::SearchMethod::kBestFirst))
     ->Unit(benchmark::kMillisecond)
@@ -104,11 +106,12 @@ void PrintDistribution(planner::SearchMethod method) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
   };
-  std::printf("%-10s scenes %zu (seed %llu), solved %d: plan ms median %.1f p90 %.1f max %.1f | "
-              "per step median %.1f p90 %.1f | perception median %.1f\n",
-              planner::SearchMethodName(method), total.size(),
-              static_cast<unsigned long long>(kSeed), solved, loop::Median(total), pct(total, 0.9),
-              pct(total, 1.0), loop::Median(per_step), pct(per_step, 0.9), loop::Median(perception));
+  std::printf(
+      "%-10s scenes %zu (seed %llu), solved %d: plan ms median %.1f p90 %.1f max %.1f | "
+      "per step median %.1f p90 %.1f | perception median %.1f\n",
+      planner::SearchMethodName(method), total.size(), static_cast<unsigned long long>(kSeed),
+      solved, loop::Median(total), pct(total, 0.9), pct(total, 1.0), loop::Median(per_step),
+      pct(per_step, 0.9), loop::Median(perception));
 }
 
 }  // namespace
@@ -126,6 +129,7 @@ int main(int argc, char** argv) {
   }
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
+  simip::PrintDistribution(simip::planner::SearchMethod::kGreedy);
   simip::PrintDistribution(simip::planner::SearchMethod::kDfs);
   simip::PrintDistribution(simip::planner::SearchMethod::kBestFirst);
   benchmark::Shutdown();

@@ -5,10 +5,9 @@
 
 #include <filesystem>
 #include <fstream>
-#include <set>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "core/errors.h"
 #include "sim/dataset/coco.h"
@@ -123,8 +122,7 @@ TEST(Generate, CocoFileAgreesWithTheLabelImages) {
         EXPECT_EQ(cv::countNonZero(bits), 0) << names[k];
         continue;
       }
-      const Rle ar =
-          Rle::FromString(a["affordance"][names[k]]["counts"].get<std::string>(), h, w);
+      const Rle ar = Rle::FromString(a["affordance"][names[k]]["counts"].get<std::string>(), h, w);
       EXPECT_EQ(cv::countNonZero((ar.Decode() != 0) != (bits != 0)), 0) << names[k];
     }
     EXPECT_TRUE(a["lying"] == "horizontal" || a["lying"] == "vertical");
@@ -175,7 +173,8 @@ TEST(Generate, ResumesAfterAKill) {
   // middle of an episode, a temporary file, no annotations.json / manifest.json yet.
   fs::remove(killed + "/fragments/000004.json");
   fs::remove(killed + "/fragments/000007.json");
-  for (const auto& e : fs::directory_iterator(killed + "/images/" + EpisodeSplit(Small(full).spec, 2))) {
+  for (const auto& e :
+       fs::directory_iterator(killed + "/images/" + EpisodeSplit(Small(full).spec, 2))) {
     if (e.path().filename().string().rfind("000007_", 0) == 0) fs::remove(e.path());
   }
   fs::remove(killed + "/annotations.json");
@@ -238,9 +237,13 @@ TEST(Generate, SplitsAreByEpisodeAndFoldsBalanced) {
   o.spec.folds = 5;
   o.spec.episode_length = 2;
   GenerateDataset(o);
-  for (const auto& im : ReadJson(out + "/annotations.json")["images"]) {
+  const auto ann =
+      ReadJson(out + "/annotations.json");  // a range-for over a temporary's member dangles
+  for (const auto& im : ann["images"]) {
     EXPECT_EQ(im["split"], EpisodeSplit(o.spec, im["episode"]));
-    EXPECT_EQ(im["file_name"].get<std::string>().rfind("images/" + im["split"].get<std::string>() + "/", 0), 0u);
+    EXPECT_EQ(im["file_name"].get<std::string>().rfind(
+                  "images/" + im["split"].get<std::string>() + "/", 0),
+              0u);
   }
 }
 
