@@ -32,7 +32,8 @@ check "unknown command exits 2" "[ $? -eq 2 ]"
 "$simip" render "$src/scenes/design_example.json" --out "$work/render" --quiet
 check "render exit 0" "[ $? -eq 0 ]"
 for f in top/rgb.png top/depth.png top/instance.png top/class.png top/affordance.png \
-         top/amodal/2.png side0/rgb.png side3/instance.png labels.json; do
+         top/amodal/2.png side0/rgb.png side3/instance.png ipm/rgb.png ipm/instance.png \
+         labels.json; do
   check "render wrote $f" "[ -s '$work/render/$f' ]"
 done
 check "no temporary files" "[ -z \"\$(find '$work/render' -name '*.tmp.*')\" ]"
@@ -47,6 +48,10 @@ check "run.json has the keys" "grep -q '\"executed_success\"' '$work/run1/run.js
 "$simip" plan "$src/scenes/three_objects.json" --seed 3 --out "$work/plan1" --quiet --no-timing
 "$simip" plan "$src/scenes/three_objects.json" --seed 3 --out "$work/plan2" --quiet --no-timing
 check "plan outputs identical" "diff -r '$work/plan1' '$work/plan2' >/dev/null"
+for search in greedy dfs best-first random; do
+  "$simip" plan "$src/scenes/three_objects.json" --search $search --out "$work/plan_$search" --quiet
+  check "plan --search $search exit 0" "[ $? -eq 0 ] && grep -q '\"method\": \"$search\"' '$work/plan_$search/plan.json'"
+done
 check "plan.txt is Algorithm 1" "grep -q '^Grasp(' '$work/plan1/plan.txt' && grep -q '^Place_at(' '$work/plan1/plan.txt'"
 
 # Shards merged = one process.
