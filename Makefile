@@ -1,4 +1,5 @@
 # Two commands: `make demo` and `make test`. Both install missing packages first.
+MAKEFLAGS += --no-print-directory
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
