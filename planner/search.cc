@@ -304,6 +304,7 @@ struct Partial {
   std::vector<PlanStep> steps;
   std::vector<std::shared_ptr<const ParsedScene>> path;
   std::vector<size_t> chosen;
+  std::vector<std::string> placements;  ///< per step: which object went onto which target
 };
 
 // The path of a backtracking search: the steps taken so far, the imagined scenes after each and
@@ -327,34 +328,37 @@ bool EnterNode(Context& ctx, SearchPath& sp) {
   return true;
 }
 
-std::string PlacementKey(int object_id, int target_layer, const std::string& target) {
-  return std::to_string(object_id) + ">" + (target_layer ? std::to_string(target_layer) : target);
+std::string PlacementKey(const Action& a, const ActionCheck& c) {
+  const std::string target = c.target_layer  ? "o" + std::to_string(c.target_layer)
+                             : c.target_part ? "c" + std::to_string(c.target_part)
+                                             : "table";
+  return std::to_string(a.object_id) + ">" + target;
 }
 
 // Takes action `a` (recorded as a tree branch), expands the scene it leads to, and undoes the
-// step again when that fails.
+// step again when that fails. A set of placements that already failed in another order is not
+// expanded again.
 bool Descend(Context& ctx, Plan& plan, Imagination& im,
              const std::shared_ptr<const ParsedScene>& state, int depth, const Action& a,
              const ActionCheck& c, SearchPath& sp, ExpandFn expand) {
-  std::vector<std::string> placed;
-  for (const PlanStep& st : sp.current.steps)
-    placed.push_back(PlacementKey(st.object_id, st.target_layer, st.target));
-  const PlanStep step = MakeStep(ctx, im, a, c, sp.current.steps.size());
-  placed.push_back(PlacementKey(step.object_id, step.target_layer, step.target));
+  Partial& cur = sp.current;
+  std::vector<std::string> placed = cur.placements;
+  placed.push_back(PlacementKey(a, c));
   std::sort(placed.begin(), placed.end());
   std::string key;
   for (const std::string& k : placed) key += k + ";";
   if (ctx.failed.count(key)) return false;
   const size_t branch = plan.tree.size();
   Record(plan, depth, state, a, c, false);
-  Partial& cur = sp.current;
-  cur.steps.push_back(step);
+  cur.steps.push_back(MakeStep(ctx, im, a, c, cur.steps.size()));
+  cur.placements.push_back(PlacementKey(a, c));
   auto next = std::make_shared<const ParsedScene>(im.Apply(a));
   cur.path.push_back(next);
   cur.chosen.push_back(branch);
   if (expand(ctx, plan, next, depth + 1, sp)) return true;
   if (!ctx.timed_out) ctx.failed.insert(key);
   cur.steps.pop_back();
+  cur.placements.pop_back();
   cur.path.pop_back();
   cur.chosen.pop_back();
   return false;
