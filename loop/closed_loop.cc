@@ -22,13 +22,6 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-const sim::BodyState* Find(const std::vector<sim::BodyState>& s, const std::string& name) {
-  for (const auto& b : s) {
-    if (b.name == name) return &b;
-  }
-  return nullptr;
-}
-
 const sim::BodyState* FindId(const std::vector<sim::BodyState>& s, int id) {
   for (const auto& b : s) {
     if (b.id == id) return &b;
@@ -49,7 +42,7 @@ std::vector<std::string> Outside(const std::vector<sim::BodyState>& states) {
 void Judge(const std::vector<sim::BodyState>& before, const std::vector<sim::BodyState>& after,
            const planner::PlanStep& step, bool expect_vertical, const sim::AssetCatalogue& cat,
            StepRecord& rec) {
-  const sim::BodyState* moved = Find(after, step.object);
+  const sim::BodyState* moved = sim::FindBody(after, step.object);
   rec.failure.clear();
   if (!moved) {
     rec.failure = "missed_target";
@@ -81,7 +74,7 @@ void Judge(const std::vector<sim::BodyState>& before, const std::vector<sim::Bod
   }
   for (const auto& s : after) {
     if (s.is_box || carried.count(s.name)) continue;
-    const sim::BodyState* b = Find(before, s.name);
+    const sim::BodyState* b = sim::FindBody(before, s.name);
     if (b && (b->X_WO.translation() - s.X_WO.translation()).norm() > 0.015) {
       rec.failure = "disturbed";
       return;

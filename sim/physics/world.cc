@@ -384,6 +384,13 @@ std::vector<BodyState> World::State() const {
   return out;
 }
 
+const BodyState* FindBody(const std::vector<BodyState>& states, const std::string& name) {
+  for (const auto& b : states) {
+    if (b.name == name) return &b;
+  }
+  return nullptr;
+}
+
 std::vector<std::string> CarriedWith(const std::vector<BodyState>& states,
                                      const std::string& name) {
   std::vector<std::string> out = {name};

@@ -91,6 +91,9 @@ class World {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The state of the body called `name`, or null.
+const BodyState* FindBody(const std::vector<BodyState>& states, const std::string& name);
+
 /// `name` and everything resting in it, directly or through a chain of containers.
 std::vector<std::string> CarriedWith(const std::vector<BodyState>& states, const std::string& name);
 

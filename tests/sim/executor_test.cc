@@ -1,8 +1,10 @@
+#include "sim/physics/executor.h"
+
 #include <gtest/gtest.h>
 
-#include "sim/physics/executor.h"
 #include "sim/render/capture.h"
 #include "sim/render/renderer.h"
+#include "test_util.h"
 
 namespace simip::sim {
 namespace {
@@ -16,13 +18,6 @@ const char* kScene = R"({
     {"name": "blue_cuboid", "asset": "blue_cuboid", "x": 0.25, "y": 0.15, "yaw_deg": 30}
   ]
 })";
-
-const BodyState& Find(const std::vector<BodyState>& s, const std::string& name) {
-  for (const auto& b : s) {
-    if (b.name == name) return b;
-  }
-  throw std::out_of_range(name);
-}
 
 class ExecutorTest : public ::testing::Test {
  protected:
@@ -55,7 +50,8 @@ class ExecutorTest : public ::testing::Test {
 TEST_F(ExecutorTest, CupCarriesTheAppleIntoACompartment) {
   const Eigen::Vector2d px = PixelOfCompartment("compartment_5", 0.095);
   const cv::Mat depth = Depth();
-  const ExecutionResult r = ExecuteAction(*world_, {"yellow_cup", px.x(), px.y(), 0, false}, top_, depth);
+  const ExecutionResult r =
+      ExecuteAction(*world_, {"yellow_cup", px.x(), px.y(), 0, false}, top_, depth);
   EXPECT_TRUE(r.grasped);
   EXPECT_TRUE(r.released);
   const auto s = world_->State();

@@ -5,7 +5,6 @@
 
 #include <cstdlib>
 #include <filesystem>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/io.h"
@@ -18,12 +17,14 @@ namespace {
 const std::string kGoldenDir = std::string(SIMIP_SOURCE_DIR) + "/tests/data/golden";
 
 std::string HashOf(const cv::Mat& m) {
-  return Sha256Hex(std::string_view(reinterpret_cast<const char*>(m.data), m.total() * m.elemSize()));
+  return Sha256Hex(
+      std::string_view(reinterpret_cast<const char*>(m.data), m.total() * m.elemSize()));
 }
 
 TEST(Golden, DesignExampleLabelsAndRgb) {
   const auto& cat = AssetCatalogue::Default();
-  const SceneSpec scene = LoadScene(std::string(SIMIP_SOURCE_DIR) + "/scenes/design_example.json", cat);
+  const SceneSpec scene =
+      LoadScene(std::string(SIMIP_SOURCE_DIR) + "/scenes/design_example.json", cat);
   World world(scene, cat);
   world.Settle();
   Renderer renderer(cat);

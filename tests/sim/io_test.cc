@@ -1,8 +1,9 @@
+#include "core/io.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include "core/io.h"
 #include "core/rng.h"
 
 namespace simip {

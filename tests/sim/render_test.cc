@@ -53,7 +53,9 @@ TEST_F(RenderTest, InstanceMaskMatchesProjectedGeometry) {
   EXPECT_EQ(disagree_inside_band, 0);
   EXPECT_NEAR(pixels, cv::contourArea(poly), 0.01 * cv::contourArea(poly));
   // Class and affordance follow the instance exactly; amodal equals visible when unoccluded.
-  EXPECT_EQ(cv::countNonZero((v.class_id == static_cast<int>(ObjectClass::kCuboid)) != (v.instance == 7)), 0);
+  EXPECT_EQ(
+      cv::countNonZero((v.class_id == static_cast<int>(ObjectClass::kCuboid)) != (v.instance == 7)),
+      0);
   EXPECT_EQ(cv::countNonZero((v.affordance == (kGrasp | kObstruct)) != (v.instance == 7)), 0);
   EXPECT_EQ(cv::countNonZero(v.amodal.at(7) != (v.instance == 7)), 0);
   // Depth of the top face: camera at 1 m, face at 44 mm.

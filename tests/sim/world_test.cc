@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "sim/spec/scene_spec.h"
+#include "test_util.h"
 
 namespace simip::sim {
 namespace {
@@ -22,13 +23,6 @@ const char* kExample = R"({
 })";
 
 SceneSpec Example() { return ParseScene(kExample, "example.json", AssetCatalogue::Default()); }
-
-const BodyState& Find(const std::vector<BodyState>& s, const std::string& name) {
-  for (const auto& b : s) {
-    if (b.name == name) return b;
-  }
-  throw std::out_of_range(name);
-}
 
 TEST(World, SettlesAndReportsContainment) {
   World world(Example(), AssetCatalogue::Default());
