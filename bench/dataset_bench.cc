@@ -3,11 +3,9 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 
-#include <opencv2/imgcodecs.hpp>
-
-#include "app/runtime.h"
 #include "sim/dataset/coco.h"
 #include "sim/dataset/generator.h"
 #include "sim/physics/world.h"
@@ -43,7 +41,8 @@ void BM_EncodeRgbPng(benchmark::State& state) {
   const View v = FullView();
   std::vector<uchar> buf;
   for (auto _ : state) {
-    cv::imencode(".png", v.rgb, buf, {cv::IMWRITE_PNG_COMPRESSION, static_cast<int>(state.range(0))});
+    cv::imencode(".png", v.rgb, buf,
+                 {cv::IMWRITE_PNG_COMPRESSION, static_cast<int>(state.range(0))});
   }
   state.counters["bytes"] = static_cast<double>(buf.size());
 }
@@ -68,15 +67,12 @@ void BM_GenerateOneProcess(benchmark::State& state) {
   state.counters["captures_per_s"] = benchmark::Counter(captures, benchmark::Counter::kIsRate);
   state.SetLabel(state.range(0) ? "all five cameras" : "top camera");
 }
-BENCHMARK(BM_GenerateOneProcess)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_GenerateOneProcess)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(2);
 
 }  // namespace
 }  // namespace simip::sim
-
-int main(int argc, char** argv) {
-  simip::app::ConfigureRuntime();
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

@@ -3,7 +3,6 @@
 
 #include <cstdio>
 
-#include "app/runtime.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
 #include "sim/render/ipm.h"
@@ -85,11 +84,3 @@ BENCHMARK(BM_DropAndSettle)->Unit(benchmark::kMillisecond)->UseRealTime()->Itera
 
 }  // namespace
 }  // namespace simip::sim
-
-int main(int argc, char** argv) {
-  simip::app::ConfigureRuntime();
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
