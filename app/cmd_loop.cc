@@ -89,7 +89,9 @@ int RunPlan(const PlanArgs& args) {
   planner::PlannerOptions opt;
   opt.method = *method;
   opt.seed = args.common.seed;
-  planner::Plan plan = planner::PlanView(cap.views[0], &cap.labels, perception, &dict, opt);
+  planner::Plan plan = planner::PlanView(
+      planner::Observe(cap.views[0], perception.channels(), loop::IdentityFromLabels(cap.labels)),
+      perception, &dict, opt);
   if (args.no_timing) plan.timing_ms = {};
   planner::WritePlanOutputs(args.common.out, plan, cap.views[0].rgb);
   if (!args.common.quiet) {

@@ -64,7 +64,9 @@ planner::Plan PlanCase(const Case& c, planner::SearchMethod method) {
   planner::PlannerOptions opt;
   opt.method = method;
   opt.seed = kSeed;
-  return planner::PlanView(c.capture.views[0], &c.capture.labels, perception, &Dict(), opt);
+  return planner::PlanView(planner::Observe(c.capture.views[0], perception.channels(),
+                                            loop::IdentityFromLabels(c.capture.labels)),
+                           perception, &Dict(), opt);
 }
 
 void BM_Plan(benchmark::State& state) {

@@ -1,5 +1,7 @@
 #include "core/rng.h"
 
+#include <cmath>
+
 namespace simip {
 namespace {
 
@@ -40,6 +42,12 @@ uint64_t Rng::Below(uint64_t n) {
     x = Next();
   } while (x >= limit);
   return x % n;
+}
+
+double Rng::Gaussian() {
+  const double u1 = 1.0 - Uniform();  // (0, 1]
+  const double u2 = Uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
 }
 
 uint64_t Rng::Derive(uint64_t seed, uint64_t salt) {

@@ -20,6 +20,8 @@ class Rng {
   /// Uniform integer in [0, n); n > 0.
   uint64_t Below(uint64_t n);
   bool Chance(double p) { return Uniform() < p; }
+  /// Standard normal (Box–Muller; one draw per call).
+  double Gaussian();
   /// Fisher–Yates shuffle.
   template <typename T>
   void Shuffle(std::vector<T>& v) {

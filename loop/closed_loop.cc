@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <set>
 
+#include "core/errors.h"
 #include "core/rng.h"
 #include "loop/bench.h"
 #include "loop/metrics.h"
@@ -22,60 +23,51 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-const sim::BodyState* FindId(const std::vector<sim::BodyState>& s, int id) {
-  for (const auto& b : s) {
-    if (b.id == id) return &b;
-  }
-  return nullptr;
-}
-
-std::vector<std::string> Outside(const std::vector<sim::BodyState>& states) {
-  std::vector<std::string> out;
-  for (const auto& s : states) {
-    if (!s.is_box && !s.inside_box) out.push_back(s.name);
+std::vector<ObjectRecord> Records(const std::vector<sim::BodyState>& states,
+                                  const sim::SceneVerdict& verdict) {
+  std::vector<ObjectRecord> out;
+  for (const auto& v : verdict.objects) {
+    out.push_back({states.at(static_cast<size_t>(v.body)), v});
   }
   return out;
 }
 
-/// Judges an executed step against the plan: the object ended in the planned target, in the
-/// planned pose, nothing else moved more than 15 mm, nothing fell off the table.
-void Judge(const std::vector<sim::BodyState>& before, const std::vector<sim::BodyState>& after,
-           const planner::PlanStep& step, bool expect_vertical, const sim::AssetCatalogue& cat,
-           StepRecord& rec) {
-  const sim::BodyState* moved = sim::FindBody(after, step.object);
+/// Judges an executed step: the gripper took something, nothing fell off, the grasped object
+/// was released, rests upright in the planned pose, and lies in what was under the plan's
+/// place point (by physics, not by the planner's names); nothing else moved more than 15 mm.
+void JudgeStep(const std::vector<sim::BodyState>& before, const std::vector<sim::BodyState>& after,
+               const sim::SceneVerdict& verdict, StepRecord& rec) {
   rec.failure.clear();
-  if (!moved) {
-    rec.failure = "missed_target";
+  if (!rec.exec.grasped) {
+    rec.failure = "grasp_missed";
     return;
   }
-  rec.ended_in = moved->container;
-  const std::vector<std::string> carried_list = sim::CarriedWith(before, step.object);
-  const std::set<std::string> carried(carried_list.begin(), carried_list.end());
-  for (const auto& s : after) {
-    if (!s.is_box && !s.on_table) {
-      rec.failure = "fell_off";
-      return;
-    }
+  const sim::ObjectVerdict* moved = verdict.Find(rec.exec.body);
+  rec.grasped = after.at(static_cast<size_t>(rec.exec.body)).name;
+  if (moved) {
+    rec.ended_kind = moved->kind;
+    rec.ended_in = moved->where;
   }
-  if (!rec.exec.released) {
+  if (!verdict.nothing_off_table) {
+    rec.failure = "fell_off";
+  } else if (!rec.exec.released) {
     rec.failure = "not_released";
-    return;
-  }
-  const sim::AssetDef& a = cat.Get(moved->asset);
-  const double up = a.has_vertical ? 1.0 : (moved->X_WO.linear() * Eigen::Vector3d::UnitZ()).z();
-  if (up < 0.9 || (a.has_vertical && moved->vertical != expect_vertical)) {
+  } else if (!moved || !moved->at_rest) {
+    rec.failure = "moving";
+  } else if (moved->tilt_deg > sim::JudgeOptions{}.max_tilt_deg) {
     rec.failure = "tipped";
-    return;
-  }
-  const std::string want = step.target == "table" ? "" : step.target;
-  if (moved->container != want) {
+  } else if (moved->vertical != rec.exec.vertical) {
+    rec.failure = "pose";
+  } else if (rec.target.where.empty() || moved->kind != rec.target.kind ||
+             moved->where != rec.target.where) {
     rec.failure = "missed_target";
-    return;
   }
-  for (const auto& s : after) {
-    if (s.is_box || carried.count(s.name)) continue;
-    const sim::BodyState* b = sim::FindBody(before, s.name);
-    if (b && (b->X_WO.translation() - s.X_WO.translation()).norm() > 0.015) {
+  if (!rec.failure.empty()) return;
+  std::set<int> carried(rec.exec.carried.begin(), rec.exec.carried.end());
+  carried.insert(rec.exec.body);
+  for (size_t i = 0; i < after.size(); ++i) {
+    if (after[i].is_box || carried.count(static_cast<int>(i))) continue;
+    if ((before[i].X_WO.translation() - after[i].X_WO.translation()).norm() > 0.015) {
       rec.failure = "disturbed";
       return;
     }
@@ -100,6 +92,19 @@ std::optional<Method> MethodFromName(const std::string& name) {
   return std::nullopt;
 }
 
+planner::Identity IdentityFromLabels(const SceneLabels& labels) {
+  planner::Identity id;
+  for (const ObjectLabel& o : labels.objects) {
+    if (o.cls == ObjectClass::kBox) {
+      id.box = o.name;
+    } else {
+      id.objects[o.id] = o.name;
+    }
+  }
+  for (const CompartmentLabel& c : labels.compartments) id.compartments[c.part] = c.name;
+  return id;
+}
+
 RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& catalogue,
                         const planner::PoseDictionary* dictionary, sim::Renderer& renderer,
                         const LoopOptions& opt) {
@@ -117,33 +122,46 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   run.render_ms += Ms(t0, Clock::now());
   run.initial_rgb = cap.views[0].rgb;
   std::vector<sim::BodyState> states = world.State();
-  run.outside_before = Outside(states);
+  run.box = states.front();
+  // Lying/standing as planned: every object keeps its pose unless a step flips it.
+  std::map<int, bool> expected_vertical;
+  {
+    const sim::SceneVerdict v0 = sim::JudgeScene(states, catalogue);
+    for (const auto& o : v0.objects) {
+      expected_vertical[o.body] = o.vertical;
+      if (!o.packed) run.outside_before.push_back(o.name);
+    }
+  }
 
   planner::PerceptionOptions popt;
   popt.completion = opt.method.completion;
   popt.dictionary = dictionary;
   const planner::OraclePerception perception(popt);
+  run.perception = perception.name();
   planner::PlannerOptions plan_opt;
   plan_opt.method = opt.method.search;
   plan_opt.seed = opt.seed;
+  // The planner's side of the wall: images, the camera model and the declared channels.
+  auto observe = [&](const sim::Capture& c) {
+    return planner::Observe(c.views[0], perception.channels(), IdentityFromLabels(c.labels));
+  };
 
   t0 = Clock::now();
-  planner::Plan plan =
-      planner::PlanView(cap.views[0], &cap.labels, perception, dictionary, plan_opt);
+  planner::Plan plan = planner::PlanView(observe(cap), perception, dictionary, plan_opt);
   run.plan_ms += Ms(t0, Clock::now());
   run.plan = plan;
   run.imagined_success = plan.imagined_success();
 
   // `current` is the plan being executed; step k of it is next. With re-planning, a new plan
-  // is made on the real render after every executed step.
+  // is made on the real render after every executed step, and the planner alone decides from
+  // that render whether it is done.
   planner::Plan current = plan;
   size_t k = 0;
   for (int executed = 0; executed < opt.max_steps; ++executed) {
     if (opt.method.replan && executed > 0) {
-      if (Outside(states).empty()) break;
       plan_opt.seed = Rng::Derive(opt.seed, static_cast<uint64_t>(executed));
       t0 = Clock::now();
-      current = planner::PlanView(cap.views[0], &cap.labels, perception, dictionary, plan_opt);
+      current = planner::PlanView(observe(cap), perception, dictionary, plan_opt);
       run.plan_ms += Ms(t0, Clock::now());
       ++run.replans;
       k = 0;
@@ -153,41 +171,69 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     rec.planned = current.steps[k];
     const planner::PlanStep& ps = rec.planned;
     const auto& imagined = current.scenes.at(k + 1);
-    const planner::Layer* imagined_layer = imagined->Find(ps.object_id);
-    const bool expect_vertical = imagined_layer ? imagined_layer->vertical : false;
 
-    const sim::ActionCommand cmd{ps.object, static_cast<double>(ps.place_px.x),
-                                 static_cast<double>(ps.place_px.y),
-                                 static_cast<double>(ps.rotate_deg), ps.flip};
+    sim::ActionCommand cmd;
+    cmd.grasp_W = ps.grasp_world;
+    cmd.place_W = ps.place_world;
+    cmd.rotate_deg = ps.rotate_deg;
+    cmd.flip = ps.flip;
+    sim::ExecutorOptions eo = opt.executor;
+    eo.noise.pos_mm = opt.noise_pos_mm;
+    eo.noise.yaw_deg = opt.noise_yaw_deg;
+    eo.noise.seed = Rng::Derive(opt.seed ^ 0x6e6f697365ull, static_cast<uint64_t>(executed));
+    // What lies under the place point, looked at through the object about to be moved and
+    // what it carries (the judge's reference for "ended where the plan said").
+    {
+      const sim::RayHit g = world.RayDown(cmd.grasp_W.x(), cmd.grasp_W.y());
+      std::vector<int> ignore;
+      if (g.body >= 0) {
+        ignore = sim::CarriedBodies(states, g.body);
+        ignore.push_back(g.body);
+      }
+      rec.target = sim::PlaceUnderPoint(world, cmd.place_W.x(), cmd.place_W.y(), ignore);
+    }
     t0 = Clock::now();
     const int steps_before = world.steps_taken();
-    rec.exec = sim::ExecuteAction(world, cmd, rig.top, cap.views[0].depth, opt.executor);
+    rec.exec = sim::ExecuteAction(world, cmd, eo);
     run.physics_steps += world.steps_taken() - steps_before;
     run.execute_ms += Ms(t0, Clock::now());
     const std::vector<sim::BodyState> after = world.State();
+    if (rec.exec.grasped) expected_vertical[rec.exec.body] = rec.exec.vertical;
+    const sim::SceneVerdict verdict = sim::JudgeScene(after, catalogue, expected_vertical);
+    rec.after = Records(after, verdict);
 
     t0 = Clock::now();
     cap = sim::CaptureState(after, catalogue, renderer, rig, false);
     run.render_ms += Ms(t0, Clock::now());
     const View& actual = cap.views[0];
 
-    Judge(states, after, ps, expect_vertical, catalogue, rec);
+    JudgeStep(states, after, verdict, rec);
     rec.executed_ok = rec.failure.empty();
 
-    // Fidelity: imagined layers against the rendered instance image, by id.
+    // Fidelity over the moved objects (the planned object and what it carries in
+    // imagination) with a mask in imagination or in the render: imagined vs rendered, by id.
     const cv::Mat imagined_rgb = imagined->ComposeRgb();
     const cv::Mat imagined_inst = imagined->ComposeInstance();
-    for (const auto& layer : imagined->layers) {
-      const double iou = MaskIou(imagined_inst == layer.id, actual.instance == layer.id);
-      rec.iou_per_object[layer.name] = iou;
-      if (layer.id == ps.object_id) {
+    cv::Rect moved_box;
+    for (const int id : imagined->Subtree(ps.object_id)) {
+      const cv::Mat mi = imagined_inst == id, ma = actual.instance == id;
+      const bool any_i = cv::countNonZero(mi) > 0, any_a = cv::countNonZero(ma) > 0;
+      if (!any_i && !any_a) continue;
+      if (any_i) moved_box |= cv::boundingRect(mi);
+      if (any_a) moved_box |= cv::boundingRect(ma);
+      const double iou = MaskIou(mi, ma);
+      const planner::Layer* layer = imagined->Find(id);
+      rec.iou_per_object[layer ? layer->name : std::to_string(id)] = iou;
+      if (id == ps.object_id) {
+        rec.fidelity = true;
         rec.mask_iou = iou;
-        const double px =
-            CentroidDistancePx(imagined_inst == layer.id, actual.instance == layer.id);
+        const double px = CentroidDistancePx(mi, ma);
         rec.centroid_err_mm = px < 0 ? -1 : px * 1000.0 / rig.top.K(0, 0);
       }
     }
     rec.psnr_db = PsnrDb(imagined_rgb, actual.rgb);
+    rec.psnr_moved_db =
+        moved_box.area() > 0 ? PsnrDb(imagined_rgb(moved_box), actual.rgb(moved_box)) : 0.0;
     if (opt.keep_images) {
       rec.imagined_rgb = imagined_rgb;
       rec.actual_rgb = actual.rgb;
@@ -198,18 +244,29 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   }
 
   run.final_rgb = cap.views[0].rgb;
-  run.outside_after = Outside(states);
-  bool all_on_table = true;
-  for (const auto& s : states) all_on_table &= s.is_box || s.on_table;
-  run.executed_success = run.outside_after.empty() && all_on_table;
-  // Why it failed: the first step that did not go as planned, if the plan itself was complete
-  // (or re-planned as it went); otherwise the planner.
+  const sim::SceneVerdict final_verdict = sim::JudgeScene(states, catalogue, expected_vertical);
+  run.final_state = Records(states, final_verdict);
+  for (const auto& o : final_verdict.objects) {
+    if (!o.packed) run.outside_after.push_back(o.name);
+  }
+  run.objects_packed = final_verdict.packed;
+  run.objects_total = static_cast<int>(final_verdict.objects.size());
+  run.in_box_executed = final_verdict.in_box_lenient;
+  bool steps_ok = true;
+  for (const auto& s : run.steps) steps_ok &= s.executed_ok;
+  run.executed_success = final_verdict.all_packed && steps_ok;
+  // Why it failed: the first step that did not go as planned; else, with an incomplete plan,
+  // the planner; else the object the strict judge did not accept.
   if (!run.executed_success) {
-    run.failure_class = "planning";
-    if (run.imagined_success || opt.method.replan) {
-      for (const auto& s : run.steps) {
-        if (!s.executed_ok) {
-          run.failure_class = "physics:" + s.failure;
+    if (!run.imagined_success && !opt.method.replan) run.failure_class = "planning";
+    for (const auto& s : run.steps) {
+      if (!run.failure_class.empty()) break;
+      if (!s.executed_ok) run.failure_class = "physics:" + s.failure;
+    }
+    if (run.failure_class.empty()) {
+      for (const auto& o : final_verdict.objects) {
+        if (!o.packed) {
+          run.failure_class = (run.steps.empty() ? "planning:" : "judge:") + o.why;
           break;
         }
       }
@@ -223,11 +280,57 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   return run;
 }
 
+namespace {
+
+Json Vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Json RecordToJson(const ObjectRecord& r) {
+  const sim::BodyState& b = r.state;
+  const sim::ObjectVerdict& v = r.verdict;
+  Json X = Json::array();
+  for (int i = 0; i < 4; ++i) {
+    Json row = Json::array();
+    for (int j = 0; j < 4; ++j) row.push_back(b.X_WO.matrix()(i, j));
+    X.push_back(row);
+  }
+  return {{"name", b.name},
+          {"asset", b.asset},
+          {"id", b.id},
+          {"X_WO", X},
+          {"lin_speed", b.lin_speed},
+          {"ang_speed", b.ang_speed},
+          {"kind", v.kind},
+          {"container", v.where},
+          {"tilt_deg", v.tilt_deg},
+          {"lying", v.vertical ? "vertical" : "horizontal"},
+          {"expected_lying", v.expected_vertical ? "vertical" : "horizontal"},
+          {"at_rest", v.at_rest},
+          {"in_box_lenient", v.in_box_lenient},
+          {"packed", v.packed},
+          {"why", v.why}};
+}
+
+sim::BodyState StateFromJson(const Json& j) {
+  sim::BodyState b;
+  b.name = j.at("name").get<std::string>();
+  b.asset = j.at("asset").get<std::string>();
+  b.id = j.at("id").get<int>();
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 4; ++k) b.X_WO.matrix()(i, k) = j.at("X_WO").at(i).at(k).get<double>();
+  }
+  b.lin_speed = j.at("lin_speed").get<double>();
+  b.ang_speed = j.at("ang_speed").get<double>();
+  return b;
+}
+
+}  // namespace
+
 Json RunToJson(const RunResult& run) {
   Json j;
-  j["format"] = "simip-run/1";
+  j["format"] = "simip-run/2";
   j["scene"] = run.scene;
   j["method"] = run.method;
+  j["perception"] = run.perception;
   j["seed"] = run.seed;
   j["plan"] = planner::PlanToJson(run.plan);
   Json steps = Json::array();
@@ -239,33 +342,113 @@ Json RunToJson(const RunResult& run) {
     js["target"] = s.planned.target;
     js["rotate_deg"] = s.planned.rotate_deg;
     js["flip"] = s.planned.flip;
+    js["grasp_world"] = Vec3(s.planned.grasp_world);
+    js["place_world"] = Vec3(s.planned.place_world);
     js["valid_in_imagination"] = s.planned.valid;
+    js["conflict_px"] = s.planned.conflict_px;
     js["executed_ok"] = s.executed_ok;
     js["failure"] = s.failure;
+    js["grasped"] = s.grasped;
+    js["target_under_place_point"] = {{"kind", s.target.kind}, {"where", s.target.where}};
+    js["ended_kind"] = s.ended_kind;
     js["ended_in"] = s.ended_in;
+    js["fidelity"] = s.fidelity;
     js["mask_iou"] = s.mask_iou;
     js["centroid_err_mm"] = s.centroid_err_mm;
     js["psnr_db"] = s.psnr_db;
+    js["psnr_moved_db"] = s.psnr_moved_db;
     js["released"] = s.exec.released;
     js["physics_steps"] = s.exec.steps;
     Json per = Json::object();
     for (const auto& [name, iou] : s.iou_per_object) per[name] = iou;
     js["iou_per_object"] = per;
+    Json st = Json::array();
+    for (const auto& r : s.after) st.push_back(RecordToJson(r));
+    js["state_after"] = st;
     steps.push_back(js);
   }
   j["steps"] = steps;
   j["replans"] = run.replans;
   j["imagined_success"] = run.imagined_success;
   j["executed_success"] = run.executed_success;
+  j["in_box_executed"] = run.in_box_executed;
+  j["objects_packed"] =
+      run.objects_total ? static_cast<double>(run.objects_packed) / run.objects_total : 1.0;
+  j["objects_packed_count"] = run.objects_packed;
+  j["objects_total"] = run.objects_total;
   j["objects_outside_before"] = run.outside_before;
   j["objects_outside_after"] = run.outside_after;
   j["failure_class"] = run.failure_class;
+  {
+    Json X = Json::array();
+    for (int i = 0; i < 4; ++i) {
+      Json row = Json::array();
+      for (int k = 0; k < 4; ++k) row.push_back(run.box.X_WO.matrix()(i, k));
+      X.push_back(row);
+    }
+    j["box"] = {{"name", run.box.name}, {"asset", run.box.asset}, {"X_WO", X}};
+  }
+  Json fs = Json::array();
+  for (const auto& r : run.final_state) fs.push_back(RecordToJson(r));
+  j["final_state"] = fs;
   j["physics_steps"] = run.physics_steps;
   j["timing_ms"] = {{"plan", run.plan_ms},
                     {"execute", run.execute_ms},
                     {"render", run.render_ms},
                     {"total", run.total_ms}};
   return j;
+}
+
+Rejudged RejudgeRun(const Json& run, const sim::AssetCatalogue& catalogue,
+                    const std::string& file) {
+  Rejudged out;
+  std::vector<sim::BodyState> states;
+  std::map<int, bool> expected;
+  try {
+    if (run.at("format").get<std::string>() != "simip-run/2") {
+      throw InputError(file, 0, "format", "not a simip-run/2 file (re-run it with this version)");
+    }
+    // The box is not recorded as an object; put it first from the scene's box pose.
+    const Json& fs = run.at("final_state");
+    const Json& box = run.at("box");
+    sim::BodyState b;
+    b.name = box.at("name").get<std::string>();
+    b.asset = box.at("asset").get<std::string>();
+    b.id = 1;
+    for (int i = 0; i < 4; ++i) {
+      for (int k = 0; k < 4; ++k) b.X_WO.matrix()(i, k) = box.at("X_WO").at(i).at(k).get<double>();
+    }
+    states.push_back(b);
+    for (const Json& o : fs) {
+      states.push_back(StateFromJson(o));
+      expected[static_cast<int>(states.size()) - 1] =
+          o.at("expected_lying").get<std::string>() == "vertical";
+    }
+    for (const Json& s : run.at("steps")) out.steps_ok &= s.at("executed_ok").get<bool>();
+  } catch (const Json::exception& e) {
+    throw InputError(file, 0, "final_state", std::string("malformed run file: ") + e.what());
+  }
+  for (const auto& s : states) {
+    if (!catalogue.Find(s.asset)) throw InputError(file, 0, "asset", "unknown asset " + s.asset);
+  }
+  states = sim::StatesFromRecord(states, catalogue);
+  out.verdict = sim::JudgeScene(states, catalogue, expected);
+  out.executed_success = out.verdict.all_packed && out.steps_ok;
+  if (out.executed_success != run.at("executed_success").get<bool>()) {
+    out.disagreements.push_back(std::string("executed_success: recorded ") +
+                                (run["executed_success"].get<bool>() ? "true" : "false") +
+                                ", re-judged " + (out.executed_success ? "true" : "false"));
+  }
+  const Json& fs = run.at("final_state");
+  for (size_t i = 0; i < out.verdict.objects.size() && i < fs.size(); ++i) {
+    const auto& v = out.verdict.objects[i];
+    if (fs[i].at("packed").get<bool>() != v.packed) {
+      out.disagreements.push_back(v.name + ": recorded packed " +
+                                  (fs[i]["packed"].get<bool>() ? "true" : "false") +
+                                  ", re-judged " + (v.packed ? "true" : "false"));
+    }
+  }
+  return out;
 }
 
 cv::Mat CompareImage(const StepRecord& step) {

@@ -7,8 +7,11 @@
 #include <vector>
 
 #include "core/io.h"
+#include "core/labels.h"
+#include "planner/observation.h"
 #include "planner/search.h"
 #include "sim/physics/executor.h"
+#include "sim/physics/judge.h"
 #include "sim/render/renderer.h"
 #include "sim/spec/scene_spec.h"
 
@@ -33,6 +36,17 @@ struct LoopOptions {
   bool timing = true;       ///< false: all timing fields are 0 (byte-identical outputs)
   int max_steps = 12;       ///< executed steps at most (re-planning may go on)
   sim::ExecutorOptions executor;
+  double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
+  double noise_yaw_deg = 0;  ///< σ on the final yaw
+};
+
+/// Identity channel (names only) from the renderer's labels; poses are not copied.
+planner::Identity IdentityFromLabels(const SceneLabels& labels);
+
+/// One object's physical state as run.json records it (enough to re-judge).
+struct ObjectRecord {
+  sim::BodyState state;
+  sim::ObjectVerdict verdict;
 };
 
 /// What happened in one executed step.
@@ -40,11 +54,18 @@ struct StepRecord {
   planner::PlanStep planned;
   sim::ExecutionResult exec;
   bool executed_ok = false;
-  std::string failure;   ///< "" or fell_off | not_released | tipped | missed_target | disturbed
-  std::string ended_in;  ///< container after the step ("" = on the table)
-  double mask_iou = 0;   ///< moved object, imagined vs rendered
-  double centroid_err_mm = 0;  ///< moved object, on the table plane
-  double psnr_db = 0;          ///< whole top view
+  /// "" or grasp_missed | fell_off | not_released | moving | tipped | pose | missed_target |
+  /// disturbed
+  std::string failure;
+  std::string grasped;               ///< name of the body the gripper took ("" if none)
+  sim::PlaceUnder target;            ///< what lay under the plan's place point before the step
+  std::string ended_kind, ended_in;  ///< where the grasped object is after the step
+  bool fidelity = false;             ///< the moved object has a mask in imagination or physics
+  double mask_iou = 0;               ///< moved object, imagined vs rendered (fidelity only)
+  double centroid_err_mm = 0;        ///< moved object, on the table plane (-1: a mask is empty)
+  double psnr_db = 0;                ///< whole top view
+  double psnr_moved_db = 0;          ///< inside the moved objects' union box
+  std::vector<ObjectRecord> after;   ///< every object's state after the step
   std::map<std::string, double> iou_per_object;
   cv::Mat imagined_rgb, actual_rgb;
 };
@@ -57,7 +78,12 @@ struct RunResult {
   int replans = 0;
   std::vector<StepRecord> steps;
   bool imagined_success = false;
-  bool executed_success = false;
+  bool executed_success = false;  ///< strict judge (DESIGN.md §7) and every step as planned
+  bool in_box_executed = false;   ///< lenient: every object's centre inside the box
+  int objects_packed = 0, objects_total = 0;  ///< strict judge, final state
+  std::vector<ObjectRecord> final_state;
+  sim::BodyState box;
+  std::string perception;
   std::vector<std::string> outside_before, outside_after;
   std::string failure_class;  ///< "" | planning | physics:<reason> | perception
   int physics_steps = 0;
@@ -74,6 +100,16 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
 
 /// run.json (DESIGN.md §4 keys).
 Json RunToJson(const RunResult& run);
+
+/// Re-judges a run from run.json: the recorded final state of every object and the steps'
+/// verdicts. Returns the verdict; `problems` gets a line per disagreement with the file.
+struct Rejudged {
+  sim::SceneVerdict verdict;
+  bool executed_success = false;
+  bool steps_ok = true;
+  std::vector<std::string> disagreements;
+};
+Rejudged RejudgeRun(const Json& run, const sim::AssetCatalogue& catalogue, const std::string& file);
 /// imagined | actual | difference, side by side, with captions.
 cv::Mat CompareImage(const StepRecord& step);
 /// run.json, compare_step_k.png, and the plan's outputs (plan.json, plan.txt, step_k.png,

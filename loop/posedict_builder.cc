@@ -29,7 +29,8 @@ planner::PoseDictionary BuildPoseDictionary(const sim::AssetCatalogue& catalogue
       world.Settle();
       const sim::Capture c = sim::CaptureState(world.State(), catalogue, renderer, rig, false);
       const ObjectLabel* label = c.labels.FindByName(name);
-      if (!label || !dict.AddObservation(c.views[0], c.labels, label->id)) {
+      if (!label ||
+          !dict.AddObservation(c.views[0], label->id, label->name, label->cls, label->vertical)) {
         throw std::runtime_error("pose dictionary: " + name + " not seen unoccluded");
       }
     }

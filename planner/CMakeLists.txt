@@ -1,5 +1,6 @@
 add_library(simip_planner
   imagination.cc
+  observation.cc
   perception.cc
   plan_output.cc
   pose_dictionary.cc

@@ -214,14 +214,49 @@ void DeriveStructure(ParsedScene& scene, const std::map<int, cv::Mat>& visible_i
   }
 }
 
-ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels) const {
+namespace {
+
+/// Height (m) of the highest surface of `mask` (image coordinates) above `support_z`: the
+/// 90th percentile of the unprojected z of its pixels.
+double TopHeight(const Camera& camera, const cv::Mat& depth, const cv::Mat& mask, cv::Point tl,
+                 double support_z) {
+  std::vector<double> z;
+  for (int y = 0; y < mask.rows; ++y) {
+    for (int x = 0; x < mask.cols; ++x) {
+      if (!mask.at<uchar>(y, x)) continue;
+      const float d = depth.at<float>(y, x);
+      if (d > 0) z.push_back(camera.Unproject(tl.x + x, tl.y + y, d).z());
+    }
+  }
+  if (z.empty()) return 0.0;
+  const size_t k = z.size() * 9 / 10;
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(k), z.end());
+  return z[k] - support_z;
+}
+
+}  // namespace
+
+bool EstimateVertical(const PoseDictionary* dictionary, const std::string& name,
+                      const Camera& camera, double observed_height_m) {
+  if (!dictionary) return false;
+  const PoseEntry* h = dictionary->Find(name, false);
+  const PoseEntry* v = dictionary->Find(name, true);
+  if (!h || !v || h->tl.x < 0 || v->tl.x < 0) return false;
+  const double hh = TopHeight(camera, h->appearance.depth, h->appearance.mask, h->tl, 0.0);
+  const double hv = TopHeight(camera, v->appearance.depth, v->appearance.mask, v->tl, 0.0);
+  return std::abs(observed_height_m - hv) < std::abs(observed_height_m - hh);
+}
+
+ParsedScene OraclePerception::Parse(const Observation& observation) const {
+  const View& view = observation.view;
+  const Identity& identity = observation.identity;
   CV_Assert(!view.rgb.empty() && view.rgb.type() == CV_8UC3);
   CV_Assert(view.instance.type() == CV_16UC1 && view.class_id.type() == CV_8UC1);
   const int W = view.rgb.cols, H = view.rgb.rows;
   const cv::Rect full(0, 0, W, H);
   ParsedScene scene;
   scene.camera = view.camera;
-  if (labels) scene.compartments = labels->compartments;
+  scene.compartments = identity.compartments;
 
   // One pass: extent of every instance id and the box id (most pixels of class box).
   std::map<int, Extent> extents;
@@ -247,10 +282,7 @@ ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels)
     if (scene.box_id == 0 || votes > box_votes[scene.box_id]) scene.box_id = id;
   }
   extents.erase(scene.box_id);
-  scene.box_name = "box";
-  if (labels && scene.box_id) {
-    if (const ObjectLabel* b = labels->FindById(scene.box_id)) scene.box_name = b->name;
-  }
+  scene.box_name = identity.box.empty() ? "box" : identity.box;
   scene.box_region = cv::Mat::zeros(H, W, CV_8UC1);
   {
     // The hull only needs each row's outermost box pixels.
@@ -339,12 +371,7 @@ ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels)
     }
     Layer l;
     l.id = id;
-    const ObjectLabel* label = labels ? labels->FindById(id) : nullptr;
-    if (label) {
-      l.name = label->name;
-      l.cls = label->cls;
-      l.vertical = label->vertical;
-    } else {
+    {
       // Majority class of the visible pixels.
       int votes[kNumClasses] = {};
       for (int y = vis_box.y; y < vis_box.y + vis_box.height; ++y) {
@@ -356,7 +383,20 @@ ParsedScene OraclePerception::Parse(const View& view, const SceneLabels* labels)
         }
       }
       l.cls = static_cast<ObjectClass>(std::max_element(votes, votes + kNumClasses) - votes);
-      l.name = std::string(ClassName(l.cls)) + "_" + std::to_string(id);
+      const auto named = identity.objects.find(id);
+      l.name = named != identity.objects.end()
+                   ? named->second
+                   : std::string(ClassName(l.cls)) + "_" + std::to_string(id);
+    }
+    if (!view.depth.empty()) {
+      // Lying or standing: the object's height over what it rests on, against the
+      // dictionary's two poses.
+      const cv::Point c(vis_box.x + vis_box.width / 2, vis_box.y + vis_box.height / 2);
+      const float bd = scene.background_depth.at<float>(c);
+      const double support_z = bd > 0 ? view.camera.Unproject(c.x, c.y, bd).z() : 0.0;
+      const cv::Mat vis = view.instance(vis_box) == id;
+      const double h = TopHeight(view.camera, view.depth(vis_box), vis, vis_box.tl(), support_z);
+      l.vertical = EstimateVertical(options_.dictionary, l.name, view.camera, h);
     }
     const cv::Mat visible = view.instance(box) == id;
     Appearance& a = l.base;

@@ -3,8 +3,8 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "core/labels.h"
 #include "core/view.h"
+#include "planner/observation.h"
 #include "planner/pose_dictionary.h"
 #include "planner/scene.h"
 
@@ -38,25 +38,34 @@ struct PerceptionOptions {
 class Perception {
  public:
   virtual ~Perception() = default;
-  /// `labels` may be null; perceptions that need it say so in their name().
-  virtual ParsedScene Parse(const View& view, const SceneLabels* labels) const = 0;
+  /// Parses an observation that holds (at least) the channels() this perception declares.
+  virtual ParsedScene Parse(const Observation& observation) const = 0;
   /// "oracle", "learned", … (written to plan.json `perception`).
   virtual std::string name() const = 0;
+  /// The label channels it reads (ObservationChannel bits); RGB and the camera always.
+  virtual unsigned channels() const = 0;
 };
 
 /// Perfect perception from the renderer's label images (instance, class, affordance, part,
-/// amodal) — isolates planning errors. Names and poses come from `labels` when given,
-/// otherwise from the class image ("cup_3").
+/// amodal, depth) — isolates planning errors. Names come from the identity channel when it
+/// holds them, otherwise from the class image ("cup_3"); an object's pose (lying or standing)
+/// is read from its height in the depth image against the pose dictionary, never from labels.
 class OraclePerception : public Perception {
  public:
   explicit OraclePerception(PerceptionOptions options = {}) : options_(std::move(options)) {}
-  ParsedScene Parse(const View& view, const SceneLabels* labels) const override;
+  ParsedScene Parse(const Observation& observation) const override;
   std::string name() const override { return "oracle"; }
+  unsigned channels() const override { return kOracleChannels; }
   const PerceptionOptions& options() const { return options_; }
 
  private:
   PerceptionOptions options_;
 };
+
+/// Whether an object called `name` whose top is `observed_height_m` above its support stands
+/// vertical: the dictionary pose whose height is closer (false without both poses).
+bool EstimateVertical(const PoseDictionary* dictionary, const std::string& name,
+                      const Camera& camera, double observed_height_m);
 
 /// Layers drawn in occlusion order and stacking (parent/children) derived from masks: A rests
 /// in/on B when A occludes B and A's centroid lies inside B's mask. Exposed for other

@@ -19,10 +19,10 @@ std::string PoseName(bool vertical) { return vertical ? "vertical" : "horizontal
 
 }  // namespace
 
-bool PoseDictionary::AddObservation(const View& view, const SceneLabels& labels, int object_id) {
-  const ObjectLabel* label = labels.FindById(object_id);
-  if (!label || view.instance.empty()) return false;
-  if (Find(label->name, label->vertical)) return false;
+bool PoseDictionary::AddObservation(const View& view, int object_id, const std::string& name,
+                                    ObjectClass cls, bool vertical) {
+  if (view.instance.empty()) return false;
+  if (Find(name, vertical)) return false;
   const cv::Mat visible = view.instance == object_id;
   const int visible_px = cv::countNonZero(visible);
   if (visible_px == 0) return false;
@@ -34,9 +34,9 @@ bool PoseDictionary::AddObservation(const View& view, const SceneLabels& labels,
   if (visible_px < kUnoccludedRatio * amodal_px) return false;
   const cv::Rect box = cv::boundingRect(visible);
   PoseEntry e;
-  e.name = label->name;
-  e.cls = label->cls;
-  e.vertical = label->vertical;
+  e.name = name;
+  e.cls = cls;
+  e.vertical = vertical;
   Appearance& a = e.appearance;
   a.mask = visible(box).clone();
   a.rgb = cv::Mat::zeros(box.size(), CV_8UC3);

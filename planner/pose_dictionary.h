@@ -6,7 +6,6 @@
 #include <utility>
 #include <vector>
 
-#include "core/labels.h"
 #include "core/view.h"
 #include "planner/scene.h"
 
@@ -32,7 +31,8 @@ class PoseDictionary {
   /// Adds the object `object_id` of `view` if it is seen unoccluded (visible px ≥ 0.98 ×
   /// amodal px) and its (name, pose) is not in the dictionary yet. Returns whether it was
   /// added.
-  bool AddObservation(const View& view, const SceneLabels& labels, int object_id);
+  bool AddObservation(const View& view, int object_id, const std::string& name, ObjectClass cls,
+                      bool vertical);
   /// Adds or replaces an entry.
   void Put(PoseEntry entry);
   const PoseEntry* Find(const std::string& name, bool vertical) const;

@@ -529,9 +529,7 @@ std::vector<int> ParsedScene::OutsideObjects() const {
 }
 
 std::string ParsedScene::CompartmentName(int part_number) const {
-  for (const CompartmentLabel& c : compartments) {
-    if (c.part == part_number) return c.name;
-  }
+  if (auto it = compartments.find(part_number); it != compartments.end()) return it->second;
   return part_number > 0
              ? (box_name.empty() ? "box" : box_name) + "/compartment_" + std::to_string(part_number)
              : "";

@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "core/camera.h"
-#include "core/labels.h"
 #include "core/view.h"
 
 namespace simip::planner {
@@ -110,7 +109,7 @@ struct ParsedScene {
   cv::Mat box_region;             ///< CV_8UC1, filled convex hull of the box-class pixels
   int box_id = 0;
   std::string box_name;
-  std::vector<CompartmentLabel> compartments;  ///< part number → name
+  std::map<int, std::string> compartments;  ///< part number → name (may be empty)
 
   std::vector<Layer> layers;
   std::vector<int> root_order;  ///< ids of top-level layers, bottom to top

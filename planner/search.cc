@@ -108,6 +108,53 @@ Eigen::Vector3d WorldAt(const Camera& cam, cv::Point2d p, double depth) {
   return Eigen::Vector3d::Zero();
 }
 
+// Where the gripper should take the object: its bbox centre when the object itself is seen
+// there (an empty cup's floor, a cuboid's top), else a point in the middle of its highest
+// visible band (the rim of a can that holds a cup), so that a ray straight down hits the object
+// and not what rests in it. `depth` receives the optical-axis depth seen there (0: none).
+cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
+  const cv::Rect img(0, 0, s.width(), s.height());
+  const cv::Rect roi = l.bbox & img;
+  const cv::Point2d centre(l.bbox.x + (l.bbox.width - 1) / 2.0,
+                           l.bbox.y + (l.bbox.height - 1) / 2.0);
+  *depth = 0;
+  if (roi.area() == 0) return centre;
+  cv::Mat inst, d;
+  s.ComposeRoi(roi, {}, nullptr, nullptr, nullptr, &inst, &d);
+  const cv::Point c(static_cast<int>(std::lround(centre.x)),
+                    static_cast<int>(std::lround(centre.y)));
+  if (roi.contains(c) && inst.at<uint16_t>(c - roi.tl()) == l.id) {
+    *depth = d.at<float>(c - roi.tl());
+    return centre;
+  }
+  float top = 1e9f;
+  for (int y = 0; y < inst.rows; ++y) {
+    for (int x = 0; x < inst.cols; ++x) {
+      if (inst.at<uint16_t>(y, x) == l.id && d.at<float>(y, x) > 0)
+        top = std::min(top, d.at<float>(y, x));
+    }
+  }
+  if (top > 1e8f) return centre;
+  std::vector<std::pair<double, cv::Point>> band;
+  for (int y = 0; y < inst.rows; ++y) {
+    for (int x = 0; x < inst.cols; ++x) {
+      if (inst.at<uint16_t>(y, x) == l.id && d.at<float>(y, x) > 0 &&
+          d.at<float>(y, x) < top + 0.01f)
+        band.emplace_back(std::hypot(x + roi.x - centre.x, y + roi.y - centre.y), cv::Point(x, y));
+    }
+  }
+  std::vector<double> r;
+  for (const auto& b : band) r.push_back(b.first);
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+  const double mid = r[r.size() / 2];
+  // The band pixel nearest the middle of the band, first in raster order among equals.
+  const auto best = std::min_element(band.begin(), band.end(), [&](const auto& a, const auto& b) {
+    return std::abs(a.first - mid) < std::abs(b.first - mid);
+  });
+  *depth = d.at<float>(best->second);
+  return cv::Point2d(best->second.x + roi.x, best->second.y + roi.y);
+}
+
 PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCheck& c,
                   size_t index) {
   const ParsedScene& s = im.scene();
@@ -144,15 +191,8 @@ PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCh
   st.verdict = VerdictName(c.verdict);
   const double dplace = img.contains(a.target_px) ? im.DepthWithout(a.object_id, a.target_px) : 0;
   st.place_world = WorldAt(s.camera, a.target_px, dplace);
-  const cv::Point2d gc(l->bbox.x + (l->bbox.width - 1) / 2.0,
-                       l->bbox.y + (l->bbox.height - 1) / 2.0);
   double dgrasp = 0;
-  const cv::Point gp(static_cast<int>(std::lround(gc.x)), static_cast<int>(std::lround(gc.y)));
-  if (img.contains(gp)) {
-    cv::Mat d;
-    s.ComposeRoi(cv::Rect(gp, cv::Size(1, 1)), {}, nullptr, nullptr, nullptr, nullptr, &d);
-    dgrasp = d.at<float>(0, 0);
-  }
+  const cv::Point2d gc = GraspPixel(s, *l, &dgrasp);
   st.grasp_world = WorldAt(s.camera, gc, dgrasp);
   const double fx = s.camera.K(0, 0) > 0 ? s.camera.K(0, 0) : 1.0;
   const double dz = dgrasp > 0 ? dgrasp : 1.0;
@@ -594,10 +634,10 @@ Plan RunPlanner(const ParsedScene& scene, const PoseDictionary* dictionary,
   return plan;
 }
 
-Plan PlanView(const View& view, const SceneLabels* labels, const Perception& perception,
+Plan PlanView(const Observation& observation, const Perception& perception,
               const PoseDictionary* dictionary, const PlannerOptions& options) {
   const auto t0 = Clock::now();
-  const ParsedScene scene = perception.Parse(view, labels);
+  const ParsedScene scene = perception.Parse(observation);
   const double perception_ms = MsSince(t0);
   Plan plan = RunPlanner(scene, dictionary, options);
   plan.perception = perception.name();

@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "core/labels.h"
 #include "core/view.h"
 #include "planner/imagination.h"
 #include "planner/perception.h"
@@ -113,7 +112,7 @@ Plan RunPlanner(const ParsedScene& scene, const PoseDictionary* dictionary,
                 const PlannerOptions& options);
 
 /// Perception + planning, timed (`timing_ms.perception`, `search`, `total`).
-Plan PlanView(const View& view, const SceneLabels* labels, const Perception& perception,
+Plan PlanView(const Observation& observation, const Perception& perception,
               const PoseDictionary* dictionary, const PlannerOptions& options);
 
 /// Objects outside the box in the plan's final imagined scene (top-level objects whose centroid

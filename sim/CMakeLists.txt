@@ -2,6 +2,7 @@
 add_library(simip_spec
   spec/asset.cc
   spec/box_geometry.cc
+  spec/packability.cc
   spec/random_scene.cc
   spec/scene_spec.cc
 )
@@ -19,6 +20,7 @@ add_library(simip_sim
   dataset/coco.cc
   dataset/generator.cc
   physics/executor.cc
+  physics/judge.cc
   physics/world.cc
   render/capture.cc
   render/mesh.cc

@@ -1,10 +1,12 @@
 #include "sim/dataset/generator.h"
 
+#include <LinearMath/btScalar.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,19 +19,16 @@
 #include <functional>
 #include <map>
 #include <mutex>
-#include <sstream>
-#include <thread>
-
-#include <Eigen/Core>
-#include <LinearMath/btScalar.h>
 #include <opencv2/core/version.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <thread>
 
 #include "core/errors.h"
 #include "core/labels.h"
 #include "core/rng.h"
-#include "sim/dataset/coco.h"
 #include "core/sha256.h"
+#include "sim/dataset/coco.h"
 #include "sim/physics/executor.h"
 #include "sim/render/capture.h"
 
@@ -40,8 +39,8 @@ namespace {
 
 /// Keep in step with project(VERSION) in the top-level CMakeLists.txt.
 constexpr const char* kSimipVersion = "0.1.0";
-constexpr int kMaxViews = 5;            // image id = capture * kMaxViews + view + 1
-constexpr int kMaxInstances = 100;      // annotation id = image id * kMaxInstances + instance
+constexpr int kMaxViews = 5;        // image id = capture * kMaxViews + view + 1
+constexpr int kMaxInstances = 100;  // annotation id = image id * kMaxInstances + instance
 constexpr uint64_t kSplitSalt = 0x5B1175;
 constexpr uint64_t kSceneSalt = 1, kActionSalt = 2, kCaptureSalt = 100;
 
@@ -57,8 +56,8 @@ std::string FragmentPath(const std::string& dir, int c) {
 
 Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 Json Vec(const Eigen::Vector3f& v) {
-  return Json::array({static_cast<double>(v.x()), static_cast<double>(v.y()),
-                      static_cast<double>(v.z())});
+  return Json::array(
+      {static_cast<double>(v.x()), static_cast<double>(v.y()), static_cast<double>(v.z())});
 }
 Json Mat4(const Eigen::Matrix4d& m) {
   Json rows = Json::array();
@@ -170,10 +169,14 @@ std::string EncodePng(const cv::Mat& m, int level) {
 
 const char* AffordanceName(int bit) {
   switch (bit) {
-    case kGrasp: return "grasp";
-    case kPlaceOn: return "place_on";
-    case kObstruct: return "obstruct";
-    case kHole: return "hole";
+    case kGrasp:
+      return "grasp";
+    case kPlaceOn:
+      return "place_on";
+    case kObstruct:
+      return "obstruct";
+    case kHole:
+      return "hole";
   }
   return "none";
 }
@@ -292,7 +295,9 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
 class Writer {
  public:
   Writer(std::string out, const DatasetSpec& spec, std::function<void()> on_done)
-      : out_(std::move(out)), spec_(spec), on_done_(std::move(on_done)),
+      : out_(std::move(out)),
+        spec_(spec),
+        on_done_(std::move(on_done)),
         thread_([this] { Loop(); }) {}
   ~Writer() {
     try {
@@ -361,8 +366,10 @@ class Writer {
 /// compartment, on a container or on the table, a rotation in 15° steps, a flip for
 /// two-pose objects.
 ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
-                           const AssetCatalogue& catalogue, const Camera& top) {
+                           const AssetCatalogue& catalogue, const Camera& top, const cv::Mat& depth,
+                           bool* any) {
   ActionCommand cmd;
+  *any = false;
   std::vector<const BodyState*> objects, containers;
   const BodyState* box = nullptr;
   for (const auto& s : states) {
@@ -375,7 +382,16 @@ ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
   }
   if (objects.empty()) return cmd;
   const BodyState& o = *objects[rng.Below(objects.size())];
-  cmd.object = o.name;
+  *any = true;
+  {
+    // The data-collecting robot grasps from above: a container at its rim (so that a ray
+    // down hits it, not what it holds), anything else at its top centre.
+    const AssetDef& a = catalogue.Get(o.asset);
+    const Eigen::Vector3d c = o.X_WO * a.LocalBounds().center();
+    Eigen::Vector3d g = c;
+    if (a.is_container()) g = o.X_WO * Eigen::Vector3d(a.radius - a.wall / 2, 0, a.height);
+    cmd.grasp_W = Eigen::Vector3d(g.x(), g.y(), 0.0);
+  }
   const uint64_t kind = rng.Below(3);
   Eigen::Vector3d p_W(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.3, 0.3), 0.0);
   if (kind == 0 && box) {
@@ -399,14 +415,14 @@ ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
   cmd.flip = catalogue.Get(o.asset).has_vertical && rng.Chance(0.3);
   const auto px = top.Project(p_W);
   const double u = px ? (*px)[0] : top.width / 2.0, v = px ? (*px)[1] : top.height / 2.0;
-  cmd.place_u = std::clamp(u, 0.0, top.width - 1.0);
-  cmd.place_v = std::clamp(v, 0.0, top.height - 1.0);
+  cmd.place_W = PixelToWorld(top, depth, std::clamp(u, 0.0, top.width - 1.0),
+                             std::clamp(v, 0.0, top.height - 1.0));
   return cmd;
 }
 
 /// Replays episode `e` from its start and hands the captures marked in `need` to the writer.
-void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer,
-                int e, const std::vector<bool>& need, Writer& writer) {
+void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer, int e,
+                const std::vector<bool>& need, Writer& writer) {
   const uint64_t episode_seed = Rng::Derive(spec.seed, static_cast<uint64_t>(e));
   SceneSpec scene = RandomScene(Rng::Derive(episode_seed, kSceneSalt), catalogue);
   World world(scene, catalogue);
@@ -419,8 +435,10 @@ void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Render
   const int last = static_cast<int>(need.size()) - 1;
   for (int p = 0; p <= last; ++p) {
     if (p > 0) {
-      const ActionCommand cmd = RandomAction(action_rng, world.State(), catalogue, prev_top);
-      if (!cmd.object.empty()) ExecuteAction(world, cmd, prev_top, prev_depth);
+      bool any = false;
+      const ActionCommand cmd =
+          RandomAction(action_rng, world.State(), catalogue, prev_top, prev_depth, &any);
+      if (any) ExecuteAction(world, cmd);
       world.Settle();
     }
     // Later captures depend on this one's top depth; render it even when it exists already.
@@ -460,8 +478,8 @@ std::vector<bool> Missing(const std::string& out, const DatasetSpec& spec, int e
 
 void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
                const std::function<void()>& on_done) {
-  const AssetCatalogue catalogue = o.assets_dir.empty() ? AssetCatalogue::Default()
-                                                        : AssetCatalogue::LoadDir(o.assets_dir);
+  const AssetCatalogue catalogue =
+      o.assets_dir.empty() ? AssetCatalogue::Default() : AssetCatalogue::LoadDir(o.assets_dir);
   Renderer renderer(catalogue);
   Writer writer(o.out, o.spec, on_done);
   for (int e : episodes) {
@@ -476,7 +494,8 @@ void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
 class ProgressBar {
  public:
   ProgressBar(int total, bool quiet)
-      : total_(total), enabled_(!quiet && isatty(STDERR_FILENO) && total > 0),
+      : total_(total),
+        enabled_(!quiet && isatty(STDERR_FILENO) && total > 0),
         start_(std::chrono::steady_clock::now()) {}
   void Update(int done) {
     if (!enabled_) return;
@@ -706,7 +725,8 @@ GenerateResult GenerateDataset(const GenerateOptions& o) {
     std::vector<pid_t> pids;
     for (int w = 0; w < jobs; ++w) {
       std::vector<int> mine;
-      for (size_t i = static_cast<size_t>(w); i < episodes.size(); i += jobs) mine.push_back(episodes[i]);
+      for (size_t i = static_cast<size_t>(w); i < episodes.size(); i += jobs)
+        mine.push_back(episodes[i]);
       std::fflush(nullptr);
       const pid_t pid = fork();
       if (pid < 0) throw std::runtime_error("fork failed");
@@ -828,7 +848,8 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
         const std::string bytes = ReadFile(src + "/" + rel);
         Sha256 h;
         h.Update(bytes);
-        if (h.HexDigest() != sha) throw InputError(src + "/" + rel, 0, "", "corrupt (sha256 differs from its fragment)");
+        if (h.HexDigest() != sha)
+          throw InputError(src + "/" + rel, 0, "", "corrupt (sha256 differs from its fragment)");
         WriteFileAtomic(out + "/" + rel, bytes);
       }
       files.push_back({rel, {sha, f.at("bytes").get<uint64_t>()}});
@@ -854,7 +875,8 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
     std::string buf(1 << 16, '\0');
     while (in) {
       in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-      if (in.gcount() > 0) ann.Write(std::string_view(buf.data(), static_cast<size_t>(in.gcount())));
+      if (in.gcount() > 0)
+        ann.Write(std::string_view(buf.data(), static_cast<size_t>(in.gcount())));
     }
   }
   std::remove(ann_tmp2.c_str());
@@ -867,21 +889,18 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   m["format"] = kDatasetFormat;
   m["command"] = spec->CommandLine();
   m["seed"] = spec->seed;
-  m["versions"] = {{"simip", kSimipVersion},
-                   {"opencv", CV_VERSION},
-                   {"bullet", BT_BULLET_VERSION},
-                   {"eigen", std::to_string(EIGEN_WORLD_VERSION) + "." +
-                                 std::to_string(EIGEN_MAJOR_VERSION) + "." +
-                                 std::to_string(EIGEN_MINOR_VERSION)}};
+  m["versions"] = {
+      {"simip", kSimipVersion},
+      {"opencv", CV_VERSION},
+      {"bullet", BT_BULLET_VERSION},
+      {"eigen", std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
+                    "." + std::to_string(EIGEN_MINOR_VERSION)}};
   m["spec"] = spec->ToJson();
   Json splits = Json::object();
   for (const auto& [k, v] : split_images) splits[k] = v;
-  m["counts"] = {{"captures", spec->captures},
-                 {"episodes", spec->episodes()},
-                 {"images", n_images},
-                 {"annotations", n_annotations},
-                 {"images_by_split", splits},
-                 {"files", files.size()}};
+  m["counts"] = {{"captures", spec->captures}, {"episodes", spec->episodes()},
+                 {"images", n_images},         {"annotations", n_annotations},
+                 {"images_by_split", splits},  {"files", files.size()}};
   Json fl = Json::array();
   for (const auto& [path, v] : files) {
     fl.push_back({{"path", path}, {"sha256", v.first}, {"bytes", v.second}});

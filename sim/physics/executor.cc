@@ -5,6 +5,8 @@
 #include <numbers>
 #include <optional>
 
+#include "core/rng.h"
+
 namespace simip::sim {
 namespace {
 
@@ -43,57 +45,57 @@ Eigen::Vector2d FootprintCentre(const AssetDef& a, const Eigen::Matrix3d& R) {
 
 }  // namespace
 
-ExecutionResult ExecuteAction(World& world, const ActionCommand& cmd, const Camera& top,
-                              const cv::Mat& depth, const ExecutorOptions& opt) {
+Eigen::Vector3d PixelToWorld(const Camera& camera, const cv::Mat& depth, double u, double v) {
+  const int iu = std::clamp(static_cast<int>(std::lround(u)), 0, depth.cols - 1);
+  const int iv = std::clamp(static_cast<int>(std::lround(v)), 0, depth.rows - 1);
+  const float d = depth.empty() ? 0.f : depth.at<float>(iv, iu);
+  if (d > 0) return camera.Unproject(u, v, d);
+  if (auto p = camera.IntersectPlaneZ(u, v, 0.0)) return *p;
+  return Eigen::Vector3d::Zero();
+}
+
+ExecutionResult ExecuteAction(World& world, const ActionCommand& cmd, const ExecutorOptions& opt) {
   ExecutionResult r;
-  const int body = world.FindBody(cmd.object);
-  if (body < 0) return r;
+  Rng rng(opt.noise.seed);
+  const double sp = opt.noise.pos_mm / 1000.0;
+  Eigen::Vector3d grasp = cmd.grasp_W, place = cmd.place_W;
+  double yaw_noise = 0;
+  if (opt.noise.any()) {
+    grasp.x() += sp * rng.Gaussian();
+    grasp.y() += sp * rng.Gaussian();
+    place.x() += sp * rng.Gaussian();
+    place.y() += sp * rng.Gaussian();
+    yaw_noise = opt.noise.yaw_deg * rng.Gaussian() * std::numbers::pi / 180.0;
+  }
+  r.grasp_W = grasp;
+  const RayHit hit = world.RayDown(grasp.x(), grasp.y());
+  if (hit.body < 0 || world.asset(hit.body).is_box()) return r;
+  const int body = hit.body;
   const AssetDef& a = world.asset(body);
-  if (a.is_box()) return r;
   r.grasped = true;
+  r.body = body;
 
   const Eigen::Isometry3d start = world.Pose(body);
   const bool was_vertical =
       a.has_vertical && std::abs((start.linear() * Eigen::Vector3d::UnitX()).z()) > 0.7071;
   const bool vertical = cmd.flip ? !was_vertical : was_vertical;
+  r.was_vertical = was_vertical;
+  r.vertical = vertical;
   // The plan's angle is relative to the current heading, or, with a flip, to the pose
   // dictionary's canonical heading (world yaw 0) — the flipped look comes from there.
-  const double yaw = (cmd.flip ? 0.0 : Yaw(start)) + cmd.rotate_deg * std::numbers::pi / 180.0;
+  const double yaw =
+      (cmd.flip ? 0.0 : Yaw(start)) + cmd.rotate_deg * std::numbers::pi / 180.0 + yaw_noise;
   // Target orientation: the pose rotation (upright or flipped) then the new yaw.
   const Eigen::Matrix3d R_target =
       Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
       a.PoseOffset(vertical).linear();
-
-  // Pixel → world: the surface under the pixel, then the ray at the height of the object's
-  // top resting on that surface.
-  const int u = std::clamp(static_cast<int>(std::lround(cmd.place_u)), 0, depth.cols - 1);
-  const int v = std::clamp(static_cast<int>(std::lround(cmd.place_v)), 0, depth.rows - 1);
-  const float d = depth.at<float>(v, u);
-  const auto hit = d > 0 ? std::optional<Eigen::Vector3d>(top.Unproject(u, v, d))
-                         : top.IntersectPlaneZ(cmd.place_u, cmd.place_v, 0.0);
-  Eigen::Vector2d xy = hit ? Eigen::Vector2d(hit->head<2>()) : Eigen::Vector2d::Zero();
-  // A pixel inside a container's opening means "into the container": align with its axis, as a
-  // gripper placing into a cup would.
-  double surface_z = hit ? hit->z() : 0.0;
-  for (int b = 0; b < world.num_bodies(); ++b) {
-    const AssetDef& ca = world.asset(b);
-    if (b == body || !ca.is_container()) continue;
-    const Eigen::Isometry3d X_WT = world.Pose(b);
-    if ((X_WT.linear() * Eigen::Vector3d::UnitZ()).z() < 0.9) continue;
-    const Eigen::Vector3d p_T = X_WT.inverse() * Eigen::Vector3d(xy.x(), xy.y(), surface_z);
-    if (std::hypot(p_T.x(), p_T.y()) < ca.inner_radius() && p_T.z() > 0 && p_T.z() < ca.height) {
-      xy = X_WT.translation().head<2>();
-      surface_z = (X_WT * Eigen::Vector3d(0, 0, ca.bottom)).z();
-      break;
-    }
-  }
+  const Eigen::Vector2d xy = place.head<2>();
+  const double surface_z = place.z();
   r.target_W = Eigen::Vector3d(xy.x(), xy.y(), surface_z);
 
   // What the object carries (resting in it) must not count as touching down.
-  std::vector<int> carried;
-  for (const std::string& n : CarriedWith(world.State(), cmd.object)) {
-    if (n != cmd.object) carried.push_back(world.FindBody(n));
-  }
+  const std::vector<int> carried = CarriedBodies(world.State(), body);
+  r.carried = carried;
   world.SetKinematic(body, true);
   const int steps0 = world.steps_taken();
   auto pose_at = [&](const Eigen::Matrix3d& R, const Eigen::Vector2d& centre, double low_z) {

@@ -1,5 +1,6 @@
 #include "sim/physics/world.h"
 
+#include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -368,6 +369,34 @@ bool World::InContact(int body, const std::vector<int>& ignore) const {
 
 double World::dt() const { return 1.0 / impl_->opt.step_hz; }
 
+RayHit World::RayDown(double x, double y, const std::vector<int>& ignore) const {
+  // All hits along the ray, nearest first, skipping the ignored bodies.
+  const btVector3 from(x, y, 2.0), to(x, y, -0.1);
+  btCollisionWorld::AllHitsRayResultCallback cb(from, to);
+  // The default sub-simplex cast is off by millimetres on boxes; GJK is exact enough to tell a
+  // container's floor from the compartment floor under it.
+  cb.m_flags |= btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
+  impl_->world.rayTest(from, to, cb);
+  RayHit out;
+  double best = 2.0;
+  for (int i = 0; i < cb.m_collisionObjects.size(); ++i) {
+    const btCollisionObject* o = cb.m_collisionObjects[i];
+    const double f = cb.m_hitFractions[i];
+    if (f >= best) continue;
+    int body = -1;
+    for (size_t k = 0; k < impl_->bodies.size(); ++k) {
+      if (impl_->bodies[k].rb == o) body = static_cast<int>(k);
+    }
+    if (body < 0 && o != impl_->table) continue;
+    if (body >= 0 && std::find(ignore.begin(), ignore.end(), body) != ignore.end()) continue;
+    best = f;
+    out.body = body;
+    out.table = body < 0;
+    out.p_W = Ei(cb.m_hitPointWorld[i]);
+  }
+  return out;
+}
+
 std::vector<BodyState> World::State() const {
   std::vector<BodyState> out;
   for (const auto& b : impl_->bodies) {
@@ -378,6 +407,8 @@ std::vector<BodyState> World::State() const {
     s.cls = b.asset->cls;
     s.X_WO = impl_->PoseOf(b);
     s.is_box = b.asset->is_box();
+    s.lin_speed = b.rb->getLinearVelocity().length();
+    s.ang_speed = b.rb->getAngularVelocity().length();
     out.push_back(s);
   }
   ClassifyContainment(out, *impl_->catalogue);
@@ -407,6 +438,24 @@ std::vector<std::string> CarriedWith(const std::vector<BodyState>& states,
   return out;
 }
 
+std::vector<int> CarriedBodies(const std::vector<BodyState>& states, int body) {
+  std::vector<int> out;
+  std::vector<bool> in(states.size(), false);
+  in.at(static_cast<size_t>(body)) = true;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (size_t i = 0; i < states.size(); ++i) {
+      const int c = states[i].container_body;
+      if (!in[i] && c >= 0 && in[static_cast<size_t>(c)]) {
+        in[i] = true;
+        out.push_back(static_cast<int>(i));
+        grew = true;
+      }
+    }
+  }
+  return out;
+}
+
 void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& catalogue) {
   const BodyState* box = nullptr;
   for (const auto& s : states) {
@@ -423,6 +472,7 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
       s.vertical = std::abs((s.X_WO.linear() * Eigen::Vector3d::UnitX()).z()) > 0.7071;
     s.inside_box = false;
     s.container.clear();
+    s.container_body = -1;
     if (box) {
       const AssetDef& ba = catalogue.Get(box->asset);
       const Eigen::Vector3d p_B = box->X_WO.inverse() * c_W;
@@ -455,6 +505,7 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
           ta.inner_radius() < best_r) {
         best_r = ta.inner_radius();
         s.container = t.name;
+        s.container_body = static_cast<int>(&t - states.data());
       }
     }
   }

@@ -41,6 +41,18 @@ struct BodyState {
   std::string container;    ///< "box_a/compartment_2", an object name, or ""
   bool on_table = true;     ///< false if it fell off the table
   bool is_box = false;
+  int container_body = -1;  ///< index (State() order) of `container` when it is an object
+  double lin_speed = 0;     ///< m/s
+  double ang_speed = 0;     ///< rad/s
+};
+
+/// What a ray straight down hits first: a body (index in State() order), the table, or
+/// nothing.
+struct RayHit {
+  int body = -1;       ///< -1: no body
+  bool table = false;  ///< the table top was hit first
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  bool hit() const { return body >= 0 || table; }
 };
 
 /// Result of World::Settle.
@@ -85,6 +97,9 @@ class World {
   /// counting the bodies in `ignore` (e.g. what it carries).
   bool InContact(int body, const std::vector<int>& ignore = {}) const;
   double dt() const;
+  /// Casts a ray straight down through (x, y) from 2 m above the table (Bullet ray test), not
+  /// counting the bodies in `ignore` — how a gripper finds what is under a point.
+  RayHit RayDown(double x, double y, const std::vector<int>& ignore = {}) const;
 
  private:
   struct Impl;
@@ -96,6 +111,9 @@ const BodyState* FindBody(const std::vector<BodyState>& states, const std::strin
 
 /// `name` and everything resting in it, directly or through a chain of containers.
 std::vector<std::string> CarriedWith(const std::vector<BodyState>& states, const std::string& name);
+/// Body indices (State() order) resting in `body`, directly or through a chain of containers;
+/// `body` itself not included.
+std::vector<int> CarriedBodies(const std::vector<BodyState>& states, int body);
 
 /// Computes inside_box / container / vertical / on_table for `states` from geometry alone.
 void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& catalogue);

@@ -162,7 +162,7 @@ TEST(Perception, BackgroundIsInpaintedAndBoxRegionFound) {
   SynthScene sc = EasyScene();
   SceneLabels labels;
   const View v = RenderSynthetic(sc, &labels);
-  const ParsedScene s = OraclePerception(FlatPerception()).Parse(v, &labels);
+  const ParsedScene s = OraclePerception(FlatPerception()).Parse(Obs(v, &labels));
   EXPECT_EQ(s.box_name, "box_a");
   EXPECT_EQ(s.layers.size(), 3u);
   // Where the apple was, the background is table colour and has no affordance.
@@ -180,7 +180,7 @@ TEST(Perception, BackgroundIsInpaintedAndBoxRegionFound) {
   empty.objects.clear();
   PerceptionOptions o = FlatPerception();
   o.empty_background = RenderSynthetic(empty, nullptr).rgb;
-  const ParsedScene e = OraclePerception(o).Parse(v, &labels);
+  const ParsedScene e = OraclePerception(o).Parse(Obs(v, &labels));
   EXPECT_EQ(cv::norm(e.background, o.empty_background, cv::NORM_INF), 0);
 }
 
@@ -198,7 +198,7 @@ TEST(Perception, CompletionUsesAmodalExtentAndDictionary) {
 
   PerceptionOptions on = FlatPerception();
   on.dictionary = &dict;
-  const ParsedScene with = OraclePerception(on).Parse(v, &labels);
+  const ParsedScene with = OraclePerception(on).Parse(Obs(v, &labels));
   const Layer* c = with.Find(cuboid_id);
   ASSERT_NE(c, nullptr);
   EXPECT_EQ(cv::countNonZero(c->rendered.mask), amodal_px);
@@ -209,7 +209,7 @@ TEST(Perception, CompletionUsesAmodalExtentAndDictionary) {
 
   PerceptionOptions off = FlatPerception();
   off.completion = false;
-  const ParsedScene without = OraclePerception(off).Parse(v, &labels);
+  const ParsedScene without = OraclePerception(off).Parse(Obs(v, &labels));
   EXPECT_EQ(cv::countNonZero(without.Find(cuboid_id)->rendered.mask), visible_px);
 }
 

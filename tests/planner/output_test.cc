@@ -26,7 +26,7 @@ Plan HardPlan(const PoseDictionary* dict, View* view) {
   po.dictionary = dict;
   PlannerOptions opt;
   opt.method = SearchMethod::kBestFirst;
-  return PlanView(*view, &labels, OraclePerception(po), dict, opt);
+  return PlanView(Obs(*view, &labels), OraclePerception(po), dict, opt);
 }
 
 std::set<std::string> Keys(const Json& j) {
@@ -83,7 +83,7 @@ TEST(PlanOutput, RotationAndFlipLines) {
   po.dictionary = &dict;
   PlannerOptions opt;
   opt.allow_flip = false;
-  const Plan p = PlanView(v, &labels, OraclePerception(po), &dict, opt);
+  const Plan p = PlanView(Obs(v, &labels), OraclePerception(po), &dict, opt);
   ASSERT_EQ(p.status, PlanStatus::kSolved);
   const std::string t = PlanToText(p);
   EXPECT_NE(t.find("Rotate(\"blue_cuboid\", " + std::to_string(p.steps[0].rotate_deg) + ")"),
@@ -95,7 +95,7 @@ TEST(PlanOutput, RotationAndFlipLines) {
   sc.floors = {cv::Rect(90, 130, 60, 60)};
   const View v2 = RenderSynthetic(sc, &labels);
   opt.allow_flip = true;
-  const Plan p2 = PlanView(v2, &labels, OraclePerception(po), &dict, opt);
+  const Plan p2 = PlanView(Obs(v2, &labels), OraclePerception(po), &dict, opt);
   ASSERT_EQ(p2.status, PlanStatus::kSolved);
   EXPECT_NE(PlanToText(p2).find("Flip(\"blue_cuboid\")"), std::string::npos) << PlanToText(p2);
   EXPECT_TRUE(p2.steps[0].flip);

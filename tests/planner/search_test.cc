@@ -28,7 +28,7 @@ Plan PlanFor(const SynthScene& sc, SearchMethod m, uint64_t seed, const PoseDict
   PlannerOptions opt;
   opt.method = m;
   opt.seed = seed;
-  return PlanView(v, &labels, OraclePerception(po), dict, opt);
+  return PlanView(Obs(v, &labels), OraclePerception(po), dict, opt);
 }
 
 // One conformance suite, run against every method.
@@ -218,7 +218,8 @@ TEST(Search, BudgetExhaustionIsTimeoutNotWallTime) {
   opt.max_checks = 3;
   SceneLabels labels;
   const View v = RenderSynthetic(HardScene(), &labels);
-  const Plan p = RunPlanner(OraclePerception(FlatPerception()).Parse(v, &labels), nullptr, opt);
+  const Plan p =
+      RunPlanner(OraclePerception(FlatPerception()).Parse(Obs(v, &labels)), nullptr, opt);
   EXPECT_EQ(p.status, PlanStatus::kTimeout);
 }
 
@@ -261,7 +262,8 @@ namespace {
 class FixedPerception : public Perception {
  public:
   explicit FixedPerception(ParsedScene s) : scene_(std::move(s)) {}
-  ParsedScene Parse(const View&, const SceneLabels*) const override { return scene_; }
+  ParsedScene Parse(const Observation&) const override { return scene_; }
+  unsigned channels() const override { return 0; }
   std::string name() const override { return "learned"; }
 
  private:
@@ -271,15 +273,15 @@ class FixedPerception : public Perception {
 TEST(Perception, InterfaceTakesOtherImplementations) {
   SceneLabels labels;
   const View v = testing::RenderSynthetic(testing::EasyScene(), &labels);
-  const FixedPerception p(OraclePerception(FlatPerception()).Parse(v, &labels));
-  const Plan plan = PlanView(v, nullptr, p, nullptr, PlannerOptions{});
+  const FixedPerception p(OraclePerception(FlatPerception()).Parse(Obs(v, &labels)));
+  const Plan plan = PlanView(Obs(v, nullptr), p, nullptr, PlannerOptions{});
   EXPECT_EQ(plan.perception, "learned");
   EXPECT_EQ(plan.status, PlanStatus::kSolved);
 }
 
 TEST(Perception, WithoutLabelsNamesComeFromClasses) {
   const View v = testing::RenderSynthetic(testing::EasyScene(), nullptr);
-  const ParsedScene s = OraclePerception(FlatPerception()).Parse(v, nullptr);
+  const ParsedScene s = OraclePerception(FlatPerception()).Parse(Obs(v, nullptr));
   ASSERT_EQ(s.layers.size(), 3u);
   EXPECT_EQ(s.box_name, "box");
   int cups = 0;

@@ -1,11 +1,30 @@
 #pragma once
 
+#include "core/labels.h"
+#include "planner/observation.h"
 #include "planner/perception.h"
 #include "planner/pose_dictionary.h"
 #include "planner/search.h"
 #include "synthetic_scene.h"
 
 namespace simip::planner::testing {
+
+/// The oracle's observation of a synthetic view: every label channel, and names from
+/// `labels` when given (never poses).
+inline Observation Obs(const View& v, const SceneLabels* labels) {
+  Identity id;
+  if (labels) {
+    for (const ObjectLabel& o : labels->objects) {
+      if (o.cls == ObjectClass::kBox) {
+        id.box = o.name;
+      } else {
+        id.objects[o.id] = o.name;
+      }
+    }
+    for (const CompartmentLabel& c : labels->compartments) id.compartments[c.part] = c.name;
+  }
+  return Observe(v, kOracleChannels, id);
+}
 
 /// The synthetic scenes are drawn orthographically (flat shapes at one depth each), so the
 /// perspective-aware surface models do not apply to them: these tests use the paper's flat
@@ -104,7 +123,7 @@ inline ParsedScene Parse(const SynthScene& s, bool completion = true,
   PerceptionOptions o = FlatPerception();
   o.completion = completion;
   o.dictionary = dict;
-  return OraclePerception(o).Parse(v, &labels);
+  return OraclePerception(o).Parse(Obs(v, &labels));
 }
 
 /// Dictionary of every object of the test set, each rendered alone, horizontal and (cuboid)
@@ -122,7 +141,8 @@ inline PoseDictionary TestDictionary(int width = 1024) {
     s.objects = {o};
     SceneLabels labels;
     const View v = RenderSynthetic(s, &labels);
-    dict.AddObservation(v, labels, labels.objects.front().id);
+    const ObjectLabel& l = labels.objects.front();
+    dict.AddObservation(v, l.id, l.name, l.cls, l.vertical);
   }
   return dict;
 }

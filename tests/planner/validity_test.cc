@@ -115,9 +115,15 @@ TEST(PoseDictionary, OnlyUnoccludedObservationsAreAdded) {
   SceneLabels labels;
   const View v = RenderSynthetic(sc, &labels);
   PoseDictionary dict;
-  EXPECT_FALSE(dict.AddObservation(v, labels, labels.FindByName("blue_cuboid")->id));
-  EXPECT_TRUE(dict.AddObservation(v, labels, labels.FindByName("blue_plate")->id));
-  EXPECT_FALSE(dict.AddObservation(v, labels, labels.FindByName("blue_plate")->id));
+  EXPECT_FALSE(dict.AddObservation(v, labels.FindByName("blue_cuboid")->id, "blue_cuboid",
+                                   labels.FindByName("blue_cuboid")->cls,
+                                   labels.FindByName("blue_cuboid")->vertical));
+  EXPECT_TRUE(dict.AddObservation(v, labels.FindByName("blue_plate")->id, "blue_plate",
+                                  labels.FindByName("blue_plate")->cls,
+                                  labels.FindByName("blue_plate")->vertical));
+  EXPECT_FALSE(dict.AddObservation(v, labels.FindByName("blue_plate")->id, "blue_plate",
+                                   labels.FindByName("blue_plate")->cls,
+                                   labels.FindByName("blue_plate")->vertical));
   EXPECT_EQ(dict.size(), 1u);
 }
 

@@ -26,19 +26,27 @@ class ExecutorTest : public ::testing::Test {
     world_ = std::make_unique<World>(scene_, cat_);
     world_->Settle();
   }
-  /// Pixel where the floor centre of `compartment` is seen (`height` is unused: the plan's
-  /// place pixel names the surface point the footprint centre goes to).
-  Eigen::Vector2d PixelOfCompartment(const std::string& compartment, double height) {
-    (void)height;
+  /// World point of the floor centre of `compartment` of box_a (at -0.22, 0.05, yaw 0).
+  Eigen::Vector3d CompartmentFloor(const std::string& compartment) {
     const AssetDef& box = cat_.Get("box_a");
     const Compartment* c = box.FindCompartment(compartment);
     const Eigen::Vector2d mid = (c->min_m + c->max_m) / 2;
-    const auto uv = top_.Project(Eigen::Vector3d(mid.x() - 0.22, mid.y() + 0.05, box.bottom));
-    return uv->head<2>();
+    return Eigen::Vector3d(mid.x() - 0.22, mid.y() + 0.05, box.bottom);
   }
-  cv::Mat Depth() {
-    Renderer r(cat_);
-    return CaptureState(world_->State(), cat_, r, CameraRig::Default(), false).views[0].depth;
+  /// A point on top of `name` (the test may read poses; the executor may not).
+  Eigen::Vector3d Top(const std::string& name, double dx = 0) {
+    const BodyState& b = Find(world_->State(), name);
+    const AssetDef& a = cat_.Get(b.asset);
+    return b.X_WO * Eigen::Vector3d(dx, 0, 0) + Eigen::Vector3d(0, 0, a.RestingHeight(b.vertical));
+  }
+  ActionCommand Cmd(const Eigen::Vector3d& grasp, const Eigen::Vector3d& place, double rot = 0,
+                    bool flip = false) {
+    ActionCommand c;
+    c.grasp_W = grasp;
+    c.place_W = place;
+    c.rotate_deg = rot;
+    c.flip = flip;
+    return c;
   }
 
   const AssetCatalogue& cat_ = AssetCatalogue::Default();
@@ -48,11 +56,13 @@ class ExecutorTest : public ::testing::Test {
 };
 
 TEST_F(ExecutorTest, CupCarriesTheAppleIntoACompartment) {
-  const Eigen::Vector2d px = PixelOfCompartment("compartment_5", 0.095);
-  const cv::Mat depth = Depth();
+  // Grasped at the rim: the ray hits the cup's wall, not the apple inside it.
   const ExecutionResult r =
-      ExecuteAction(*world_, {"yellow_cup", px.x(), px.y(), 0, false}, top_, depth);
+      ExecuteAction(*world_, Cmd(Top("yellow_cup", cat_.Get("yellow_cup").radius - 0.0015),
+                                 CompartmentFloor("compartment_5")));
   EXPECT_TRUE(r.grasped);
+  EXPECT_EQ(r.body, world_->FindBody("yellow_cup"));
+  EXPECT_EQ(r.carried, std::vector<int>{world_->FindBody("red_apple")});
   EXPECT_TRUE(r.released);
   const auto s = world_->State();
   EXPECT_EQ(Find(s, "yellow_cup").container, "box_a/compartment_5");
@@ -63,33 +73,74 @@ TEST_F(ExecutorTest, CupCarriesTheAppleIntoACompartment) {
   EXPECT_NEAR(Find(s, "blue_cuboid").X_WO.translation().x(), 0.25, 0.002);
 }
 
-TEST_F(ExecutorTest, RotateAndFlipStandTheCuboidUpInANarrowCompartment) {
-  const Eigen::Vector2d px = PixelOfCompartment("compartment_6", 0.160);
-  const cv::Mat depth = Depth();
+TEST_F(ExecutorTest, GraspAtTheCupsCentreTakesTheAppleInIt) {
   const ExecutionResult r =
-      ExecuteAction(*world_, {"blue_cuboid", px.x(), px.y(), 60, true}, top_, depth);
+      ExecuteAction(*world_, Cmd(Top("yellow_cup"), CompartmentFloor("compartment_1")));
+  ASSERT_TRUE(r.grasped);
+  EXPECT_EQ(r.body, world_->FindBody("red_apple"));
+  const auto s = world_->State();
+  EXPECT_EQ(Find(s, "red_apple").container, "box_a/compartment_1");
+  EXPECT_EQ(Find(s, "yellow_cup").container, "");
+}
+
+TEST_F(ExecutorTest, NothingUnderTheGraspPointIsAMiss) {
+  const ExecutionResult r =
+      ExecuteAction(*world_, Cmd({0.3, -0.3, 0.0}, CompartmentFloor("compartment_1")));
+  EXPECT_FALSE(r.grasped);
+  EXPECT_EQ(r.body, -1);
+  EXPECT_EQ(world_->steps_taken(), World(scene_, cat_).Settle().steps);
+}
+
+TEST_F(ExecutorTest, RotateAndFlipStandTheCuboidUpInANarrowCompartment) {
+  const ExecutionResult r =
+      ExecuteAction(*world_, Cmd(Top("blue_cuboid"), CompartmentFloor("compartment_6"), 60, true));
   EXPECT_TRUE(r.released);
+  EXPECT_TRUE(r.vertical);
   const auto s = world_->State();
   EXPECT_TRUE(Find(s, "blue_cuboid").vertical);
   EXPECT_EQ(Find(s, "blue_cuboid").container, "box_a/compartment_6");
 }
 
+TEST_F(ExecutorTest, NoSnappingToCompartmentCentres) {
+  // The cuboid put 12 mm off the compartment's centre stays 12 mm off: the executor does not
+  // correct a plan's imprecision.
+  Eigen::Vector3d place = CompartmentFloor("compartment_2");
+  place.x() += 0.012;
+  const int body = world_->FindBody("blue_cuboid");
+  const ExecutionResult r = ExecuteAction(*world_, Cmd(Top("blue_cuboid"), place, 0));
+  ASSERT_TRUE(r.grasped);
+  EXPECT_EQ(r.target_W, place);
+  const AssetDef& a = cat_.Get("blue_cuboid");
+  const Eigen::Vector3d c = world_->Pose(body) * a.LocalBounds().center();
+  EXPECT_NEAR(c.x(), place.x(), 0.005);
+  EXPECT_NEAR(c.y(), place.y(), 0.005);
+  EXPECT_GT(std::abs(c.x() - CompartmentFloor("compartment_2").x()), 0.007);
+}
+
+TEST_F(ExecutorTest, NoiseIsSeededAndMovesThePlacement) {
+  ExecutorOptions noisy;
+  noisy.noise.pos_mm = 5;
+  noisy.noise.seed = 7;
+  const ActionCommand c = Cmd(Top("blue_cuboid"), CompartmentFloor("compartment_2"), 15);
+  World a(scene_, cat_), b(scene_, cat_);
+  a.Settle();
+  b.Settle();
+  const ExecutionResult ra = ExecuteAction(a, c, noisy), rb = ExecuteAction(b, c, noisy);
+  EXPECT_EQ(ra.target_W, rb.target_W);
+  EXPECT_GT((ra.target_W - c.place_W).head<2>().norm(), 1e-4);
+  EXPECT_LT((ra.target_W - c.place_W).head<2>().norm(), 0.03);
+}
+
 TEST_F(ExecutorTest, SameCommandSameOutcomeBitForBit) {
-  const Eigen::Vector2d px = PixelOfCompartment("compartment_2", 0.04);
-  const cv::Mat depth = Depth();
-  ExecuteAction(*world_, {"blue_cuboid", px.x(), px.y(), 15, false}, top_, depth);
+  const ActionCommand c = Cmd(Top("blue_cuboid"), CompartmentFloor("compartment_2"), 15);
+  ExecuteAction(*world_, c);
   World again(scene_, cat_);
   again.Settle();
-  ExecuteAction(again, {"blue_cuboid", px.x(), px.y(), 15, false}, top_, depth);
+  ExecuteAction(again, c);
   const auto a = world_->State(), b = again.State();
   for (size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(0, std::memcmp(a[i].X_WO.data(), b[i].X_WO.data(), sizeof(double) * 16)) << a[i].name;
   }
-}
-
-TEST_F(ExecutorTest, UnknownObjectIsNotGrasped) {
-  const ExecutionResult r = ExecuteAction(*world_, {"no_such", 500, 400, 0, false}, top_, Depth());
-  EXPECT_FALSE(r.grasped);
 }
 
 }  // namespace
