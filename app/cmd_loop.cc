@@ -1,7 +1,9 @@
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
+#include <tuple>
 
 #include "app/commands.h"
 #include "core/errors.h"
@@ -33,6 +35,28 @@ void CheckPerception(const std::string& p) {
     throw InputError("--perception", 0, "",
                      "'" + p + "' is not available: only 'oracle' is implemented so far");
   }
+}
+
+/// "POS_MM,YAW_DEG" → the two numbers (both ≥ 0, finite); empty → 0, 0.
+std::pair<double, double> ParseNoise(const std::string& flag, const std::string& v) {
+  if (v.empty()) return {0.0, 0.0};
+  const size_t comma = v.find(',');
+  double a = 0, b = 0;
+  try {
+    size_t used = 0;
+    a = std::stod(v.substr(0, comma), &used);
+    if (used != v.substr(0, comma).size()) throw std::invalid_argument(v);
+    if (comma != std::string::npos) {
+      b = std::stod(v.substr(comma + 1), &used);
+      if (used != v.substr(comma + 1).size()) throw std::invalid_argument(v);
+    }
+  } catch (const std::exception&) {
+    throw InputError(flag, 0, "", "expected POS_MM,YAW_DEG (e.g. 2,1), got '" + v + "'");
+  }
+  if (!std::isfinite(a) || !std::isfinite(b) || a < 0 || b < 0 || a > 100 || b > 90) {
+    throw InputError(flag, 0, "", "noise must be in [0, 100] mm and [0, 90] degrees: '" + v + "'");
+  }
+  return {a, b};
 }
 
 bool OnOff(const std::string& flag, const std::string& v) {
@@ -117,6 +141,7 @@ int RunRun(const RunArgs& args) {
   lo.method = *method;
   lo.seed = args.common.seed;
   lo.timing = !args.no_timing;
+  std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
   loop::WriteRunOutputs(args.common.out, run);
   if (args.random_scene) WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
@@ -166,6 +191,60 @@ int RunBenchCommand(const BenchArgs& args) {
   }
   if (o.methods.empty()) throw InputError("--methods", 0, "", "no method given");
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
+  o.scene_set = args.scene_set;
+  o.folds = args.folds;
+  o.random_repeats = args.random_repeats > 0 ? args.random_repeats : (args.folds > 1 ? 4 : 1);
+  std::tie(o.noise_pos_mm, o.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
+  if (!args.exec_noise_sweep.empty()) {
+    // One bench per noise level (yaw σ = position σ / 2 degrees), then one table.
+    std::vector<double> levels;
+    std::stringstream ls(args.exec_noise_sweep);
+    std::string lv;
+    while (std::getline(ls, lv, ',')) levels.push_back(ParseNoise("--exec-noise-sweep", lv).first);
+    std::vector<std::pair<double, Json>> results;
+    for (double mm : levels) {
+      loop::BenchOptions oi = o;
+      char sub[64];
+      std::snprintf(sub, sizeof sub, "/noise_%gmm", mm);
+      oi.out = o.out + sub;
+      oi.noise_pos_mm = mm;
+      oi.noise_yaw_deg = mm / 2;
+      loop::RunBench(oi);
+      if (o.num_shards == 1)
+        results.emplace_back(mm, Json::parse(ReadFile(oi.out + "/results.json")));
+    }
+    if (o.num_shards == 1) {
+      std::ostringstream md;
+      md << "# Executed plan success against execution noise\n\n"
+         << "Gaussian noise on the grasp and place points (σ per axis, mm) and on the final yaw "
+            "(σ = half the position σ, degrees); "
+         << o.scenes * std::max(1, o.folds) << " " << o.scene_set << " scenes, seed " << o.seed
+         << ". 95% Wilson intervals in brackets.\n\n| method |";
+      for (const auto& r : results) md << " " << r.first << " mm |";
+      md << "\n|---|";
+      for (size_t i = 0; i < results.size(); ++i) md << "---|";
+      md << "\n";
+      Json sweep = Json::object();
+      for (const auto& m : o.methods) {
+        md << "| " << m.name << " |";
+        for (const auto& [mm, r] : results) {
+          const Json& mj = r["methods"][m.name];
+          char cell[96];
+          std::snprintf(cell, sizeof cell, " %.1f%% [%.1f, %.1f] |",
+                        100 * mj["plan_success_executed"].get<double>(),
+                        100 * mj["plan_success_executed_ci"][0].get<double>(),
+                        100 * mj["plan_success_executed_ci"][1].get<double>());
+          md << cell;
+          sweep[m.name][std::to_string(mm)] = mj["plan_success_executed"];
+        }
+        md << "\n";
+      }
+      WriteFileAtomic(o.out + "/noise_sweep.md", md.str());
+      WriteJsonAtomic(o.out + "/noise_sweep.json", sweep);
+      if (!args.common.quiet) std::printf("%s", md.str().c_str());
+    }
+    return 0;
+  }
   const int runs = loop::RunBench(o);
   if (!args.common.quiet) {
     if (o.num_shards == 1) {
@@ -177,6 +256,30 @@ int RunBenchCommand(const BenchArgs& args) {
     }
   }
   return 0;
+}
+
+int RunJudge(const JudgeArgs& args) {
+  const auto& catalogue = Catalogue(args.common);
+  const std::string file = args.run_dir + "/run.json";
+  Json run;
+  try {
+    run = Json::parse(ReadFile(file));
+  } catch (const Json::exception& e) {
+    throw InputError(file, 0, "", std::string("malformed run.json: ") + e.what());
+  }
+  const loop::Rejudged r = loop::RejudgeRun(run, catalogue, file);
+  if (!args.common.quiet) {
+    for (const auto& o : r.verdict.objects) {
+      std::printf("%-14s %-12s %-24s tilt %5.1f°  %s%s%s\n", o.name.c_str(), o.kind.c_str(),
+                  o.where.c_str(), o.tilt_deg, o.packed ? "packed" : "NOT packed",
+                  o.why.empty() ? "" : ": ", o.why.c_str());
+    }
+    std::printf("steps as planned: %s; objects packed: %d/%zu; executed success: %s\n",
+                r.steps_ok ? "yes" : "no", r.verdict.packed, r.verdict.objects.size(),
+                r.executed_success ? "yes" : "no");
+    for (const auto& d : r.disagreements) std::printf("disagrees with run.json: %s\n", d.c_str());
+  }
+  return r.disagreements.empty() ? 0 : 1;
 }
 
 int RunMerge(const MergeArgs& args) {

@@ -15,20 +15,21 @@ struct RenderArgs {
   bool randomize_appearance = false;
   double scale = 1.0;
 };
-/// `simip render`: settle, render every camera, write images and labels.json. Returns the
-/// exit status.
-int RunRender(const RenderArgs& args);
+/// `simip render`: settle, render every camera, write images and labels.json.
+/// Returns the exit status.
+int RunRender(const RenderArgs &args);
 
 struct SelfcheckArgs {
   CommonOptions common;
 };
-int RunSelfcheck(const SelfcheckArgs& args);
+int RunSelfcheck(const SelfcheckArgs &args);
 
-}  // namespace simip::app
+} // namespace simip::app
 
 namespace simip::app {
 
-/// Directory of the pose dictionary: $SIMIP_POSEDICT or the source tree's models/posedict.
+/// Directory of the pose dictionary: $SIMIP_POSEDICT or the source tree's
+/// models/posedict.
 std::string DefaultPosedictDir();
 
 struct PlanArgs {
@@ -41,7 +42,7 @@ struct PlanArgs {
   std::string posedict;
   bool no_timing = false;
 };
-int RunPlan(const PlanArgs& args);
+int RunPlan(const PlanArgs &args);
 
 struct RunArgs {
   CommonOptions common;
@@ -54,8 +55,17 @@ struct RunArgs {
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
+  std::string exec_noise; ///< "POS_MM,YAW_DEG"
 };
-int RunRun(const RunArgs& args);
+int RunRun(const RunArgs &args);
+
+struct JudgeArgs {
+  CommonOptions common;
+  std::string run_dir;
+};
+/// `simip judge RUN_DIR`: re-judges a run from its recorded final state; exit 1
+/// when the re-judged verdict disagrees with the recorded one.
+int RunJudge(const JudgeArgs &args);
 
 struct BenchArgs {
   CommonOptions common;
@@ -68,21 +78,27 @@ struct BenchArgs {
   std::string posedict;
   bool no_timing = false;
   std::string perception = "oracle";
+  std::string scene_set = "random";
+  int folds = 1;
+  int random_repeats =
+      -1; ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
+  std::string exec_noise;
+  std::string exec_noise_sweep;
 };
-int RunBenchCommand(const BenchArgs& args);
+int RunBenchCommand(const BenchArgs &args);
 
 struct MergeArgs {
   CommonOptions common;
   std::vector<std::string> dirs;
 };
-int RunMerge(const MergeArgs& args);
+int RunMerge(const MergeArgs &args);
 
 struct PosedictArgs {
   CommonOptions common;
 };
-int RunPosedict(const PosedictArgs& args);
+int RunPosedict(const PosedictArgs &args);
 
-}  // namespace simip::app
+} // namespace simip::app
 
 namespace simip::app {
 
@@ -101,13 +117,14 @@ struct GenerateArgs {
   int png_compression = 1;
 };
 /// `simip generate`: a synthetic COCO dataset (README "Datasets").
-int RunGenerate(const GenerateArgs& args);
+int RunGenerate(const GenerateArgs &args);
 
 struct VerifyArgs {
   CommonOptions common;
   std::string dir;
 };
-/// `simip verify DIR`: checks the manifest hashes; 1 if a file is missing or corrupt.
-int RunVerify(const VerifyArgs& args);
+/// `simip verify DIR`: checks the manifest hashes; 1 if a file is missing or
+/// corrupt.
+int RunVerify(const VerifyArgs &args);
 
-}  // namespace simip::app
+} // namespace simip::app

@@ -9,3 +9,4 @@ add_library(simip_loop
 add_library(simip::loop ALIAS simip_loop)
 target_link_libraries(simip_loop PUBLIC simip::sim simip::planner)
 simip_target_defaults(simip_loop)
+target_compile_definitions(simip_loop PRIVATE SIMIP_VERSION="${PROJECT_VERSION}")

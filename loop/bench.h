@@ -20,13 +20,29 @@ struct BenchOptions {
   double scale = 1.0;
   bool timing = true;
   bool quiet = false;
-  int samples = 4;           ///< scenes whose images go into the report
-  std::string posedict_dir;  ///< pose dictionary directory
-  std::string assets_dir;    ///< empty = bundled
+  int samples = 4;                   ///< scenes whose images go into the report
+  std::string posedict_dir;          ///< pose dictionary directory
+  std::string assets_dir;            ///< empty = bundled
+  std::string scene_set = "random";  ///< random | paper (DESIGN.md §7)
+  int folds = 1;                     ///< disjoint test sets of `scenes` scenes each
+  int random_repeats = 1;            ///< runs of the `random` method per scene (paper: 4)
+  double noise_pos_mm = 0;           ///< --exec-noise
+  double noise_yaw_deg = 0;
 };
 
-/// The random scene of benchmark index `i` (seed derived from the bench seed and `i`).
-sim::SceneSpec BenchScene(uint64_t seed, int index, const sim::AssetCatalogue& catalogue);
+/// The bench scene of global index `g` (fold g / scenes): `random` — RandomScene redrawn until
+/// the independent packability check (sim::CheckPackable) accepts it; `paper` — the number of
+/// groups outside drawn so that plan lengths follow the paper's Table III (sim::PaperScene).
+/// Never filtered by any planner's model.
+sim::SceneSpec BenchScene(uint64_t seed, int g, const sim::AssetCatalogue& catalogue,
+                          const std::string& scene_set = "random");
+
+/// Hash of everything that decides a bench run's bytes: scene set, seed, scenes per fold,
+/// scale, execution noise, the asset files, the pose dictionary and the binary's version.
+std::string BenchOptionsHash(const BenchOptions& options);
+
+/// 95% Wilson score interval of k successes in n trials, as fractions.
+std::pair<double, double> WilsonInterval(int k, int n);
 
 /// Runs this shard's scenes × methods in `jobs` worker processes; every run lands in
 /// `out/runs/<index>_<method>.json` (written atomically, so an interrupted bench can be merged
@@ -36,7 +52,7 @@ int RunBench(const BenchOptions& options);
 
 /// Aggregates run files (any order) into results.json (DESIGN.md §4 keys).
 Json AggregateRuns(const std::vector<Json>& runs, uint64_t seed, int scenes,
-                   const std::vector<std::string>& method_order);
+                   const std::vector<std::string>& method_order, int folds = 1);
 /// results.md: the paper's Table III (success by plan length) and Table IV (success by step)
 /// for imagined and executed success, per method, and failure classes.
 std::string ResultsMarkdown(const Json& results);

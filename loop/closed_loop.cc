@@ -44,6 +44,10 @@ void JudgeStep(const std::vector<sim::BodyState>& before, const std::vector<sim:
   }
   const sim::ObjectVerdict* moved = verdict.Find(rec.exec.body);
   rec.grasped = after.at(static_cast<size_t>(rec.exec.body)).name;
+  if (rec.grasp_match_iou < 0.5) {
+    rec.failure = "wrong_object";  // the gripper took something else than the plan's object
+    return;
+  }
   if (moved) {
     rec.ended_kind = moved->kind;
     rec.ended_in = moved->where;
@@ -127,6 +131,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   std::map<int, bool> expected_vertical;
   {
     const sim::SceneVerdict v0 = sim::JudgeScene(states, catalogue);
+    run.initial_state = Records(states, v0);
     for (const auto& o : v0.objects) {
       expected_vertical[o.body] = o.vertical;
       if (!o.packed) run.outside_before.push_back(o.name);
@@ -195,6 +200,16 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     t0 = Clock::now();
     const int steps_before = world.steps_taken();
     rec.exec = sim::ExecuteAction(world, cmd, eo);
+    if (rec.exec.grasped) {
+      // Did the gripper take the object the plan meant? The grasped body's box in the view the
+      // plan was made on against the plan's grasp box (no names: works for any perception).
+      const int id = states.at(static_cast<size_t>(rec.exec.body)).id;
+      const cv::Mat mine = cap.views[0].instance == id;
+      const cv::Rect gb = cv::countNonZero(mine) ? cv::boundingRect(mine) : cv::Rect();
+      const double inter = (gb & ps.grasp_bbox).area();
+      const double uni = gb.area() + ps.grasp_bbox.area() - inter;
+      rec.grasp_match_iou = uni > 0 ? inter / uni : 0.0;
+    }
     run.physics_steps += world.steps_taken() - steps_before;
     run.execute_ms += Ms(t0, Clock::now());
     const std::vector<sim::BodyState> after = world.State();
@@ -349,6 +364,7 @@ Json RunToJson(const RunResult& run) {
     js["executed_ok"] = s.executed_ok;
     js["failure"] = s.failure;
     js["grasped"] = s.grasped;
+    js["grasp_match_iou"] = s.grasp_match_iou;
     js["target_under_place_point"] = {{"kind", s.target.kind}, {"where", s.target.where}};
     js["ended_kind"] = s.ended_kind;
     js["ended_in"] = s.ended_in;
@@ -388,8 +404,10 @@ Json RunToJson(const RunResult& run) {
     }
     j["box"] = {{"name", run.box.name}, {"asset", run.box.asset}, {"X_WO", X}};
   }
-  Json fs = Json::array();
+  Json is = Json::array(), fs = Json::array();
+  for (const auto& r : run.initial_state) is.push_back(RecordToJson(r));
   for (const auto& r : run.final_state) fs.push_back(RecordToJson(r));
+  j["initial_state"] = is;
   j["final_state"] = fs;
   j["physics_steps"] = run.physics_steps;
   j["timing_ms"] = {{"plan", run.plan_ms},

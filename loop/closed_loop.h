@@ -54,10 +54,11 @@ struct StepRecord {
   planner::PlanStep planned;
   sim::ExecutionResult exec;
   bool executed_ok = false;
-  /// "" or grasp_missed | fell_off | not_released | moving | tipped | pose | missed_target |
-  /// disturbed
+  /// "" or grasp_missed | wrong_object | fell_off | not_released | moving | tipped | pose |
+  /// missed_target | disturbed
   std::string failure;
   std::string grasped;               ///< name of the body the gripper took ("" if none)
+  double grasp_match_iou = 0;        ///< its image box before the step vs the plan's grasp box
   sim::PlaceUnder target;            ///< what lay under the plan's place point before the step
   std::string ended_kind, ended_in;  ///< where the grasped object is after the step
   bool fidelity = false;             ///< the moved object has a mask in imagination or physics
@@ -81,7 +82,7 @@ struct RunResult {
   bool executed_success = false;  ///< strict judge (DESIGN.md §7) and every step as planned
   bool in_box_executed = false;   ///< lenient: every object's centre inside the box
   int objects_packed = 0, objects_total = 0;  ///< strict judge, final state
-  std::vector<ObjectRecord> final_state;
+  std::vector<ObjectRecord> initial_state, final_state;
   sim::BodyState box;
   std::string perception;
   std::vector<std::string> outside_before, outside_after;

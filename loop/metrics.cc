@@ -34,4 +34,34 @@ double Median(std::vector<double> v) {
   return m;
 }
 
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+std::pair<double, double> MeanSd(const std::vector<double>& v) {
+  if (v.empty()) return {0.0, 0.0};
+  double m = 0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  if (v.size() < 2) return {m, 0.0};
+  double ss = 0;
+  for (double x : v) ss += (x - m) * (x - m);
+  return {m, std::sqrt(ss / static_cast<double>(v.size() - 1))};
+}
+
+double Correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size() || a.size() < 2) return 0.0;
+  const auto [ma, sa] = MeanSd(a);
+  const auto [mb, sb] = MeanSd(b);
+  if (sa <= 0 || sb <= 0) return 0.0;
+  double c = 0;
+  for (size_t i = 0; i < a.size(); ++i) c += (a[i] - ma) * (b[i] - mb);
+  return c / static_cast<double>(a.size() - 1) / (sa * sb);
+}
+
 }  // namespace simip::loop

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <utility>
+#include <vector>
 
 namespace simip::loop {
 
@@ -12,5 +14,11 @@ double CentroidDistancePx(const cv::Mat& a, const cv::Mat& b);
 double PsnrDb(const cv::Mat& a, const cv::Mat& b);
 /// Median of `v` (0 when empty); `v` is reordered.
 double Median(std::vector<double> v);
+/// The q-quantile (0…1) of `v` by linear interpolation (0 when empty).
+double Quantile(std::vector<double> v, double q);
+/// Mean and sample standard deviation (0 for fewer than two values).
+std::pair<double, double> MeanSd(const std::vector<double>& v);
+/// Pearson correlation of two equally long series (0 when undefined).
+double Correlation(const std::vector<double>& a, const std::vector<double>& b);
 
 }  // namespace simip::loop

@@ -143,47 +143,99 @@ const char* kStyle =
 
 }  // namespace
 
+namespace {
+
+/// "97.50% [95.1, 98.8]": a rate with its 95% Wilson interval.
+std::string RateCi(const Json& m, const std::string& key) {
+  std::string out = Percent(m[key].get<double>());
+  if (m.contains(key + "_ci")) {
+    char b[48];
+    std::snprintf(b, sizeof b, " [%.1f, %.1f]", 100 * m[key + "_ci"][0].get<double>(),
+                  100 * m[key + "_ci"][1].get<double>());
+    out += b;
+  }
+  return out;
+}
+
+/// "97.50 (1.23)": mean (SD) over folds, in percent.
+std::string MeanSd(const Json& v) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%.2f (%.2f)", 100 * v[0].get<double>(), 100 * v[1].get<double>());
+  return b;
+}
+
+}  // namespace
+
 std::string ResultsMarkdown(const Json& r) {
   std::ostringstream md;
+  const int folds = r.value("folds", 1);
+  const std::string set = r.value("scene_set", std::string("random"));
   md << "# simip bench results\n\n";
-  md << "Seed " << r["seed"] << ", " << r["scenes"] << " random scenes, perception "
-     << r["perception"].get<std::string>()
-     << ". Executed success is judged from the physics state (no object outside the box, nothing "
-        "off the table); imagined success from the planner's final imagined scene.\n\n";
-  md << "## Summary\n\n| method | runs | plan success (imagined) | plan success (executed) | "
-        "gap (points) | step success (executed) | mask IoU median | centroid err median (mm) | "
-        "PSNR median (dB) | plan ms median | plan ms / step median |\n";
-  md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "Seed " << r["seed"] << ", " << folds << (folds == 1 ? " fold" : " folds") << " of "
+     << r["scenes"] << " `" << set << "` scenes, perception `" << r["perception"].get<std::string>()
+     << "`"
+     << (r.contains("options_hash")
+             ? ", options hash `" + r["options_hash"].get<std::string>() + "`"
+             : std::string())
+     << ".\n\n"
+        "**Executed success** is the strict judge, from the physics state after the plan ran: "
+        "every object at rest in a compartment (whole footprint within its inner walls, bottom "
+        "on the floor, not on a divider or rim) or inside a container that is itself packed; "
+        "upright (tilt ≤ 10°) and lying/standing as planned; nothing off the table; and every "
+        "executed step ended where the plan said (what physics had under the plan's place "
+        "point). **In box (lenient)** is the old rule: every object's centre inside the box. "
+        "**Imagined success**: nothing outside in the planner's final imagined scene and every "
+        "step valid. Rates carry 95% Wilson intervals; with folds, the mean (SD) over folds is "
+        "given as the paper's tables do. For `random`, 0-step cases are not applicable (the "
+        "paper) and it is run "
+        "several times per scene.\n\n";
+  md << "## Summary\n\n| method | runs | plan success imagined | plan success executed | gap "
+        "(points) | step success executed | in box (lenient) | objects packed (mean) |";
+  if (folds > 1) md << " executed, mean (SD) over folds | imagined, mean (SD) | steps, mean (SD) |";
+  md << " plan ms median (per step) |\n|---|---|---|---|---|---|---|---|";
+  if (folds > 1) md << "---|---|---|";
+  md << "---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
     const double im = m["plan_success_imagined"].get<double>(),
                  ex = m["plan_success_executed"].get<double>();
-    md << "| " << name << " | " << m["runs"] << " | " << Percent(im) << " | " << Percent(ex)
-       << " | " << Num(100 * (im - ex), "%.2f") << " | "
-       << Percent(m["step_success_executed"].get<double>()) << " | "
-       << Num(m["mask_iou_median"].get<double>()) << " | "
-       << Num(m["centroid_err_mm_median"].get<double>(), "%.1f") << " | "
-       << Num(m["psnr_db_median"].get<double>(), "%.1f") << " | "
-       << Num(m["plan_ms_median"].get<double>(), "%.1f") << " | "
-       << Num(m["plan_ms_per_step_median"].get<double>(), "%.1f") << " |\n";
+    md << "| " << name << " | " << m["runs"] << " | " << RateCi(m, "plan_success_imagined") << " | "
+       << RateCi(m, "plan_success_executed") << " | " << Num(100 * (im - ex), "%.2f") << " | "
+       << RateCi(m, "step_success_executed") << " | " << Percent(m.value("in_box_executed", 0.0))
+       << " | " << Percent(m.value("objects_packed_mean", 0.0)) << " |";
+    if (folds > 1) {
+      const Json& f = m["mean_sd_over_folds"];
+      md << " " << MeanSd(f["plan_success_executed"]) << " | " << MeanSd(f["plan_success_imagined"])
+         << " | " << MeanSd(f["step_success_executed"]) << " |";
+    }
+    md << " " << Num(m["plan_ms_median"].get<double>(), "%.1f") << " ("
+       << Num(m["plan_ms_per_step_median"].get<double>(), "%.1f") << ") |\n";
   }
-  md << "\n## Success by plan length (the paper's Table III)\n\n";
+  md << "\n## Success by plan length (the paper's Table III)\n\n"
+        "Plan length = objects the judge finds unpacked at the start, not counting those resting "
+        "in another unpacked object.\n\n";
   md << "| method | | 0 step | 1 step | 2 steps | 3 steps | 4 steps | 5 steps | 6 steps | 7+ steps "
         "| total |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
-    std::string cases = "| " + name + " | total cases |", imag = "| | success (imagined) |",
-                exec = "| | success (executed) |";
+    std::string cases = "| " + name + " | total cases" + (folds > 1 ? " (all folds)" : "") + " |",
+                imag = "| | success (imagined) |", exec = "| | success (executed) |",
+                fold = "| | executed, mean (SD) over folds |";
     for (int len = 0; len <= 7; ++len) {
-      const Json& b = m["by_length"][std::to_string(len)];
+      const std::string key = std::to_string(len);
+      const Json& b = m["by_length"][key];
       cases += " " + std::to_string(b["cases"].get<int>()) + " |";
       const bool any = b["cases"].get<int>() > 0;
       imag += " " + (any ? Percent(b["success_imagined"].get<double>()) : std::string("–")) + " |";
       exec += " " + (any ? Percent(b["success"].get<double>()) : std::string("–")) + " |";
+      const Json& bl = m["mean_sd_over_folds"]["by_length_success"];
+      fold += " " + (bl.contains(key) ? MeanSd(bl[key]) : std::string("–")) + " |";
     }
-    cases += " " + std::to_string(m["runs"].get<int>()) + " |\n";
+    cases += " " + std::to_string(m.value("applicable_runs", m["runs"].get<int>())) + " |\n";
     imag += " " + Percent(m["plan_success_imagined"].get<double>()) + " |\n";
     exec += " " + Percent(m["plan_success_executed"].get<double>()) + " |\n";
+    fold += " " + MeanSd(m["mean_sd_over_folds"]["plan_success_executed"]) + " |\n";
     md << cases << imag << exec;
+    if (folds > 1) md << fold;
   }
   md << "\n## Success by step index (the paper's Table IV)\n\n";
   md << "| method | | step 1 | step 2 | step 3 | step 4 | step 5 | step 6 | step 7+ | total |\n";
@@ -208,13 +260,36 @@ std::string ResultsMarkdown(const Json& r) {
        << imag << " |\n"
        << exec << " " << Percent(m["step_success_executed"].get<double>()) << " |\n";
   }
+  md << "\n## Imagination against physics\n\n"
+        "Over executed steps whose moved object has a mask in imagination or in the render "
+        "(an empty-vs-empty mask is not counted). PSNR (moved) is inside the union box of the "
+        "moved objects' imagined and rendered masks. Agreement: how often `valid_in_imagination` "
+        "equals `executed_ok`; correlation: Pearson r of step mask IoU with step success.\n\n"
+        "| method | steps | mask IoU median | mask IoU p10 | centroid err median / p90 (mm) | "
+        "PSNR frame median (dB) | PSNR moved median / p10 (dB) | agreement | IoU–success r |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, m] : r["methods"].items()) {
+    md << "| " << name << " | " << m.value("fidelity_steps", 0) << " | "
+       << Num(m["mask_iou_median"].get<double>()) << " | " << Num(m.value("mask_iou_p10", 0.0))
+       << " | " << Num(m["centroid_err_mm_median"].get<double>(), "%.1f") << " / "
+       << Num(m.value("centroid_err_mm_p90", 0.0), "%.1f") << " | "
+       << Num(m["psnr_db_median"].get<double>(), "%.1f") << " | "
+       << Num(m.value("psnr_moved_db_median", 0.0), "%.1f") << " / "
+       << Num(m.value("psnr_moved_db_p10", 0.0), "%.1f") << " | "
+       << Percent(m.value("imagination_physics_agreement", 0.0)) << " | "
+       << Num(m.value("iou_step_success_correlation", 0.0), "%.2f") << " |\n";
+  }
   md << "\n## Why executed plans failed\n\n";
-  md << "Classes: `planning` — the planner found no complete plan (or the imagined result was "
-        "not packed); `physics:<reason>` — the plan was fine in imagination but an executed step "
-        "went wrong: `tipped` (ended lying/standing other than imagined, or a container fell "
-        "over), `missed_target` (bounced or slid into another compartment or onto the table), "
-        "`disturbed` (knocked another object more than 15 mm), `not_released` (never touched "
-        "down), `fell_off`; `perception` — wrong parse of the scene (learned perception only).\n\n";
+  md << "Classes: `planning` — the planner found no complete plan (its imagined result was not "
+        "packed or a step invalid); `physics:<reason>` — an executed step did not end as "
+        "planned: `grasp_missed` (nothing movable under the grasp point), `tipped` (more than "
+        "10° from upright), `pose` (lying/standing other than planned), `moving` (not at rest "
+        "after the settle limit), `missed_target` (not in the compartment or container that was "
+        "under the plan's place point), `disturbed` (another object moved more than 15 mm), "
+        "`not_released`, `fell_off`; `judge:<why>` — every step went as planned but the final "
+        "state breaks a rule of the strict judge for some object (e.g. `outside`: an object the "
+        "planner took for packed is not, `on_divider`, `on_rim`, `straddling`, `on_object`); "
+        "`perception` — a wrong parse (learned perception).\n\n";
   md << "| method | failed runs | classes |\n|---|---|---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
     int total = 0;

@@ -11,6 +11,115 @@
 namespace simip::planner {
 namespace {
 
+/// The middle of a compartment's free floor in the world, as a top-view pixel: the visible
+/// floor (region pixels, unprojected with their depth) grown under the walls' shadow up to the
+/// obstruct surfaces (wall tops, dividers, objects) seen around it, on a 1 mm grid. In a
+/// perspective view the near side of every wall hides a strip of floor, so the visible floor's
+/// centre lies off the compartment's centre by half that strip (≈ 6 mm at 30 cm from the image
+/// centre). Returns false when the depth is missing or the centre is not seen.
+bool FreeFloorCentre(const ParsedScene& s, const std::vector<cv::Point>& region_px,
+                     const cv::Mat& region_mask, cv::Point region_tl, cv::Point* out) {
+  if (region_px.size() < 16) return false;
+  const Camera& cam = s.camera;
+  const cv::Rect image(0, 0, s.width(), s.height());
+  cv::Rect bb = cv::boundingRect(region_px);
+  const int grow = std::max(bb.width, bb.height) / 3 + 20;
+  const cv::Rect around =
+      cv::Rect(bb.x - grow, bb.y - grow, bb.width + 2 * grow, bb.height + 2 * grow) & image;
+  cv::Mat depth;
+  s.ComposeRoi(around, {}, nullptr, nullptr, nullptr, nullptr, &depth);
+  std::vector<double> zs;
+  std::vector<Eigen::Vector2d> floor_pts;
+  for (const cv::Point& p : region_px) {
+    const float d = depth.at<float>(p - around.tl());
+    if (!(d > 0)) return false;
+    const Eigen::Vector3d q = cam.Unproject(p.x, p.y, d);
+    floor_pts.emplace_back(q.x(), q.y());
+    zs.push_back(q.z());
+  }
+  std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2), zs.end());
+  const double floor_z = zs[zs.size() / 2];
+  constexpr double kCell = 0.001;
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  for (const auto& q : floor_pts) {
+    x0 = std::min(x0, q.x());
+    y0 = std::min(y0, q.y());
+    x1 = std::max(x1, q.x());
+    y1 = std::max(y1, q.y());
+  }
+  // The hidden strip is at most (wall height / camera height) × distance ≈ a few cm.
+  const double margin = 0.03;
+  x0 -= margin;
+  y0 -= margin;
+  x1 += margin;
+  y1 += margin;
+  const int gw = static_cast<int>((x1 - x0) / kCell) + 1,
+            gh = static_cast<int>((y1 - y0) / kCell) + 1;
+  if (gw <= 0 || gh <= 0 || gw * gh > 4000000) return false;
+  auto cell = [&](double x, double y) {
+    return cv::Point(static_cast<int>((x - x0) / kCell), static_cast<int>((y - y0) / kCell));
+  };
+  cv::Mat blocked = cv::Mat::zeros(gh, gw, CV_8UC1);
+  const cv::Mat aff = s.affordance(around);
+  for (int y = 0; y < around.height; ++y) {
+    for (int x = 0; x < around.width; ++x) {
+      const float d = depth.at<float>(y, x);
+      if (!(aff.at<uchar>(y, x) & kObstruct) || !(d > 0)) continue;
+      const Eigen::Vector3d q = cam.Unproject(around.x + x, around.y + y, d);
+      if (q.z() < floor_z + 0.01) continue;
+      const cv::Point c = cell(q.x(), q.y());
+      if (c.x >= 0 && c.y >= 0 && c.x < gw && c.y < gh) blocked.at<uchar>(c) = 255;
+    }
+  }
+  cv::dilate(blocked, blocked, cv::Mat(), cv::Point(-1, -1), 1);
+  cv::Mat seed = cv::Mat::zeros(gh, gw, CV_8UC1);
+  for (const auto& q : floor_pts) {
+    const cv::Point c = cell(q.x(), q.y());
+    if (c.x >= 0 && c.y >= 0 && c.x < gw && c.y < gh) seed.at<uchar>(c) = 255;
+  }
+  // Close the sampling gaps of the unprojected floor, then grow it under the shadows up to
+  // what blocks: a geodesic dilation bounded by `margin`.
+  cv::morphologyEx(seed, seed, cv::MORPH_CLOSE, cv::Mat::ones(3, 3, CV_8UC1));
+  seed.setTo(0, blocked);
+  cv::Mat free_space = ~blocked;
+  cv::Mat grown = seed.clone();
+  for (int i = 0; i < static_cast<int>(margin / kCell); ++i) {
+    cv::Mat next;
+    cv::dilate(grown, next, cv::Mat());
+    next &= free_space;
+    grown = next;
+  }
+  cv::Mat padded;
+  cv::copyMakeBorder(grown, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::Mat dist;
+  cv::distanceTransform(padded, dist, cv::DIST_L2, 3);
+  double maxv = 0;
+  cv::minMaxLoc(dist, nullptr, &maxv);
+  if (maxv <= 0) return false;
+  // Middle of the ridge, as for image regions.
+  cv::Point2d mean(0, 0);
+  int n = 0;
+  for (int y = 0; y < dist.rows; ++y) {
+    for (int x = 0; x < dist.cols; ++x) {
+      if (dist.at<float>(y, x) >= maxv - 1.0) {
+        mean += cv::Point2d(x, y);
+        ++n;
+      }
+    }
+  }
+  mean *= 1.0 / n;
+  const double wx = x0 + (mean.x - 1 + 0.5) * kCell, wy = y0 + (mean.y - 1 + 0.5) * kCell;
+  const auto px = cam.Project(Eigen::Vector3d(wx, wy, floor_z));
+  if (!px) return false;
+  const cv::Point p(static_cast<int>(std::lround(px->x())), static_cast<int>(std::lround(px->y())));
+  const cv::Point local = p - region_tl;
+  if (local.x < 0 || local.y < 0 || local.x >= region_mask.cols || local.y >= region_mask.rows ||
+      !region_mask.at<uchar>(local))
+    return false;
+  *out = p;
+  return true;
+}
+
 constexpr uint8_t kPlaceBits = kPlaceOn | kHole;
 
 bool Contains(const std::vector<int>& v, int x) {
@@ -399,7 +508,22 @@ void Imagination::BuildRegionsIn(cv::Rect roi) {
     r.area_px = area;
     r.bbox = bb + off;
     r.inscribed_px = maxv;
-    const cv::Point centre_roi = maxp - cv::Point(1, 1) + bb.tl();
+    cv::Point centre_roi = maxp - cv::Point(1, 1) + bb.tl();
+    const bool perspective = std::any_of(scene_.layers.begin(), scene_.layers.end(),
+                                         [](const Layer& l) { return l.model != nullptr; });
+    if (perspective && part.at<uchar>(centre_roi) && !inst.at<uint16_t>(centre_roi) &&
+        !scene_.background_depth.empty()) {
+      // A compartment: its centre in the world, not in the image (perspective shadows).
+      std::vector<cv::Point> px;
+      const cv::Mat mk = labels(bb) == k;
+      for (int y = 0; y < mk.rows; ++y) {
+        for (int x = 0; x < mk.cols; ++x) {
+          if (mk.at<uchar>(y, x)) px.emplace_back(x + bb.x + off.x, y + bb.y + off.y);
+        }
+      }
+      cv::Point c;
+      if (FreeFloorCentre(scene_, px, mk, bb.tl() + off, &c)) centre_roi = c - off;
+    }
     const cv::Point centre = centre_roi + off;
     r.points.push_back(centre);
     r.owner_layer = inst.at<uint16_t>(centre_roi);

@@ -79,13 +79,17 @@ Json PlanToJson(const Plan& plan, bool extras) {
     st["place_px"] = Json::array({s.place_px.x, s.place_px.y});
     st["place_world"] = Json::array({Round(s.place_world.x(), 1e-4), Round(s.place_world.y(), 1e-4),
                                      Round(s.place_world.z(), 1e-4)});
+    st["grasp_world"] = Json::array({Round(s.grasp_world.x(), 1e-4), Round(s.grasp_world.y(), 1e-4),
+                                     Round(s.grasp_world.z(), 1e-4)});
     st["conflict_px"] = s.conflict_px;
+    st["conflict_rule"] = s.conflict_rule;
+    st["threshold_px"] = plan.threshold_px;
+    st["verdict"] = s.verdict;
     st["image"] = s.image;
     if (extras) {
       st["target_class"] = s.target_class;
       st["placed_bbox"] = Box(s.placed_bbox);
       st["valid"] = s.valid;
-      st["verdict"] = s.verdict;
     }
     steps.push_back(st);
   }

@@ -211,7 +211,9 @@ Appearance SurfaceModel::Render(const Eigen::Vector3d& origin_W, double yaw_rad,
     hull_in.push_back(uv[i]);
     // Back faces seen from the new place are culled: walls are taken as facing away from the
     // object's axis (towards it for the inside of a hole), the apple as a sphere.
-    if (q.z < height - 0.003f) {
+    // A container's floor faces up wherever it is seen from: never culled.
+    const bool floor = (aff[i] & kHole) && hole_floor >= 0 && q.z <= hole_floor + 0.004f;
+    if (q.z < height - 0.003f && !floor) {
       Eigen::Vector3d nrm(cs * q.x - sn * q.y, sn * q.x + cs * q.y, 0.0);
       if (!extrude) nrm.z() = q.z - height / 2.0;
       if (aff[i] & kHole) nrm = -nrm;
@@ -269,10 +271,11 @@ Appearance SurfaceModel::Render(const Eigen::Vector3d& origin_W, double yaw_rad,
   a.rgb.convertTo(dark, -1, 0.8);
   dark.copyTo(a.rgb, walls);
   a.affordance.setTo(side_aff, walls);
-  // Filled-in walls are guesses: give them the support's depth so that they never hide what
-  // rests inside the object (the apple in a cup).
-  const Eigen::Vector3d o_C = X_CW * origin_W;
-  a.depth.setTo(static_cast<float>(o_C.z()), walls);
+  // Filled-in walls are guesses: their depth (the nearest seen point's) is stored negated, so
+  // that compositing lets them hide other objects but never what rests inside this one (the
+  // apple in a cup), and lets a container's guesses never hide its contents.
+  cv::Mat neg = -a.depth;
+  neg.copyTo(a.depth, walls);
   if (bbox) *bbox = box;
   return a;
 }
@@ -377,7 +380,19 @@ void ParsedScene::ComposeRoi(cv::Rect roi, const std::vector<int>& exclude, cv::
   // camera than another layer's (so a cup's rim hides the apple inside it); pixels without
   // depth fall back to drawing order. The background never hides a layer: under objects it is
   // inpainted, not seen.
+  // Guessed pixels (negative depth: walls filled in by SurfaceModel::Render) never hide a
+  // layer that rests in the one they belong to.
   cv::Mat zbuf = cv::Mat::zeros(roi.size(), CV_32FC1);
+  cv::Mat zid = cv::Mat::zeros(roi.size(), CV_32SC1);
+  cv::Mat zguess = cv::Mat::zeros(roi.size(), CV_8UC1);
+  auto rests_in = [&](int child, int ancestor) {
+    const Layer* c = Find(child);
+    for (int hops = 0; c && c->parent != 0 && hops < 16; ++hops) {
+      if (c->parent == ancestor) return true;
+      c = Find(c->parent);
+    }
+    return false;
+  };
   for (int id : DrawOrder()) {
     if (std::find(exclude.begin(), exclude.end(), id) != exclude.end()) continue;
     const Layer* l = Find(id);
@@ -391,11 +406,21 @@ void ParsedScene::ComposeRoi(cv::Rect roi, const std::vector<int>& exclude, cv::
       const uchar* m = l->rendered.mask.ptr<uchar>(src.y + y) + src.x;
       const float* ld = has_depth ? l->rendered.depth.ptr<float>(src.y + y) + src.x : nullptr;
       float* z = zbuf.ptr<float>(dst.y + y) + dst.x;
+      int* zi = zid.ptr<int>(dst.y + y) + dst.x;
+      uchar* zg = zguess.ptr<uchar>(dst.y + y) + dst.x;
       for (int x = 0; x < inter.width; ++x) {
         if (!m[x]) continue;
-        const float d = ld ? ld[x] : 0.0f;
-        if (d > 0 && z[x] > 0 && d > z[x]) continue;
-        if (d > 0) z[x] = d;
+        const float raw = ld ? ld[x] : 0.0f;
+        const bool guess = raw < 0;
+        const float d = std::abs(raw);
+        const bool over_own_guess = zg[x] && zi[x] != 0 && rests_in(id, zi[x]);
+        if (d > 0 && z[x] > 0 && d > z[x] && !over_own_guess) continue;
+        if (guess && zi[x] != 0 && rests_in(zi[x], id)) continue;
+        if (d > 0) {
+          z[x] = d;
+          zi[x] = id;
+          zg[x] = guess;
+        }
         const int sx = src.x + x, sy = src.y + y, dx = dst.x + x, dy = dst.y + y;
         if (rgb) rgb->at<cv::Vec3b>(dy, dx) = l->rendered.rgb.at<cv::Vec3b>(sy, sx);
         if (aff) aff->at<uchar>(dy, dx) = l->rendered.affordance.at<uchar>(sy, sx);

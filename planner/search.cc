@@ -108,10 +108,11 @@ Eigen::Vector3d WorldAt(const Camera& cam, cv::Point2d p, double depth) {
   return Eigen::Vector3d::Zero();
 }
 
-// Where the gripper should take the object: its bbox centre when the object itself is seen
-// there (an empty cup's floor, a cuboid's top), else a point in the middle of its highest
-// visible band (the rim of a can that holds a cup), so that a ray straight down hits the object
-// and not what rests in it. `depth` receives the optical-axis depth seen there (0: none).
+// Where the gripper should take the object: its bbox centre when nothing rests in it and the
+// object itself is seen there (an empty cup's floor, a cuboid's top), else the middle of its
+// highest visible band (the rim of a can that holds a cup), so that a ray straight down hits
+// the object and not what rests in it. `depth` receives the optical-axis depth seen there (0:
+// none).
 cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   const cv::Rect img(0, 0, s.width(), s.height());
   const cv::Rect roi = l.bbox & img;
@@ -123,7 +124,7 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   s.ComposeRoi(roi, {}, nullptr, nullptr, nullptr, &inst, &d);
   const cv::Point c(static_cast<int>(std::lround(centre.x)),
                     static_cast<int>(std::lround(centre.y)));
-  if (roi.contains(c) && inst.at<uint16_t>(c - roi.tl()) == l.id) {
+  if (l.children.empty() && roi.contains(c) && inst.at<uint16_t>(c - roi.tl()) == l.id) {
     *depth = d.at<float>(c - roi.tl());
     return centre;
   }
@@ -135,24 +136,27 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
     }
   }
   if (top > 1e8f) return centre;
-  std::vector<std::pair<double, cv::Point>> band;
+  // Of the highest band (within 1 cm of the top), the pixel farthest from anything that is not
+  // the object: the middle of a rim, away from what rests in it.
+  cv::Mat own = inst == l.id;
+  cv::Mat padded, dist;
+  cv::copyMakeBorder(own, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::distanceTransform(padded, dist, cv::DIST_L2, 3);
+  float best_d = -1;
+  cv::Point best(-1, -1);
   for (int y = 0; y < inst.rows; ++y) {
     for (int x = 0; x < inst.cols; ++x) {
-      if (inst.at<uint16_t>(y, x) == l.id && d.at<float>(y, x) > 0 &&
-          d.at<float>(y, x) < top + 0.01f)
-        band.emplace_back(std::hypot(x + roi.x - centre.x, y + roi.y - centre.y), cv::Point(x, y));
+      if (!own.at<uchar>(y, x) || !(d.at<float>(y, x) > 0) || d.at<float>(y, x) >= top + 0.01f)
+        continue;
+      if (dist.at<float>(y + 1, x + 1) > best_d) {
+        best_d = dist.at<float>(y + 1, x + 1);
+        best = cv::Point(x, y);
+      }
     }
   }
-  std::vector<double> r;
-  for (const auto& b : band) r.push_back(b.first);
-  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
-  const double mid = r[r.size() / 2];
-  // The band pixel nearest the middle of the band, first in raster order among equals.
-  const auto best = std::min_element(band.begin(), band.end(), [&](const auto& a, const auto& b) {
-    return std::abs(a.first - mid) < std::abs(b.first - mid);
-  });
-  *depth = d.at<float>(best->second);
-  return cv::Point2d(best->second.x + roi.x, best->second.y + roi.y);
+  if (best.x < 0) return centre;
+  *depth = d.at<float>(best);
+  return cv::Point2d(best.x + roi.x, best.y + roi.y);
 }
 
 PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCheck& c,
@@ -183,14 +187,26 @@ PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCh
     st.target_class = "table";
   }
   const cv::Rect img(0, 0, s.width(), s.height());
-  st.conflict_px = img.contains(a.target_px) && (c.placed_bbox & img).area() > 0
-                       ? CountConflict(im.Pose(a.object_id, a.flip, a.rotate_deg).mask,
-                                       c.placed_bbox.tl(), im.AffordanceWithout(a.object_id), -1)
-                       : c.conflict_px;
+  // The count the validity decision used (3-D footprint when the layer has a surface model,
+  // the paper's 2-D mask overlap otherwise), counted to the end.
+  st.conflict_px = im.Check(a, /*exact=*/true).conflict_px;
+  st.conflict_rule = l->model ? "footprint_3d" : "mask_2d";
   st.valid = c.valid();
   st.verdict = VerdictName(c.verdict);
   const double dplace = img.contains(a.target_px) ? im.DepthWithout(a.object_id, a.target_px) : 0;
   st.place_world = WorldAt(s.camera, a.target_px, dplace);
+  if (c.into_hole) {
+    // Into a container: the planner imagined it on the container's axis, on its floor (its
+    // 3-D model from the depth image); the plan says so, so that the robot does the same.
+    const Layer* t = s.Find(c.target_layer);
+    if (t && t->model && t->model->hole_floor >= 0) {
+      st.place_world = t->origin_W + Eigen::Vector3d(0, 0, t->model->hole_floor);
+      if (const auto px = s.camera.Project(st.place_world)) {
+        st.place_px = cv::Point(static_cast<int>(std::lround(px->x())),
+                                static_cast<int>(std::lround(px->y())));
+      }
+    }
+  }
   double dgrasp = 0;
   const cv::Point2d gc = GraspPixel(s, *l, &dgrasp);
   st.grasp_world = WorldAt(s.camera, gc, dgrasp);

@@ -63,7 +63,8 @@ struct PlanStep {
   Eigen::Vector3d place_world = Eigen::Vector3d::Zero();  ///< m, world frame, surface point
   Eigen::Vector3d grasp_world = Eigen::Vector3d::Zero();  ///< m, object's bbox centre
   Eigen::Vector2d size_mm = Eigen::Vector2d::Zero();      ///< object's bbox on the table
-  int conflict_px = 0;
+  int conflict_px = 0;        ///< obstruct pixels the validity rule counted
+  std::string conflict_rule;  ///< footprint_3d | mask_2d: which rule decided
   bool valid = true;
   std::string verdict = "valid";
   std::string image;  ///< "step_01.png"

@@ -9,6 +9,7 @@
 #include "planner/search.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
+#include "sim/spec/packability.h"
 
 namespace simip::loop {
 namespace {
@@ -26,13 +27,16 @@ sim::Renderer& SharedRenderer() {
   return r;
 }
 
-// Over 50 rendered random scenes that the generator marks packable, dfs reaches an imagined
-// "nothing outside" in at least 90% (seeded, so the figure is the same on every run).
-TEST(PlannerOnRenders, DfsPacksNinetyPercentOfPackableScenesInImagination) {
+// Over 50 rendered bench scenes (packable by the independent geometric check, not by the
+// planner's own model), dfs reaches an imagined "nothing outside" in 34 (seeded, so the figure
+// is the same on every run); the floor guards against regressions. Under the old filter, which
+// copied the planner's action model, it was 45 or more: the gap is what the planner cannot do
+// (see results.md's failure classes).
+TEST(PlannerOnRenders, DfsPacksMostIndependentlyPackableScenesInImagination) {
   int packed = 0, scenes = 0;
   for (int i = 0; i < 50; ++i) {
     const sim::SceneSpec scene = BenchScene(1, i, Cat());
-    ASSERT_TRUE(sim::EstimatePackable(scene, Cat()));
+    ASSERT_TRUE(sim::CheckPackable(scene, Cat()).packable);
     sim::World world(scene, Cat());
     world.Settle();
     const sim::Capture cap =
@@ -50,7 +54,7 @@ TEST(PlannerOnRenders, DfsPacksNinetyPercentOfPackableScenesInImagination) {
       ++packed;
     }
   }
-  EXPECT_GE(packed, 45) << packed << " of " << scenes;
+  EXPECT_GE(packed, 32) << packed << " of " << scenes;
 }
 
 RunResult RunDesignExample(const std::string& method) {

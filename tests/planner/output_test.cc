@@ -48,9 +48,10 @@ TEST(PlanOutput, JsonHasExactlyTheDesignKeys) {
   EXPECT_EQ(Keys(j["timing_ms"]), (std::set<std::string>{"perception", "search", "total"}));
   ASSERT_EQ(j["steps"].size(), 5u);
   for (const Json& s : j["steps"]) {
-    EXPECT_EQ(Keys(s), (std::set<std::string>{"action", "object", "class", "rotate_deg", "flip",
-                                              "target", "grasp_bbox", "place_bbox", "place_px",
-                                              "place_world", "conflict_px", "image"}));
+    EXPECT_EQ(Keys(s), (std::set<std::string>{
+                           "action", "object", "class", "rotate_deg", "flip", "target",
+                           "grasp_bbox", "place_bbox", "place_px", "place_world", "grasp_world",
+                           "conflict_px", "conflict_rule", "threshold_px", "verdict", "image"}));
     EXPECT_EQ(s["place_world"].size(), 3u);
     EXPECT_EQ(s["grasp_bbox"].size(), 4u);
     // Places are inside the box, which lies at x < 0 in the world (left half of the image).
