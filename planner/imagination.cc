@@ -529,6 +529,9 @@ void Imagination::BuildRegionsIn(cv::Rect roi) {
     r.owner_layer = inst.at<uint16_t>(centre_roi);
     r.part = r.owner_layer ? 0 : part.at<uchar>(centre_roi);
     r.hole = (aff.at<uchar>(centre_roi) & kHole) != 0;
+    // The top of an object that holds nothing (a plate) is place-on but never where an object
+    // ends up packed: not a target.
+    if (r.owner_layer && !r.hole) continue;
     if (jitter_points_ > 0) {
       std::vector<cv::Point> pool;
       for (int y = 0; y < dist.rows; ++y) {

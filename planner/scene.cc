@@ -543,11 +543,18 @@ void ParsedScene::UpdateInsideBox() {
   for (Layer& l : layers) l.inside_box = InBox(l.centroid);
 }
 
+bool Layer::IsContainer() const {
+  if (model && model->hole_floor >= 0) return true;
+  return !rendered.affordance.empty() && cv::countNonZero(rendered.affordance & kHole) > 0;
+}
+
 std::vector<int> ParsedScene::OutsideObjects() const {
   std::vector<int> out;
-  for (int id : root_order) {
-    const Layer* l = Find(id);
-    if (l && !InBox(l->centroid)) out.push_back(id);
+  for (const Layer& l : layers) {
+    // Top level outside the box, or resting on something that holds nothing (a plate): the
+    // task wants every object in a compartment or in a container.
+    const Layer* p = l.parent ? Find(l.parent) : nullptr;
+    if ((!p && !InBox(l.centroid)) || (p && !p->IsContainer())) out.push_back(l.id);
   }
   std::sort(out.begin(), out.end());
   return out;

@@ -96,6 +96,8 @@ struct Layer {
   /// Recomputes the rendered patches and bbox: from the model when there is one, else from
   /// base/angle/pivot.
   void Update();
+  /// It has a hole (cup, can, bowl): things may be put into it.
+  bool IsContainer() const;
 };
 
 /// A scene split into a background and object layers (the paper's parsed scene). The same type
@@ -141,7 +143,8 @@ struct ParsedScene {
   bool InBox(cv::Point2d p) const;
   /// Updates `inside_box` of every layer.
   void UpdateInsideBox();
-  /// Top-level layers whose centroid is outside the box region, sorted by id.
+  /// Objects not packed in imagination, sorted by id: top-level layers whose centroid is
+  /// outside the box region, and layers resting on a layer that is not a container.
   std::vector<int> OutsideObjects() const;
   /// Name of a compartment number ("" if unknown).
   std::string CompartmentName(int part_number) const;

@@ -136,9 +136,9 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
     }
   }
   if (top > 1e8f) return centre;
-  // Of the highest band (within 1 cm of the top), the pixel farthest from anything that is not
-  // the object: the middle of a rim, away from what rests in it.
-  cv::Mat own = inst == l.id;
+  // The pixel farthest from the edges of the highest band (within 3 mm of the top): the middle
+  // of a rim, away from what rests in it and from the outer wall.
+  cv::Mat own = (inst == l.id) & (d > 0) & (d < top + 0.003f);
   cv::Mat padded, dist;
   cv::copyMakeBorder(own, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
   cv::distanceTransform(padded, dist, cv::DIST_L2, 3);

@@ -370,29 +370,44 @@ bool World::InContact(int body, const std::vector<int>& ignore) const {
 double World::dt() const { return 1.0 / impl_->opt.step_hz; }
 
 RayHit World::RayDown(double x, double y, const std::vector<int>& ignore) const {
-  // All hits along the ray, nearest first, skipping the ignored bodies.
+  // Bullet's two convex ray casts fail differently: the default sub-simplex cast is off by
+  // millimetres on boxes (a compartment floor reported above a container's floor standing on
+  // it), the GJK cast misses thin cylinders (a container's floor disc) at some angles. Per
+  // object, the GJK hit is taken where there is one, else the sub-simplex hit; the nearest
+  // object wins.
   const btVector3 from(x, y, 2.0), to(x, y, -0.1);
-  btCollisionWorld::AllHitsRayResultCallback cb(from, to);
-  // The default sub-simplex cast is off by millimetres on boxes; GJK is exact enough to tell a
-  // container's floor from the compartment floor under it.
-  cb.m_flags |= btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
-  impl_->world.rayTest(from, to, cb);
+  std::map<const btCollisionObject*, std::pair<double, btVector3>> best_of;
+  for (const bool gjk : {true, false}) {
+    btCollisionWorld::AllHitsRayResultCallback cb(from, to);
+    if (gjk) cb.m_flags |= btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
+    impl_->world.rayTest(from, to, cb);
+    std::map<const btCollisionObject*, std::pair<double, btVector3>> mine;
+    for (int i = 0; i < cb.m_collisionObjects.size(); ++i) {
+      const btCollisionObject* o = cb.m_collisionObjects[i];
+      const double f = cb.m_hitFractions[i];
+      auto it = mine.find(o);
+      if (it == mine.end() || f < it->second.first) mine[o] = {f, cb.m_hitPointWorld[i]};
+    }
+    for (const auto& [o, hit] : mine) {
+      if (!best_of.count(o)) best_of[o] = hit;
+    }
+  }
   RayHit out;
   double best = 2.0;
-  for (int i = 0; i < cb.m_collisionObjects.size(); ++i) {
-    const btCollisionObject* o = cb.m_collisionObjects[i];
-    const double f = cb.m_hitFractions[i];
-    if (f >= best) continue;
+  for (const auto& [o, hit] : best_of) {
     int body = -1;
     for (size_t k = 0; k < impl_->bodies.size(); ++k) {
       if (impl_->bodies[k].rb == o) body = static_cast<int>(k);
     }
     if (body < 0 && o != impl_->table) continue;
     if (body >= 0 && std::find(ignore.begin(), ignore.end(), body) != ignore.end()) continue;
-    best = f;
+    // Ties (a body standing on another): the body listed later in the world wins
+    // deterministically only through the fraction; equal fractions keep the first.
+    if (hit.first >= best) continue;
+    best = hit.first;
     out.body = body;
     out.table = body < 0;
-    out.p_W = Ei(cb.m_hitPointWorld[i]);
+    out.p_W = Ei(hit.second);
   }
   return out;
 }

@@ -165,10 +165,13 @@ TEST(PackRect, RealCompartmentsPlateAndCuboids) {
       std::printf("\n");
     }
   }
-  // 170 mm plate + 2 × 1 mm: only box_b's 220 × 172 mm compartment, with nothing to spare.
-  EXPECT_EQ(plate_fits, std::set<std::string>{"box_b/compartment_1"});
+  // 160 mm plate + 2 × 1 mm: box_a's 186 × 170 and box_b's 220 × 172 mm compartments only
+  // (5 and 6 mm to spare per side), none of box_c (at most 154 mm across).
+  EXPECT_EQ(plate_fits, (std::set<std::string>{"box_a/compartment_2", "box_b/compartment_1"}));
+  EXPECT_TRUE(FitsCompartmentAnyYaw(Cat().Get("blue_plate"), false,
+                                    *Cat().Get("box_b").FindCompartment("compartment_1"), 0.0059));
   EXPECT_FALSE(FitsCompartmentAnyYaw(Cat().Get("blue_plate"), false,
-                                     *Cat().Get("box_b").FindCompartment("compartment_1"), 0.0011));
+                                     *Cat().Get("box_b").FindCompartment("compartment_1"), 0.0061));
 }
 
 TEST(PackStack, AppleInCupNotCupInApple) {
@@ -255,11 +258,9 @@ TEST(PackScene, MoreBigObjectsThanCompartments) {
   EXPECT_TRUE(r.packable) << r.why;
   EXPECT_NE(r.why.find("(shared by 2)"), std::string::npos) << r.why;
 
-  // Real assets: the plate fits no compartment of box_a or box_c.
-  for (const char* box : {"box_a", "box_c"}) {
-    r = CheckPackable(Scene(box, {OnTable("blue_plate")}), Cat());
-    EXPECT_FALSE(r.packable) << box;
-  }
+  // Real assets: the plate fits no compartment of box_c, one of box_a and of box_b.
+  EXPECT_FALSE(CheckPackable(Scene("box_c", {OnTable("blue_plate")}), Cat()).packable);
+  EXPECT_TRUE(CheckPackable(Scene("box_a", {OnTable("blue_plate")}), Cat()).packable);
   EXPECT_TRUE(CheckPackable(Scene("box_b", {OnTable("blue_plate")}), Cat()).packable);
   EXPECT_FALSE(
       CheckPackable(LoadScene(Scenes() + "plate_does_not_fit.json", Cat()), Cat()).packable);

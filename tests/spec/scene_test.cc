@@ -318,12 +318,15 @@ TEST(EstimatePackable, EmptyAndPackedScenes) {
       EstimatePackable(Parse(R"({"asset": "blue_bowl", "in": "box_a/compartment_2"})"), Cat()));
 }
 
-TEST(EstimatePackable, PlateNeedsMoreRoomThanAnyCompartmentLeaves) {
-  // 170 mm plus the planner's clearance on both sides is more than box_b's 172 mm.
+TEST(EstimatePackable, PlateFitsOneCompartmentOfBoxAAndOfBoxB) {
+  // 160 mm plus the planner's clearance: box_a's 186 × 170 and box_b's 220 × 172 mm
+  // compartments; box_c's widest is 154 mm.
   const std::string plate = R"({"asset": "blue_plate", "x": 0.25, "y": 0})";
-  EXPECT_FALSE(EstimatePackable(Parse(plate, "box_b"), Cat()));
+  EXPECT_TRUE(EstimatePackable(Parse(plate, "box_b"), Cat()));
   EXPECT_FALSE(EstimatePackable(Parse(plate, "box_c"), Cat()));
-  EXPECT_FALSE(EstimatePackable(Parse(plate, "box_a"), Cat()));
+  EXPECT_TRUE(EstimatePackable(Parse(plate, "box_a"), Cat()));
+  EXPECT_FALSE(EstimatePackable(
+      Parse(plate + R"(, {"asset": "blue_bowl", "in": "box_a/compartment_2"})", "box_a"), Cat()));
 }
 
 TEST(EstimatePackable, BowlNeedsTheOneLargeCompartmentOfBoxA) {
