@@ -76,6 +76,17 @@ std::string CheckExpect(const sim::SceneSpec& scene, const loop::RunResult& run)
   const int n = static_cast<int>(run.steps.size());
   if (e.max_steps && n > *e.max_steps) why << n << " steps (expected ≤ " << *e.max_steps << "); ";
   if (e.min_steps && n < *e.min_steps) why << n << " steps (expected ≥ " << *e.min_steps << "); ";
+  if (e.known_failure) {
+    // Known to fail this way: holds while it does; loud when fixed or failing otherwise.
+    const std::string& k = *e.known_failure;
+    const bool same = run.failure_class == k || run.failure_class.rfind(k + ":", 0) == 0;
+    if (run.executed_success) {
+      why << "now passes: remove known_failure \"" << k << "\"; ";
+    } else if (!same) {
+      why << "fails as " << run.failure_class << " (known failure " << k << "); ";
+    }
+    return why.str();
+  }
   if (e.executed_success && *e.executed_success != run.executed_success) {
     why << "executed_success " << (run.executed_success ? "true" : "false") << " (expected "
         << (*e.executed_success ? "true" : "false") << ", failure " << run.failure_class << "); ";

@@ -25,7 +25,7 @@ foreach(scene ${SIMIP_SCENES})
     get_filename_component(stem ${scene} NAME_WE)
     add_test(NAME scenario.${stem}
       COMMAND simip run ${scene} --out ${PROJECT_BINARY_DIR}/scenario/${stem} --quiet
-              --check-expect --no-timing --method best-first)
+              --check-expect --no-timing --method simip)
     set_tests_properties(scenario.${stem} PROPERTIES LABELS scenario TIMEOUT 120)
   endif()
 endforeach()

@@ -318,6 +318,18 @@ class SceneParser {
     e.max_steps = r.Int("max_steps", false, 0, kMaxSteps);
     e.min_steps = r.Int("min_steps", false, 0, kMaxSteps);
     e.executed_success = r.Bool("executed_success", false);
+    if (auto k = r.String("known_failure", false)) {
+      static const std::set<std::string> kKinds = {"planning", "physics", "judge", "perception"};
+      const std::string kind = k->substr(0, k->find(':'));
+      if (kKinds.count(kind) == 0) {
+        r.Problem("known_failure",
+                  "expected a failure class (planning, physics:<reason>, judge:<why>, "
+                  "perception), got " +
+                      Quote(*k));
+      } else {
+        e.known_failure = *k;
+      }
+    }
     if (e.max_steps && e.min_steps && *e.min_steps > *e.max_steps) {
       r.Problem("min_steps", "min_steps " + std::to_string(*e.min_steps) + " exceeds max_steps " +
                                  std::to_string(*e.max_steps));
@@ -565,6 +577,7 @@ Json SceneToJson(const SceneSpec& scene) {
     if (x.max_steps) e["max_steps"] = *x.max_steps;
     if (x.min_steps) e["min_steps"] = *x.min_steps;
     if (x.executed_success) e["executed_success"] = *x.executed_success;
+    if (x.known_failure) e["known_failure"] = *x.known_failure;
     j["expect"] = std::move(e);
   }
   return j;
@@ -677,14 +690,16 @@ class PackEstimator {
     const AssetDef& a = *defs_[i];
     if (GroupHeight(i, vertical) >= kEstimateCameraHeight) return false;
     const Compartment& comp = box_->compartments[c];
-    const Eigen::Vector2d room = comp.max_m - comp.min_m - Eigen::Vector2d::Constant(2 * kPlannerClearance);
+    const Eigen::Vector2d room =
+        comp.max_m - comp.min_m - Eigen::Vector2d::Constant(2 * kPlannerClearance);
     if (a.round()) return 2 * a.FootprintRadius(vertical) <= std::min(room.x(), room.y());
     const Eigen::Vector2d half = a.FootprintHalfExtents(vertical);
     const double heading = (vertical == vertical_[i] ? yaw_[i] : 0.0) - box_yaw_;
     for (int k = 0; k < 24; ++k) {
       const double t = (heading + 15.0 * k) * std::numbers::pi / 180.0;
       const double cs = std::abs(std::cos(t)), sn = std::abs(std::sin(t));
-      const Eigen::Vector2d size(2 * (half.x() * cs + half.y() * sn), 2 * (half.x() * sn + half.y() * cs));
+      const Eigen::Vector2d size(2 * (half.x() * cs + half.y() * sn),
+                                 2 * (half.x() * sn + half.y() * cs));
       if (size.x() <= room.x() && size.y() <= room.y()) return true;
     }
     return false;

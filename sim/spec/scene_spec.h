@@ -35,6 +35,10 @@ struct ExpectSpec {
   std::optional<int> max_steps;
   std::optional<int> min_steps;
   std::optional<bool> executed_success;
+  /// The run is known to fail this way (a failure class such as "physics:tipped", or its
+  /// prefix "physics"): the expectation holds while it fails so, and fails loudly once it
+  /// passes or fails otherwise.
+  std::optional<std::string> known_failure;
 };
 
 /// What a scene *is*: immutable, parsed and validated from `simip-scene/1` JSON.

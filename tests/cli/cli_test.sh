@@ -69,5 +69,55 @@ SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 "$simip" bench --scenes 6 --seed 
   --methods simip,random --out "$work/slurm1" --quiet --no-timing
 check "slurm env selects the shard" "diff -r '$work/shard1/runs' '$work/slurm1/runs' >/dev/null"
 
+
+# The judge: re-judging a run from its recorded final state agrees with the run.
+"$simip" judge "$work/run1" > "$work/judge.txt"
+check "judge agrees with run.json" "[ $? -eq 0 ] && grep -q 'executed success' '$work/judge.txt'"
+python3 - "$work/run1/run.json" "$work/tampered" <<'PY'
+import json, os, sys
+r = json.load(open(sys.argv[1]))
+# Drop the first object 30 cm up: the re-judged verdict must disagree with the recorded one.
+o = r["final_state"][0]
+o["X_WO"][2][3] += 0.3
+o["lin_speed"] = 0.5
+os.makedirs(sys.argv[2], exist_ok=True)
+json.dump(r, open(sys.argv[2] + "/run.json", "w"))
+PY
+"$simip" judge "$work/tampered" > "$work/judge2.txt"
+rc=$?
+if grep -q '"executed_success": true' "$work/run1/run.json"; then
+  check "judge sees a tampered final state" "[ $rc -eq 1 ] && grep -q 'disagrees' '$work/judge2.txt'"
+fi
+echo '{' > "$work/bad_run/run.json" 2>/dev/null || { mkdir -p "$work/bad_run"; echo '{' > "$work/bad_run/run.json"; }
+"$simip" judge "$work/bad_run" 2>"$work/err" >/dev/null
+check "judge of a malformed run.json exits 2" "[ $? -eq 2 ] && grep -q '^error: .*run.json' '$work/err'"
+
+# Known failures: holds while the run fails that way, loud once it passes.
+sed 's/"expect": {.*}/"expect": {"plan_status": "no_valid_action", "known_failure": "planning"}/' \
+  "$src/scenes/plate_does_not_fit.json" > "$work/known.json"
+"$simip" run "$work/known.json" --out "$work/known" --quiet --check-expect --no-timing
+check "known failure that still fails passes" "[ $? -eq 0 ]"
+sed 's/"expect": {.*}/"expect": {"plan_status": "solved", "known_failure": "physics"}/' \
+  "$src/scenes/one_object.json" > "$work/fixed.json"
+"$simip" run "$work/fixed.json" --out "$work/fixed" --quiet --check-expect --no-timing 2>"$work/err"
+check "known failure that now passes fails loudly" "[ $? -eq 1 ] && grep -q 'now passes: remove known_failure' '$work/err'"
+
+# Execution noise: seeded (same seed, same bytes), and bad values are exit 2.
+for i in 1 2; do
+  "$simip" run "$src/scenes/three_objects.json" --exec-noise 3,2 --out "$work/noise$i" --quiet --no-timing
+done
+check "noisy runs identical" "diff -r '$work/noise1' '$work/noise2' >/dev/null"
+"$simip" run "$src/scenes/three_objects.json" --exec-noise 3,x --out "$work/x" 2>"$work/err" >/dev/null
+check "bad --exec-noise exits 2" "[ $? -eq 2 ] && grep -q '^error: --exec-noise' '$work/err'"
+
+# A folder holds one bench: resuming with another seed, or merging unrelated benches, is refused.
+"$simip" bench --scenes 6 --seed 6 --methods simip,random --out "$work/all" --quiet --no-timing 2>"$work/err"
+check "resume with another seed exits 2" "[ $? -eq 2 ] && grep -q 'other options' '$work/err'"
+"$simip" bench --scenes 2 --seed 9 --methods simip --out "$work/other" --quiet --no-timing
+"$simip" merge "$work/all" "$work/other" --out "$work/bad_merge" --quiet 2>"$work/err"
+check "merging unrelated benches exits 2" "[ $? -eq 2 ] && grep -q 'hash' '$work/err'"
+"$simip" merge "$work/shard0" "$work/shard0" --out "$work/dup_merge" --quiet 2>"$work/err"
+check "merging a shard twice exits 2" "[ $? -eq 2 ] && grep -q 'overlapping shards' '$work/err'"
+
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]

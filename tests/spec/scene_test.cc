@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "sim/spec/packability.h"
 #include "sim/spec/scene_spec.h"
 
 namespace simip::sim {
@@ -43,6 +44,7 @@ const BadCase kBadCases[] = {
     {"unknown_key_object", "unknown_key_object.json:6: objects[1].size: unknown key"},
     {"unknown_key_box", "unknown_key_box.json:3: box.z: unknown key"},
     {"unknown_key_expect", "unknown_key_expect.json:7: expect.steps: unknown key"},
+    {"bad_known_failure", "bad_known_failure.json:8: expect.known_failure: expected a failure class (planning, physics:<reason>, judge:<why>, perception), got \"tipped\""},
     {"unknown_asset", "unknown_asset.json:6: objects[1].asset: unknown asset \"green_apple\""},
     {"unknown_box_asset", "unknown_box_asset.json:3: box.asset: unknown asset \"box_z\""},
     {"box_as_object", "box_as_object.json:6: objects[1].asset: \"box_b\" is a box"},
@@ -227,7 +229,7 @@ TEST(Scenes, ExpectationsAgreeWithTheEstimate) {
     ASSERT_TRUE(s.has_expect);
     ASSERT_TRUE(s.expect.plan_status.has_value());
     EXPECT_FALSE(s.description.empty() && f.find("design_example") == std::string::npos);
-    const bool packable = EstimatePackable(s, Cat());
+    const bool packable = CheckPackable(s, Cat()).packable;
     if (*s.expect.plan_status == "no_valid_action") {
       EXPECT_FALSE(packable);
       EXPECT_EQ(s.expect.executed_success, false);
