@@ -108,3 +108,57 @@ TEST(ClosedLoop, RandomBaselineTakesAsManyStepsAsObjectsOutside) {
 
 }  // namespace
 }  // namespace simip::loop
+
+namespace simip::loop {
+namespace {
+
+// Box walls and dividers are where nothing may be put (the paper's Table I, obstruct): a
+// placement across a divider or onto a rim is rejected in imagination, and the same placement
+// executed in physics fails the strict judge.
+TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
+  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": 0, "y": 0, "yaw_deg": 0},
+    "objects": [{"name": "green_cuboid", "asset": "green_cuboid", "x": 0.35, "y": -0.25,
+                 "yaw_deg": 0}]})",
+                                               "s.json", Cat());
+  const CameraRig rig = CameraRig::Default();
+  const sim::AssetDef& box = Cat().Get("box_a");
+  const sim::Compartment* c1 = box.FindCompartment("compartment_1");
+  // 20 mm left of the divider between compartments 1 and 2: the 120 mm cuboid, long side along
+  // x, reaches 40 mm over it. And the middle of the +x outer wall's top.
+  const Eigen::Vector3d across(c1->max_m.x() - 0.020, (c1->min_m.y() + c1->max_m.y()) / 2,
+                               box.bottom);
+  const Eigen::Vector3d rim(box.size.x() / 2 - box.wall / 2, 0.0, box.size.z());
+  for (const Eigen::Vector3d& p : {across, rim}) {
+    sim::World world(scene, Cat());
+    world.Settle();
+    const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
+    planner::PerceptionOptions po;
+    po.dictionary = &Dict();
+    const planner::ParsedScene parsed = planner::OraclePerception(po).Parse(
+        planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+    ASSERT_EQ(parsed.layers.size(), 1u);
+    planner::Imagination im(parsed, &Dict(), {}, 0);
+    const auto px = rig.top.Project(p);
+    ASSERT_TRUE(px);
+    const planner::Action a{
+        parsed.layers[0].id, 0, false,
+        cv::Point(static_cast<int>(std::lround(px->x())), static_cast<int>(std::lround(px->y())))};
+    const planner::ActionCheck check = im.Check(a, true);
+    EXPECT_FALSE(check.valid()) << planner::VerdictName(check.verdict) << " " << check.conflict_px;
+    // The robot does it anyway.
+    sim::ActionCommand cmd;
+    const sim::BodyState& cub = *sim::FindBody(world.State(), "green_cuboid");
+    cmd.grasp_W = cub.X_WO * Eigen::Vector3d(0, 0, 0.02);
+    cmd.place_W = p;
+    const sim::ExecutionResult r = sim::ExecuteAction(world, cmd);
+    ASSERT_TRUE(r.grasped);
+    const sim::SceneVerdict v = sim::JudgeScene(world.State(), Cat());
+    ASSERT_EQ(v.objects.size(), 1u);
+    EXPECT_FALSE(v.objects[0].packed) << v.objects[0].kind << " " << v.objects[0].why;
+    EXPECT_NE(v.objects[0].kind, "compartment");
+  }
+}
+
+}  // namespace
+}  // namespace simip::loop

@@ -5,4 +5,5 @@ simip_test(planner_test LABEL unit
     search_test.cc
     synthetic_scene.cc
     validity_test.cc
+    wall_test.cc
   LIBS simip::planner)
