@@ -17,14 +17,27 @@ struct RenderArgs {
 };
 /// `simip render`: settle, render every camera, write images and labels.json.
 /// Returns the exit status.
-int RunRender(const RenderArgs &args);
+int RunRender(const RenderArgs& args);
+
+struct AssetsArgs {
+  CommonOptions common;
+};
+/// `simip assets`: one line per asset (name, class, shape and size).
+int RunAssets(const AssetsArgs& args);
+
+struct DescribeArgs {
+  CommonOptions common;
+  std::string asset;
+};
+/// `simip describe ASSET`: an asset's shape, and a box's compartments with their sizes.
+int RunDescribe(const DescribeArgs& args);
 
 struct SelfcheckArgs {
   CommonOptions common;
 };
-int RunSelfcheck(const SelfcheckArgs &args);
+int RunSelfcheck(const SelfcheckArgs& args);
 
-} // namespace simip::app
+}  // namespace simip::app
 
 namespace simip::app {
 
@@ -42,7 +55,7 @@ struct PlanArgs {
   std::string posedict;
   bool no_timing = false;
 };
-int RunPlan(const PlanArgs &args);
+int RunPlan(const PlanArgs& args);
 
 struct RunArgs {
   CommonOptions common;
@@ -55,9 +68,9 @@ struct RunArgs {
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
-  std::string exec_noise; ///< "POS_MM,YAW_DEG"
+  std::string exec_noise;  ///< "POS_MM,YAW_DEG"
 };
-int RunRun(const RunArgs &args);
+int RunRun(const RunArgs& args);
 
 struct JudgeArgs {
   CommonOptions common;
@@ -65,7 +78,7 @@ struct JudgeArgs {
 };
 /// `simip judge RUN_DIR`: re-judges a run from its recorded final state; exit 1
 /// when the re-judged verdict disagrees with the recorded one.
-int RunJudge(const JudgeArgs &args);
+int RunJudge(const JudgeArgs& args);
 
 struct BenchArgs {
   CommonOptions common;
@@ -80,25 +93,24 @@ struct BenchArgs {
   std::string perception = "oracle";
   std::string scene_set = "random";
   int folds = 1;
-  int random_repeats =
-      -1; ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
+  int random_repeats = -1;  ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
   std::string exec_noise;
   std::string exec_noise_sweep;
 };
-int RunBenchCommand(const BenchArgs &args);
+int RunBenchCommand(const BenchArgs& args);
 
 struct MergeArgs {
   CommonOptions common;
   std::vector<std::string> dirs;
 };
-int RunMerge(const MergeArgs &args);
+int RunMerge(const MergeArgs& args);
 
 struct PosedictArgs {
   CommonOptions common;
 };
-int RunPosedict(const PosedictArgs &args);
+int RunPosedict(const PosedictArgs& args);
 
-} // namespace simip::app
+}  // namespace simip::app
 
 namespace simip::app {
 
@@ -117,7 +129,7 @@ struct GenerateArgs {
   int png_compression = 1;
 };
 /// `simip generate`: a synthetic COCO dataset (README "Datasets").
-int RunGenerate(const GenerateArgs &args);
+int RunGenerate(const GenerateArgs& args);
 
 struct VerifyArgs {
   CommonOptions common;
@@ -125,6 +137,6 @@ struct VerifyArgs {
 };
 /// `simip verify DIR`: checks the manifest hashes; 1 if a file is missing or
 /// corrupt.
-int RunVerify(const VerifyArgs &args);
+int RunVerify(const VerifyArgs& args);
 
-} // namespace simip::app
+}  // namespace simip::app

@@ -13,243 +13,190 @@ namespace {
 
 using simip::app::CommonOptions;
 
-void AddCommon(CLI::App *cmd, CommonOptions &o,
-               const std::string &default_out) {
+void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out) {
   o.out = default_out;
   cmd->add_option("--out", o.out, "output directory")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd->add_flag("--quiet", o.quiet, "no progress output");
-  cmd->add_option("--assets", o.assets,
-                  "asset directory (default: the bundled assets/)");
+  cmd->add_option("--assets", o.assets, "asset directory (default: the bundled assets/)");
 }
 
-} // namespace
+}  // namespace
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
   simip::app::ConfigureRuntime();
-  CLI::App app{
-      "simip — a physics-backed testbed for image-based task planning"};
+  CLI::App app{"simip — a physics-backed testbed for image-based task planning"};
   app.require_subcommand(1);
 
   simip::app::RenderArgs render;
-  auto *c_render =
-      app.add_subcommand("render", "settle a scene and render every camera");
+  auto* c_render = app.add_subcommand("render", "settle a scene and render every camera");
   AddCommon(c_render, render.common, "out/render");
   c_render->add_option("SCENE", render.scene, "scene file (simip-scene/1)");
-  c_render->add_flag("--random-scene", render.random_scene,
-                     "draw a random scene from --seed");
-  c_render->add_flag("--top-only", render.top_only,
-                     "render the top camera only");
+  c_render->add_flag("--random-scene", render.random_scene, "draw a random scene from --seed");
+  c_render->add_flag("--top-only", render.top_only, "render the top camera only");
   c_render->add_flag("--randomize-appearance", render.randomize_appearance,
                      "table colour and light drawn from --seed");
-  c_render
-      ->add_option("--scale", render.scale, "resolution scale (1 = 1024x768)")
+  c_render->add_option("--scale", render.scale, "resolution scale (1 = 1024x768)")
       ->check(CLI::Range(0.125, 2.0));
 
   simip::app::SelfcheckArgs selfcheck;
-  auto *c_self =
-      app.add_subcommand("selfcheck", "headless rendering self-test");
+  auto* c_self = app.add_subcommand("selfcheck", "headless rendering self-test");
   AddCommon(c_self, selfcheck.common, "");
 
   simip::app::PlanArgs plan;
-  auto *c_plan = app.add_subcommand(
-      "plan", "perceive, imagine and search: the symbolic plan");
+  auto* c_plan = app.add_subcommand("plan", "perceive, imagine and search: the symbolic plan");
   AddCommon(c_plan, plan.common, "out/plan");
   c_plan->add_option("SCENE", plan.scene, "scene file");
-  c_plan->add_flag("--random-scene", plan.random_scene,
-                   "draw a random scene from --seed");
-  c_plan
-      ->add_option("--search", plan.search,
-                   "greedy | dfs | best-first | random")
+  c_plan->add_flag("--random-scene", plan.random_scene, "draw a random scene from --seed");
+  c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
       ->capture_default_str();
-  c_plan->add_option("--completion", plan.completion, "on | off")
-      ->capture_default_str();
-  c_plan->add_option("--perception", plan.perception, "oracle")
-      ->capture_default_str();
+  c_plan->add_option("--completion", plan.completion, "on | off")->capture_default_str();
+  c_plan->add_option("--perception", plan.perception, "oracle")->capture_default_str();
   c_plan->add_option("--posedict", plan.posedict, "pose dictionary directory");
-  c_plan->add_flag("--no-timing", plan.no_timing,
-                   "write 0 for timings (byte-identical output)");
+  c_plan->add_flag("--no-timing", plan.no_timing, "write 0 for timings (byte-identical output)");
 
   simip::app::RunArgs run;
-  auto *c_run = app.add_subcommand(
-      "run", "plan, execute in physics, compare imagined and actual");
+  auto* c_run = app.add_subcommand("run", "plan, execute in physics, compare imagined and actual");
   AddCommon(c_run, run.common, "out/run");
   c_run->add_option("SCENE", run.scene, "scene file");
-  c_run->add_flag("--random-scene", run.random_scene,
-                  "draw a random scene from --seed");
+  c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
   c_run
       ->add_option("--method", run.method,
                    "simip | simip-greedy | simip-nocompletion | simip-replan | "
                    "best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
-  c_run->add_option("--completion", run.completion, "on | off")
-      ->capture_default_str();
-  c_run->add_option("--perception", run.perception, "oracle")
-      ->capture_default_str();
+  c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
+  c_run->add_option("--perception", run.perception, "oracle")->capture_default_str();
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
-  c_run->add_flag("--no-timing", run.no_timing,
-                  "write 0 for timings (byte-identical output)");
+  c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
   c_run->add_flag("--check-expect", run.check_expect,
                   "exit 1 if the scene's expect block is not met");
-  c_run->add_option(
-      "--exec-noise", run.exec_noise,
-      "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  c_run->add_option("--exec-noise", run.exec_noise,
+                    "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
 
   simip::app::JudgeArgs judge;
-  auto *c_judge = app.add_subcommand(
-      "judge", "re-judge a run from its recorded final state");
+  auto* c_judge = app.add_subcommand("judge", "re-judge a run from its recorded final state");
   AddCommon(c_judge, judge.common, "");
-  c_judge
-      ->add_option("RUN_DIR", judge.run_dir,
-                   "a folder written by simip run (run.json)")
+  c_judge->add_option("RUN_DIR", judge.run_dir, "a folder written by simip run (run.json)")
       ->required();
 
   simip::app::BenchArgs bench;
-  auto *c_bench = app.add_subcommand(
-      "bench", "many seeded random scenes x methods, closed loop");
+  auto* c_bench = app.add_subcommand("bench", "many seeded random scenes x methods, closed loop");
   AddCommon(c_bench, bench.common, "out/bench");
   bench.common.seed = 1;
   c_bench->add_option("--scenes", bench.scenes, "number of random scenes")
       ->check(CLI::Range(1, 1000000));
-  c_bench->add_option("--methods", bench.methods, "comma-separated methods")
-      ->capture_default_str();
-  c_bench->add_option("--jobs", bench.jobs, "worker processes")
-      ->check(CLI::Range(1, 64));
+  c_bench->add_option("--methods", bench.methods, "comma-separated methods")->capture_default_str();
+  c_bench->add_option("--jobs", bench.jobs, "worker processes")->check(CLI::Range(1, 64));
   c_bench
-      ->add_option(
-          "--shard-index", bench.shard_index,
-          "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
+      ->add_option("--shard-index", bench.shard_index,
+                   "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
       ->check(CLI::Range(0, 100000));
   c_bench
       ->add_option("--num-shards", bench.num_shards,
                    "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
-  c_bench->add_option("--scale", bench.scale, "resolution scale")
-      ->check(CLI::Range(0.125, 2.0));
-  c_bench->add_option("--perception", bench.perception, "oracle")
-      ->capture_default_str();
-  c_bench->add_option("--posedict", bench.posedict,
-                      "pose dictionary directory");
-  c_bench->add_flag("--no-timing", bench.no_timing,
-                    "write 0 for timings (byte-identical output)");
-  c_bench
-      ->add_option("--scene-set", bench.scene_set,
-                   "random | paper (plan lengths as Table III)")
+  c_bench->add_option("--scale", bench.scale, "resolution scale")->check(CLI::Range(0.125, 2.0));
+  c_bench->add_option("--perception", bench.perception, "oracle")->capture_default_str();
+  c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
+  c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
+  c_bench->add_option("--scene-set", bench.scene_set, "random | paper (plan lengths as Table III)")
       ->capture_default_str()
       ->check(CLI::IsMember({"random", "paper"}));
-  c_bench
-      ->add_option("--folds", bench.folds,
-                   "disjoint test sets of --scenes scenes each")
+  c_bench->add_option("--folds", bench.folds, "disjoint test sets of --scenes scenes each")
       ->check(CLI::Range(1, 100));
   c_bench
       ->add_option("--random-repeats", bench.random_repeats,
                    "runs of the random baseline per scene (default 4 with "
                    "--folds > 1, else 1)")
       ->check(CLI::Range(1, 100));
-  c_bench->add_option(
-      "--exec-noise", bench.exec_noise,
-      "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
-  c_bench->add_option(
-      "--exec-noise-sweep", bench.exec_noise_sweep,
-      "POS_MM,...: one bench per position noise (yaw noise POS/2 degrees)");
+  c_bench->add_option("--exec-noise", bench.exec_noise,
+                      "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  c_bench->add_option("--exec-noise-sweep", bench.exec_noise_sweep,
+                      "POS_MM,...: one bench per position noise (yaw noise POS/2 degrees)");
 
   simip::app::MergeArgs merge;
-  auto *c_merge = app.add_subcommand("merge", "join bench or dataset shards");
+  auto* c_merge = app.add_subcommand("merge", "join bench or dataset shards");
   AddCommon(c_merge, merge.common, "out/bench");
-  c_merge->add_option("DIR", merge.dirs, "shard output directories")
-      ->required();
+  c_merge->add_option("DIR", merge.dirs, "shard output directories")->required();
 
   simip::app::GenerateArgs generate;
-  auto *c_generate = app.add_subcommand(
-      "generate", "synthetic dataset: COCO, amodal, affordances");
+  auto* c_generate = app.add_subcommand("generate", "synthetic dataset: COCO, amodal, affordances");
   AddCommon(c_generate, generate.common, "");
   c_generate->add_option("--scenes", generate.scenes, "number of captures")
       ->required()
       ->check(CLI::Range(1, 10000000));
-  c_generate->add_option("--cameras", generate.cameras, "top | all")
-      ->capture_default_str();
-  c_generate->add_option("--jobs", generate.jobs, "worker processes")
-      ->check(CLI::Range(1, 64));
+  c_generate->add_option("--cameras", generate.cameras, "top | all")->capture_default_str();
+  c_generate->add_option("--jobs", generate.jobs, "worker processes")->check(CLI::Range(1, 64));
   c_generate
-      ->add_option(
-          "--shard-index", generate.shard_index,
-          "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
+      ->add_option("--shard-index", generate.shard_index,
+                   "this shard (default $SLURM_ARRAY_TASK_ID / $JOB_COMPLETION_INDEX)")
       ->check(CLI::Range(0, 100000));
   c_generate
       ->add_option("--num-shards", generate.num_shards,
                    "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
-  auto *o_split = c_generate
-                      ->add_option("--split", generate.split,
-                                   "splits: train,val,test or name:weight,…")
-                      ->capture_default_str();
-  c_generate
-      ->add_option("--folds", generate.folds, "k folds instead of --split")
+  auto* o_split =
+      c_generate->add_option("--split", generate.split, "splits: train,val,test or name:weight,…")
+          ->capture_default_str();
+  c_generate->add_option("--folds", generate.folds, "k folds instead of --split")
       ->check(CLI::Range(2, 100))
       ->excludes(o_split);
-  c_generate->add_option("--randomize", generate.randomize,
-                         "lighting,table,camera,noise (or all)");
-  c_generate
-      ->add_option("--scale", generate.scale, "resolution scale (1 = 1024x768)")
+  c_generate->add_option("--randomize", generate.randomize, "lighting,table,camera,noise (or all)");
+  c_generate->add_option("--scale", generate.scale, "resolution scale (1 = 1024x768)")
       ->check(CLI::Range(0.125, 2.0));
   c_generate
-      ->add_option("--episode-length", generate.episode_length,
-                   "captures per scene (1 + actions)")
+      ->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
       ->check(CLI::Range(1, 1000));
-  c_generate
-      ->add_option("--png-compression", generate.png_compression,
-                   "zlib level 0-9")
+  c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
       ->check(CLI::Range(0, 9));
 
   simip::app::VerifyArgs verify;
-  auto *c_verify =
-      app.add_subcommand("verify", "check a dataset against its manifest");
+  auto* c_verify = app.add_subcommand("verify", "check a dataset against its manifest");
   AddCommon(c_verify, verify.common, "");
   c_verify->add_option("DIR", verify.dir, "dataset directory")->required();
 
+  simip::app::AssetsArgs assets;
+  auto* c_assets = app.add_subcommand("assets", "list the assets");
+  AddCommon(c_assets, assets.common, "");
+  simip::app::DescribeArgs describe;
+  auto* c_describe = app.add_subcommand("describe", "an asset's shape; a box's compartments");
+  AddCommon(c_describe, describe.common, "");
+  c_describe->add_option("ASSET", describe.asset, "asset name, e.g. box_c")->required();
+
   simip::app::PosedictArgs posedict;
-  auto *c_posedict =
-      app.add_subcommand("posedict", "build the pose dictionary from renders");
+  auto* c_posedict = app.add_subcommand("posedict", "build the pose dictionary from renders");
   AddCommon(c_posedict, posedict.common, "models/posedict");
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp &e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
-  } catch (const CLI::CallForAllHelp &e) {
+  } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
-  } catch (const CLI::ParseError &e) {
+  } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }
 
   try {
-    if (*c_render)
-      return simip::app::RunRender(render);
-    if (*c_self)
-      return simip::app::RunSelfcheck(selfcheck);
-    if (*c_plan)
-      return simip::app::RunPlan(plan);
-    if (*c_run)
-      return simip::app::RunRun(run);
-    if (*c_judge)
-      return simip::app::RunJudge(judge);
-    if (*c_bench)
-      return simip::app::RunBenchCommand(bench);
-    if (*c_merge)
-      return simip::app::RunMerge(merge);
-    if (*c_posedict)
-      return simip::app::RunPosedict(posedict);
-    if (*c_generate)
-      return simip::app::RunGenerate(generate);
-    if (*c_verify)
-      return simip::app::RunVerify(verify);
-  } catch (const simip::InputError &e) {
-    for (const auto &p : e.problems())
-      std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
+    if (*c_render) return simip::app::RunRender(render);
+    if (*c_self) return simip::app::RunSelfcheck(selfcheck);
+    if (*c_plan) return simip::app::RunPlan(plan);
+    if (*c_run) return simip::app::RunRun(run);
+    if (*c_judge) return simip::app::RunJudge(judge);
+    if (*c_bench) return simip::app::RunBenchCommand(bench);
+    if (*c_merge) return simip::app::RunMerge(merge);
+    if (*c_posedict) return simip::app::RunPosedict(posedict);
+    if (*c_generate) return simip::app::RunGenerate(generate);
+    if (*c_verify) return simip::app::RunVerify(verify);
+    if (*c_assets) return simip::app::RunAssets(assets);
+    if (*c_describe) return simip::app::RunDescribe(describe);
+  } catch (const simip::InputError& e) {
+    for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
     return 2;
-  } catch (const std::exception &e) {
+  } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
