@@ -3,4 +3,4 @@
 # physics, compare imagination with what happened. Prints a three-line summary.
 set -euo pipefail
 build=${1:-build}
-"$build/simip" run scenes/six_objects.json --method best-first --out out/demo
+"$build/simip" run scenes/six_objects.json --method simip --out out/demo
