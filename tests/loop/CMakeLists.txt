@@ -1,1 +1,2 @@
 simip_test(loop_test LABEL render SOURCES loop_test.cc LIBS simip::loop)
+simip_test(metrics_test LABEL unit SOURCES metrics_test.cc LIBS simip::loop)
