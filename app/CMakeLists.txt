@@ -1,6 +1,7 @@
 add_library(simip_app
   cli_common.cc
   cmd_assets.cc
+  cmd_check.cc
   cmd_generate.cc
   cmd_loop.cc
   cmd_render.cc

@@ -10,6 +10,7 @@
 #include "core/io.h"
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
+#include "loop/expect.h"
 #include "loop/posedict_builder.h"
 #include "planner/perception.h"
 #include "planner/plan_output.h"
@@ -63,35 +64,6 @@ bool OnOff(const std::string& flag, const std::string& v) {
   if (v == "on") return true;
   if (v == "off") return false;
   throw InputError(flag, 0, "", "expected on or off, got '" + v + "'");
-}
-
-/// Does the run meet the scene's `expect` block? Empty string if yes, else what failed.
-std::string CheckExpect(const sim::SceneSpec& scene, const loop::RunResult& run) {
-  std::ostringstream why;
-  const auto& e = scene.expect;
-  const std::string status = planner::PlanStatusName(run.plan.status);
-  if (e.plan_status && *e.plan_status != status) {
-    why << "plan_status " << status << " (expected " << *e.plan_status << "); ";
-  }
-  const int n = static_cast<int>(run.steps.size());
-  if (e.max_steps && n > *e.max_steps) why << n << " steps (expected ≤ " << *e.max_steps << "); ";
-  if (e.min_steps && n < *e.min_steps) why << n << " steps (expected ≥ " << *e.min_steps << "); ";
-  if (e.known_failure) {
-    // Known to fail this way: holds while it does; loud when fixed or failing otherwise.
-    const std::string& k = *e.known_failure;
-    const bool same = run.failure_class == k || run.failure_class.rfind(k + ":", 0) == 0;
-    if (run.executed_success) {
-      why << "now passes: remove known_failure \"" << k << "\"; ";
-    } else if (!same) {
-      why << "fails as " << run.failure_class << " (known failure " << k << "); ";
-    }
-    return why.str();
-  }
-  if (e.executed_success && *e.executed_success != run.executed_success) {
-    why << "executed_success " << (run.executed_success ? "true" : "false") << " (expected "
-        << (*e.executed_success ? "true" : "false") << ", failure " << run.failure_class << "); ";
-  }
-  return why.str();
 }
 
 }  // namespace
@@ -156,7 +128,8 @@ int RunRun(const RunArgs& args) {
   const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
   loop::WriteRunOutputs(args.common.out, run);
   if (args.random_scene) WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
-  const std::string expect = scene.has_expect ? CheckExpect(scene, run) : "";
+  const std::string expect =
+      scene.has_expect ? loop::CheckExpect(scene.expect.For(method->name), run).why : "";
   if (!args.common.quiet) {
     std::printf("plan: %s, %zu steps (%s); imagined success %s\n",
                 planner::PlanStatusName(run.plan.status), run.plan.steps.size(),

@@ -72,6 +72,21 @@ struct RunArgs {
 };
 int RunRun(const RunArgs& args);
 
+struct CheckArgs {
+  CommonOptions common;
+  std::vector<std::string> paths;
+  std::string method = "simip";
+  std::string perception = "oracle";
+  std::string posedict;
+  int jobs = 1;
+  std::string junit;
+  bool no_timing = false;
+  bool enforce_time = false;
+};
+/// `simip check PATH…`: every scenario under the paths planned, executed and judged against
+/// its `expect` block; 0 all hold, 1 one does not, 2 bad input (the others still run).
+int RunCheck(const CheckArgs& args);
+
 struct JudgeArgs {
   CommonOptions common;
   std::string run_dir;

@@ -75,6 +75,21 @@ int main(int argc, char** argv) {
   c_run->add_option("--exec-noise", run.exec_noise,
                     "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
 
+  simip::app::CheckArgs check;
+  auto* c_check = app.add_subcommand(
+      "check", "run scenario files (scenes with an expect block) against their expectations");
+  AddCommon(c_check, check.common, "");
+  check.common.out.clear();
+  c_check->add_option("PATH", check.paths, "scenario files or folders (recursive)")->required();
+  c_check->add_option("--method", check.method, "method to plan with")->capture_default_str();
+  c_check->add_option("--perception", check.perception, "oracle")->capture_default_str();
+  c_check->add_option("--posedict", check.posedict, "pose dictionary directory");
+  c_check->add_option("--jobs", check.jobs, "worker processes")->check(CLI::Range(1, 64));
+  c_check->add_option("--junit", check.junit, "write JUnit XML here");
+  c_check->add_flag("--no-timing", check.no_timing, "write 0 for timings (byte-identical output)");
+  c_check->add_flag("--enforce-time", check.enforce_time,
+                    "fail scenarios whose plan takes longer than their max_plan_ms");
+
   simip::app::JudgeArgs judge;
   auto* c_judge = app.add_subcommand("judge", "re-judge a run from its recorded final state");
   AddCommon(c_judge, judge.common, "");
@@ -186,6 +201,7 @@ int main(int argc, char** argv) {
     if (*c_plan) return simip::app::RunPlan(plan);
     if (*c_run) return simip::app::RunRun(run);
     if (*c_judge) return simip::app::RunJudge(judge);
+    if (*c_check) return simip::app::RunCheck(check);
     if (*c_bench) return simip::app::RunBenchCommand(bench);
     if (*c_merge) return simip::app::RunMerge(merge);
     if (*c_posedict) return simip::app::RunPosedict(posedict);

@@ -2,6 +2,7 @@
 add_library(simip_loop
   bench.cc
   closed_loop.cc
+  expect.cc
   metrics.cc
   posedict_builder.cc
   report.cc

@@ -15,8 +15,8 @@ add_subdirectory(planner)
 add_subdirectory(loop)
 add_subdirectory(dataset)
 
-# Every bundled scene with an `expect` block is a scenario test: plan, execute in physics and
-# check the expectation (headless).
+# Every bundled scene with an `expect` block is a scenario test: `simip check` plans with simip,
+# executes in physics and checks the expectation (headless).
 file(GLOB SIMIP_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.json)
 foreach(scene ${SIMIP_SCENES})
   file(READ ${scene} text)
@@ -24,8 +24,8 @@ foreach(scene ${SIMIP_SCENES})
   if(has_expect GREATER -1)
     get_filename_component(stem ${scene} NAME_WE)
     add_test(NAME scenario.${stem}
-      COMMAND simip run ${scene} --out ${PROJECT_BINARY_DIR}/scenario/${stem} --quiet
-              --check-expect --no-timing --method simip)
+      COMMAND simip check ${scene} --out ${PROJECT_BINARY_DIR}/scenario/${stem} --no-timing
+              --method simip)
     set_tests_properties(scenario.${stem} PROPERTIES LABELS scenario TIMEOUT 120)
   endif()
 endforeach()

@@ -302,9 +302,12 @@ class SceneParser {
   }
 
   void ParseExpect(const JsonNode& node) {
-    JsonObjectReader r(node, file_, "expect", problems_);
-    ExpectSpec& e = scene_.expect;
     scene_.has_expect = true;
+    ParseExpectBlock(node, "expect", scene_.expect, true);
+  }
+
+  void ParseExpectBlock(const JsonNode& node, const std::string& context, ExpectSpec& e, bool top) {
+    JsonObjectReader r(node, file_, context, problems_);
     if (auto s = r.String("plan_status", false)) {
       static const std::set<std::string> kStatuses = {"solved", "already_packed", "no_valid_action",
                                                       "timeout"};
@@ -328,6 +331,58 @@ class SceneParser {
                       Quote(*k));
       } else {
         e.known_failure = *k;
+      }
+    }
+    if (const JsonNode* p = node.Find("objects_packed")) {
+      if (p->type == JsonNode::Type::kNumber) {
+        e.objects_packed_min = r.Int("objects_packed", false, 0, 64);
+      } else if (p->type == JsonNode::Type::kArray) {
+        r.Node("objects_packed", false, JsonNode::Type::kArray);
+        for (const JsonNode& item : p->items) {
+          if (item.type != JsonNode::Type::kString || !scene_.FindObject(item.string)) {
+            r.Problem("objects_packed", "expected names of objects of this scene, got " +
+                                            (item.type == JsonNode::Type::kString
+                                                 ? Quote(item.string)
+                                                 : std::string(JsonNode::TypeName(item.type))));
+          } else {
+            e.objects_packed_names.push_back(item.string);
+          }
+        }
+      } else {
+        r.Node("objects_packed", false, p->type);
+        r.Problem("objects_packed", "expected a number or a list of object names");
+      }
+    }
+    if (const JsonNode* pl = r.Node("placements", false, JsonNode::Type::kObject)) {
+      for (const auto& [name, value] : pl->members) {
+        const std::string field = "placements." + name;
+        if (!scene_.FindObject(name)) {
+          problems_.Add(file_, value.line, context + "." + field,
+                        "no object " + Quote(name) + " in this scene");
+          continue;
+        }
+        const bool ok_form = value.type == JsonNode::Type::kString &&
+                             (value.string == "upright" || value.string == "on table" ||
+                              (value.string.rfind("in ", 0) == 0 && value.string.size() > 3));
+        if (!ok_form) {
+          problems_.Add(file_, value.line, context + "." + field,
+                        "expected \"in <compartment or object>\", \"on table\" or "
+                        "\"upright\"");
+          continue;
+        }
+        e.placements.emplace_back(name, value.string);
+      }
+    }
+    e.max_plan_ms = r.Number("max_plan_ms", false, 0.0, 1e9);
+    if (top) {
+      if (const JsonNode* ms = r.Node("methods", false, JsonNode::Type::kObject)) {
+        for (const auto& [name, block] : ms->members) {
+          if (block.type != JsonNode::Type::kObject) {
+            problems_.Add(file_, block.line, context + ".methods." + name, "expected an object");
+            continue;
+          }
+          ParseExpectBlock(block, context + ".methods." + name, e.methods[name], false);
+        }
       }
     }
     if (e.max_steps && e.min_steps && *e.min_steps > *e.max_steps) {
@@ -546,6 +601,43 @@ SceneSpec LoadScene(const std::string& path, const AssetCatalogue& catalogue) {
   return SceneParser(root, path, catalogue).Parse();
 }
 
+ExpectSpec ExpectSpec::For(const std::string& method) const {
+  ExpectSpec e = *this;
+  e.methods.clear();
+  const auto it = methods.find(method);
+  if (it == methods.end()) return e;
+  const ExpectSpec& m = it->second;
+  if (m.plan_status) e.plan_status = m.plan_status;
+  if (m.max_steps) e.max_steps = m.max_steps;
+  if (m.min_steps) e.min_steps = m.min_steps;
+  if (m.executed_success) e.executed_success = m.executed_success;
+  if (m.known_failure) e.known_failure = m.known_failure;
+  if (m.objects_packed_min) e.objects_packed_min = m.objects_packed_min;
+  if (!m.objects_packed_names.empty()) e.objects_packed_names = m.objects_packed_names;
+  if (!m.placements.empty()) e.placements = m.placements;
+  if (m.max_plan_ms) e.max_plan_ms = m.max_plan_ms;
+  return e;
+}
+
+namespace {
+
+Json ExpectToJson(const ExpectSpec& x) {
+  Json e = Json::object();
+  if (x.plan_status) e["plan_status"] = *x.plan_status;
+  if (x.max_steps) e["max_steps"] = *x.max_steps;
+  if (x.min_steps) e["min_steps"] = *x.min_steps;
+  if (x.executed_success) e["executed_success"] = *x.executed_success;
+  if (x.known_failure) e["known_failure"] = *x.known_failure;
+  if (x.objects_packed_min) e["objects_packed"] = *x.objects_packed_min;
+  if (!x.objects_packed_names.empty()) e["objects_packed"] = x.objects_packed_names;
+  for (const auto& [name, where] : x.placements) e["placements"][name] = where;
+  if (x.max_plan_ms) e["max_plan_ms"] = *x.max_plan_ms;
+  for (const auto& [name, m] : x.methods) e["methods"][name] = ExpectToJson(m);
+  return e;
+}
+
+}  // namespace
+
 Json SceneToJson(const SceneSpec& scene) {
   Json j;
   j["format"] = "simip-scene/1";
@@ -570,16 +662,7 @@ Json SceneToJson(const SceneSpec& scene) {
     objects.push_back(std::move(jo));
   }
   j["objects"] = std::move(objects);
-  if (scene.has_expect) {
-    Json e = Json::object();
-    const ExpectSpec& x = scene.expect;
-    if (x.plan_status) e["plan_status"] = *x.plan_status;
-    if (x.max_steps) e["max_steps"] = *x.max_steps;
-    if (x.min_steps) e["min_steps"] = *x.min_steps;
-    if (x.executed_success) e["executed_success"] = *x.executed_success;
-    if (x.known_failure) e["known_failure"] = *x.known_failure;
-    j["expect"] = std::move(e);
-  }
+  if (scene.has_expect) j["expect"] = ExpectToJson(scene.expect);
   return j;
 }
 

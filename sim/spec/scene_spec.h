@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,19 @@ struct ExpectSpec {
   /// prefix "physics"): the expectation holds while it fails so, and fails loudly once it
   /// passes or fails otherwise.
   std::optional<std::string> known_failure;
+  /// At least this many objects packed (strict judge), and/or these objects packed.
+  std::optional<int> objects_packed_min;
+  std::vector<std::string> objects_packed_names;
+  /// Final placements, judged from physics: object name → "in <compartment or container>",
+  /// "on table" or "upright".
+  std::vector<std::pair<std::string, std::string>> placements;
+  /// Plan time budget (ms); reported always, judged only with --enforce-time.
+  std::optional<double> max_plan_ms;
+  /// Per-method blocks: their keys replace the ones above for that method.
+  std::map<std::string, ExpectSpec> methods;
+
+  /// The expectations for `method`: this block with the method's block laid over it.
+  ExpectSpec For(const std::string& method) const;
 };
 
 /// What a scene *is*: immutable, parsed and validated from `simip-scene/1` JSON.
