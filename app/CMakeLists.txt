@@ -5,7 +5,6 @@ add_library(simip_app
   cmd_generate.cc
   cmd_loop.cc
   cmd_render.cc
-  runtime.cc
 )
 target_link_libraries(simip_app PUBLIC simip::loop CLI11::CLI11)
 simip_target_defaults(simip_app)

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "app/commands.h"
-#include "app/runtime.h"
+#include "core/runtime.h"
 #include "core/errors.h"
 
 namespace {
@@ -24,7 +24,7 @@ void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out) 
 }  // namespace
 
 int main(int argc, char** argv) {
-  simip::app::ConfigureRuntime();
+  simip::ConfigureRuntime();
   CLI::App app{"simip — a physics-backed testbed for image-based task planning"};
   app.require_subcommand(1);
 

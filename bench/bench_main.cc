@@ -2,10 +2,10 @@
 // then the registered benchmarks.
 #include <benchmark/benchmark.h>
 
-#include "app/runtime.h"
+#include "core/runtime.h"
 
 int main(int argc, char** argv) {
-  simip::app::ConfigureRuntime();
+  simip::ConfigureRuntime();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

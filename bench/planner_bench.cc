@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "app/runtime.h"
+#include "core/runtime.h"
 #include "loop/bench.h"
 #include "loop/metrics.h"
 #include "planner/perception.h"
@@ -120,7 +120,7 @@ void PrintDistribution(planner::SearchMethod method) {
 }  // namespace simip
 
 int main(int argc, char** argv) {
-  simip::app::ConfigureRuntime();
+  simip::ConfigureRuntime();
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::strcmp(argv[i], "--scenes") == 0) {
       simip::g_scenes = std::atoi(argv[i + 1]);

@@ -5,6 +5,7 @@ add_library(simip_core
   json_doc.cc
   labels.cc
   rng.cc
+  runtime.cc
   sha256.cc
   view.cc
 )

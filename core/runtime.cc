@@ -1,4 +1,4 @@
-#include "app/runtime.h"
+#include "core/runtime.h"
 
 #include <malloc.h>
 #include <unistd.h>
@@ -7,7 +7,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-namespace simip::app {
+namespace simip {
 
 void ConfigureRuntime() {
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
@@ -23,4 +23,4 @@ void ConfigureRuntime() {
   cv::setNumThreads(1);
 }
 
-}  // namespace simip::app
+}  // namespace simip
