@@ -24,9 +24,10 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE slow
 
 # The unit, render and scenario tests again under ASan + UBSan + LSan (RelWithDebInfo, own tree;
-# ~12 min to build on 2 cores). Leaks Mesa keeps until exit are suppressed in tests/lsan.supp.
+# ~12 min to build on 2 cores; without libtorch: the learned networks are not sanitized). Leaks Mesa
+# keeps until exit are suppressed in tests/lsan.supp.
 sanitize: setup
-	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMIP_SANITIZE=ON >/dev/null
+	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMIP_SANITIZE=ON -DSIMIP_WITH_TORCH=OFF >/dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
