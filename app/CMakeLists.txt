@@ -3,6 +3,7 @@ add_library(simip_app
   cmd_assets.cc
   cmd_check.cc
   cmd_generate.cc
+  cmd_learn.cc
   cmd_loop.cc
   cmd_render.cc
 )

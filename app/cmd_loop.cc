@@ -2,17 +2,20 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <tuple>
 
 #include "app/commands.h"
 #include "core/errors.h"
 #include "core/io.h"
+#include "core/labels.h"
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
 #include "loop/expect.h"
 #include "loop/posedict_builder.h"
 #include "planner/perception.h"
+#include "planner/perception_factory.h"
 #include "planner/plan_output.h"
 #include "planner/search.h"
 #include "sim/dataset/generator.h"
@@ -74,37 +77,77 @@ std::string DefaultPosedictDir() {
 }
 
 int RunPlan(const PlanArgs& args) {
-  const auto& catalogue = Catalogue(args.common);
-  CheckPerception(args.perception);
   const auto method = planner::SearchMethodFromName(args.search);
   if (!method)
     throw InputError("--search", 0, "",
                      "unknown search '" + args.search + "' (greedy, dfs, best-first, random)");
   const bool completion = OnOff("--completion", args.completion);
-  const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
   const planner::PoseDictionary dict = LoadDictionary(args.posedict);
-
-  sim::World world(scene, catalogue);
-  world.Settle();
-  sim::Renderer renderer(catalogue);
-  const sim::Capture cap =
-      sim::CaptureState(world.State(), catalogue, renderer, CameraRig::Default(), false);
   planner::PerceptionOptions popt;
   popt.completion = completion;
   popt.dictionary = &dict;
-  const planner::OraclePerception perception(popt);
+  const auto perception = planner::MakePerception(
+      args.perception, popt, args.models.empty() ? DefaultModelsDir() : args.models);
+
+  // The top view: a picture and its camera alone (--rgb), or a render of the scene.
+  View view;
+  planner::Identity identity;
+  if (!args.rgb.empty()) {
+    if (!args.scene.empty() || args.random_scene)
+      throw InputError("--rgb", 0, "", "give a scene or --rgb IMAGE.png, not both");
+    if (args.camera.empty())
+      throw InputError("--camera", 0, "", "--rgb needs --camera CAMERA.json");
+    if (perception->channels() != 0) {
+      throw InputError(
+          "--perception", 0, "",
+          "'" + args.perception + "' reads label images a picture does not have; use learned");
+    }
+    if (!std::filesystem::is_regular_file(args.rgb))
+      throw InputError(args.rgb, 0, "", "image missing");
+    view.rgb = cv::imread(args.rgb, cv::IMREAD_COLOR);
+    if (view.rgb.empty()) throw InputError(args.rgb, 0, "", "missing or unreadable image");
+    Json j;
+    try {
+      const std::string text = ReadFile(args.camera);
+      if (!Json::accept(text)) throw InputError(args.camera, 0, "", "not JSON");
+      j = Json::parse(text);
+      // A labels.json is accepted too: its top camera.
+      if (j.contains("cameras")) j = j.at("cameras").at("top");
+      view.camera = CameraFromJson(j);
+    } catch (const Json::exception& e) {
+      throw InputError(args.camera, 0, "",
+                       std::string("not a camera (K, X_WC, width, height): ") + e.what());
+    }
+    view.camera.name = "top";
+    if (view.camera.width != view.rgb.cols || view.camera.height != view.rgb.rows) {
+      throw InputError(args.camera, 0, "",
+                       "camera is " + std::to_string(view.camera.width) + "x" +
+                           std::to_string(view.camera.height) + ", the image " +
+                           std::to_string(view.rgb.cols) + "x" + std::to_string(view.rgb.rows));
+    }
+  } else {
+    const auto& catalogue = Catalogue(args.common);
+    const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
+    sim::World world(scene, catalogue);
+    world.Settle();
+    sim::Renderer renderer(catalogue);
+    const sim::Capture cap =
+        sim::CaptureState(world.State(), catalogue, renderer, CameraRig::Default(), false);
+    view = cap.views[0];
+    identity = loop::IdentityFromLabels(cap.labels);
+  }
   planner::PlannerOptions opt;
   opt.method = *method;
   opt.seed = args.common.seed;
-  planner::Plan plan = planner::PlanView(
-      planner::Observe(cap.views[0], perception.channels(), loop::IdentityFromLabels(cap.labels)),
-      perception, &dict, opt);
+  planner::Plan plan = planner::PlanView(planner::Observe(view, perception->channels(), identity),
+                                         *perception, &dict, opt);
   if (args.no_timing) plan.timing_ms = {};
-  planner::WritePlanOutputs(args.common.out, plan, cap.views[0].rgb);
+  planner::WritePlanOutputs(args.common.out, plan, view.rgb);
   if (!args.common.quiet) {
-    std::printf("%s: %zu steps (%s, seed %llu); plan in %s/plan.txt\n",
+    std::printf("%s: %zu steps (%s, %s perception, seed %llu); plan in %s/plan.txt\n",
                 planner::PlanStatusName(plan.status), plan.steps.size(), args.search.c_str(),
-                static_cast<unsigned long long>(args.common.seed), args.common.out.c_str());
+                perception->name().c_str(), static_cast<unsigned long long>(args.common.seed),
+                args.common.out.c_str());
   }
   return 0;
 }

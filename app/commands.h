@@ -15,8 +15,8 @@ struct RenderArgs {
   bool randomize_appearance = false;
   double scale = 1.0;
 };
-/// `simip render`: settle, render every camera, write images and labels.json.
-/// Returns the exit status.
+/// `simip render`: settle, render every camera, write images and labels.json. Returns the
+/// exit status.
 int RunRender(const RenderArgs& args);
 
 struct AssetsArgs {
@@ -41,8 +41,7 @@ int RunSelfcheck(const SelfcheckArgs& args);
 
 namespace simip::app {
 
-/// Directory of the pose dictionary: $SIMIP_POSEDICT or the source tree's
-/// models/posedict.
+/// Directory of the pose dictionary: $SIMIP_POSEDICT or the source tree's models/posedict.
 std::string DefaultPosedictDir();
 
 struct PlanArgs {
@@ -54,6 +53,9 @@ struct PlanArgs {
   std::string perception = "oracle";
   std::string posedict;
   bool no_timing = false;
+  std::string models;  ///< learned weights folder (default DefaultModelsDir())
+  std::string rgb;     ///< plan from this picture alone (with `camera`), no scene
+  std::string camera;  ///< camera JSON (K, X_WC, width, height) or a labels.json
 };
 int RunPlan(const PlanArgs& args);
 
@@ -91,8 +93,8 @@ struct JudgeArgs {
   CommonOptions common;
   std::string run_dir;
 };
-/// `simip judge RUN_DIR`: re-judges a run from its recorded final state; exit 1
-/// when the re-judged verdict disagrees with the recorded one.
+/// `simip judge RUN_DIR`: re-judges a run from its recorded final state; exit 1 when the
+/// re-judged verdict disagrees with the recorded one.
 int RunJudge(const JudgeArgs& args);
 
 struct BenchArgs {
@@ -150,8 +152,39 @@ struct VerifyArgs {
   CommonOptions common;
   std::string dir;
 };
-/// `simip verify DIR`: checks the manifest hashes; 1 if a file is missing or
-/// corrupt.
+/// `simip verify DIR`: checks the manifest hashes; 1 if a file is missing or corrupt.
 int RunVerify(const VerifyArgs& args);
+
+}  // namespace simip::app
+
+namespace simip::app {
+
+/// Directory of the learned perception's weights: $SIMIP_MODELS or the source tree's
+/// models/learned.
+std::string DefaultModelsDir();
+
+struct TrainArgs {
+  CommonOptions common;
+  std::string network;            ///< detector | segmenter
+  std::vector<std::string> data;  ///< dataset folders (comma-separated or repeated)
+  std::string split = "train";
+  int epochs = 10;
+  int threads = 1;
+  int batch = 16;
+};
+/// `simip train detector|segmenter --out FILE.pt`: trains one network; checkpoint every epoch
+/// in FILE.pt.ckpt, and the same command resumes from it.
+int RunTrain(const TrainArgs& args);
+
+struct EvalArgs {
+  CommonOptions common;
+  std::string data;
+  std::string models;
+  std::string split = "test";
+  std::string perception = "learned";
+  int threads = 1;
+};
+/// `simip eval`: the paper's Table II metrics (metrics.json) and COCO results (detections.json).
+int RunEval(const EvalArgs& args);
 
 }  // namespace simip::app

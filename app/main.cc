@@ -6,8 +6,8 @@
 #include <string>
 
 #include "app/commands.h"
-#include "core/runtime.h"
 #include "core/errors.h"
+#include "core/runtime.h"
 
 namespace {
 
@@ -51,7 +51,11 @@ int main(int argc, char** argv) {
   c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
       ->capture_default_str();
   c_plan->add_option("--completion", plan.completion, "on | off")->capture_default_str();
-  c_plan->add_option("--perception", plan.perception, "oracle")->capture_default_str();
+  c_plan->add_option("--perception", plan.perception, "oracle | learned | learned-rgbd")
+      ->capture_default_str();
+  c_plan->add_option("--models", plan.models, "learned weights folder (default models/learned)");
+  c_plan->add_option("--rgb", plan.rgb, "plan from this top-view picture alone (no scene)");
+  c_plan->add_option("--camera", plan.camera, "camera JSON for --rgb (K, X_WC, width, height)");
   c_plan->add_option("--posedict", plan.posedict, "pose dictionary directory");
   c_plan->add_flag("--no-timing", plan.no_timing, "write 0 for timings (byte-identical output)");
 
@@ -62,8 +66,7 @@ int main(int argc, char** argv) {
   c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
   c_run
       ->add_option("--method", run.method,
-                   "simip | simip-greedy | simip-nocompletion | simip-replan | "
-                   "best-first | random")
+                   "simip | simip-greedy | simip-nocompletion | simip-replan | best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
   c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
@@ -123,8 +126,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100));
   c_bench
       ->add_option("--random-repeats", bench.random_repeats,
-                   "runs of the random baseline per scene (default 4 with "
-                   "--folds > 1, else 1)")
+                   "runs of the random baseline per scene (default 4 with --folds > 1, else 1)")
       ->check(CLI::Range(1, 100));
   c_bench->add_option("--exec-noise", bench.exec_noise,
                       "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
@@ -184,6 +186,28 @@ int main(int argc, char** argv) {
   auto* c_posedict = app.add_subcommand("posedict", "build the pose dictionary from renders");
   AddCommon(c_posedict, posedict.common, "models/posedict");
 
+  simip::app::TrainArgs train;
+  auto* c_train = app.add_subcommand("train", "train the detector or the segmenter");
+  AddCommon(c_train, train.common, "");
+  c_train->add_option("NETWORK", train.network, "detector | segmenter")
+      ->required()
+      ->check(CLI::IsMember({"detector", "segmenter"}));
+  c_train->add_option("--data", train.data, "dataset folders (simip generate)")->required();
+  c_train->add_option("--split", train.split, "split to train on")->capture_default_str();
+  c_train->add_option("--epochs", train.epochs, "epochs")->check(CLI::Range(1, 10000));
+  c_train->add_option("--threads", train.threads, "torch threads")->check(CLI::Range(1, 64));
+  c_train->add_option("--batch", train.batch, "batch size")->check(CLI::Range(1, 1024));
+
+  simip::app::EvalArgs eval;
+  auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");
+  AddCommon(c_eval, eval.common, "out/eval");
+  c_eval->add_option("--data", eval.data, "dataset folder")->required();
+  c_eval->add_option("--models", eval.models, "folder with detector.pt and segmenter.pt");
+  c_eval->add_option("--split", eval.split, "split")->capture_default_str();
+  c_eval->add_option("--perception", eval.perception, "learned | learned-rgbd")
+      ->capture_default_str();
+  c_eval->add_option("--threads", eval.threads, "torch threads")->check(CLI::Range(1, 64));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -209,6 +233,8 @@ int main(int argc, char** argv) {
     if (*c_verify) return simip::app::RunVerify(verify);
     if (*c_assets) return simip::app::RunAssets(assets);
     if (*c_describe) return simip::app::RunDescribe(describe);
+    if (*c_train) return simip::app::RunTrain(train);
+    if (*c_eval) return simip::app::RunEval(eval);
   } catch (const simip::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
     return 2;

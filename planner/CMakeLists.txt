@@ -1,7 +1,9 @@
 add_library(simip_planner
   imagination.cc
+  learned/coco_eval.cc
   observation.cc
   perception.cc
+  perception_factory.cc
   plan_output.cc
   pose_dictionary.cc
   scene.cc
@@ -11,3 +13,17 @@ add_library(simip::planner ALIAS simip_planner)
 target_link_libraries(simip_planner PUBLIC simip::core opencv_core opencv_imgproc opencv_photo
   opencv_imgcodecs)
 simip_target_defaults(simip_planner)
+
+# The learned perception (libtorch). Torch stays in learned/nets.cc and learned/train.cc; every
+# header the rest of the project includes is torch-free.
+if(SIMIP_WITH_TORCH)
+  find_package(Torch REQUIRED)
+  target_sources(simip_planner PRIVATE
+    learned/dataset.cc
+    learned/learned_perception.cc
+    learned/nets.cc
+    learned/train.cc
+  )
+  target_link_libraries(simip_planner PRIVATE ${TORCH_LIBRARIES})
+  target_compile_definitions(simip_planner PUBLIC SIMIP_HAVE_TORCH=1)
+endif()

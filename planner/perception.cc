@@ -249,21 +249,34 @@ bool EstimateVertical(const PoseDictionary* dictionary, const std::string& name,
 
 ParsedScene OraclePerception::Parse(const Observation& observation) const {
   const View& view = observation.view;
-  const Identity& identity = observation.identity;
-  CV_Assert(!view.rgb.empty() && view.rgb.type() == CV_8UC3);
-  CV_Assert(view.instance.type() == CV_16UC1 && view.class_id.type() == CV_8UC1);
-  const int W = view.rgb.cols, H = view.rgb.rows;
+  LabelMaps maps;
+  maps.instance = view.instance;
+  maps.class_id = view.class_id;
+  maps.affordance = view.affordance;
+  maps.part = view.part;
+  maps.depth = view.depth;
+  maps.amodal = &view.amodal;
+  maps.identity = observation.identity;
+  return BuildParsedScene(view.rgb, view.camera, maps, options_);
+}
+
+ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const LabelMaps& maps,
+                             const PerceptionOptions& options) {
+  const Identity& identity = maps.identity;
+  CV_Assert(!rgb.empty() && rgb.type() == CV_8UC3);
+  CV_Assert(maps.instance.type() == CV_16UC1 && maps.class_id.type() == CV_8UC1);
+  const int W = rgb.cols, H = rgb.rows;
   const cv::Rect full(0, 0, W, H);
   ParsedScene scene;
-  scene.camera = view.camera;
+  scene.camera = camera;
   scene.compartments = identity.compartments;
 
   // One pass: extent of every instance id and the box id (most pixels of class box).
   std::map<int, Extent> extents;
   std::map<int, int> box_votes;
   for (int y = 0; y < H; ++y) {
-    const uint16_t* inst = view.instance.ptr<uint16_t>(y);
-    const uchar* cls = view.class_id.ptr<uchar>(y);
+    const uint16_t* inst = maps.instance.ptr<uint16_t>(y);
+    const uchar* cls = maps.class_id.ptr<uchar>(y);
     for (int x = 0; x < W; ++x) {
       if (!inst[x]) continue;
       if (cls[x] == static_cast<uchar>(ObjectClass::kBox)) {
@@ -288,7 +301,7 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
     // The hull only needs each row's outermost box pixels.
     std::vector<cv::Point> pts;
     for (int y = 0; y < H; ++y) {
-      const uchar* cls = view.class_id.ptr<uchar>(y);
+      const uchar* cls = maps.class_id.ptr<uchar>(y);
       int x0 = -1, x1 = -1;
       for (int x = 0; x < W; ++x) {
         if (cls[x] == static_cast<uchar>(ObjectClass::kBox)) {
@@ -311,11 +324,11 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
   // Background: the scene with its movable objects removed, processed in regions around the
   // objects (merged where they overlap) so the cost follows the objects, not the image.
   cv::Mat removed = cv::Mat::zeros(H, W, CV_8UC1);
-  const int margin = static_cast<int>(options_.inpaint_radius_px) + 8;
+  const int margin = static_cast<int>(options.inpaint_radius_px) + 8;
   std::vector<cv::Rect> regions;
   for (const auto& [id, e] : extents) {
     const cv::Rect r = e.rect();
-    removed(r).setTo(255, view.instance(r) == id);
+    removed(r).setTo(255, maps.instance(r) == id);
     regions.push_back(
         cv::Rect(r.x - margin, r.y - margin, r.width + 2 * margin, r.height + 2 * margin) & full);
   }
@@ -335,20 +348,20 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
   cv::Mat removed_dilated;
   cv::dilate(removed, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1);
   const bool have_empty =
-      !options_.empty_background.empty() && options_.empty_background.size() == view.rgb.size();
+      !options.empty_background.empty() && options.empty_background.size() == rgb.size();
   // Inpainting rather than an empty-table render by default: it needs no extra data and works
   // on real images too; the table is plain, so the fill is faithful (see PerceptionOptions for
   // why Navier–Stokes rather than Telea).
   const int inpaint_flags =
-      options_.inpaint == PerceptionOptions::Inpaint::kTelea ? cv::INPAINT_TELEA : cv::INPAINT_NS;
-  scene.background = have_empty ? options_.empty_background.clone() : view.rgb.clone();
+      options.inpaint == PerceptionOptions::Inpaint::kTelea ? cv::INPAINT_TELEA : cv::INPAINT_NS;
+  scene.background = have_empty ? options.empty_background.clone() : rgb.clone();
   scene.background_affordance =
-      view.affordance.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : view.affordance.clone();
-  scene.background_part = view.part.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : view.part.clone();
-  scene.background_depth = view.depth.empty() ? cv::Mat::zeros(H, W, CV_32FC1) : view.depth.clone();
+      maps.affordance.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : maps.affordance.clone();
+  scene.background_part = maps.part.empty() ? cv::Mat::zeros(H, W, CV_8UC1) : maps.part.clone();
+  scene.background_depth = maps.depth.empty() ? cv::Mat::zeros(H, W, CV_32FC1) : maps.depth.clone();
   for (const cv::Rect& roi : regions) {
     if (!have_empty) {
-      InpaintRoi(view.rgb(roi), removed_dilated(roi), options_.inpaint_radius_px, inpaint_flags,
+      InpaintRoi(rgb(roi), removed_dilated(roi), options.inpaint_radius_px, inpaint_flags,
                  scene.background(roi));
     }
     cv::Mat a = scene.background_affordance(roi), p = scene.background_part(roi),
@@ -362,9 +375,10 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
     const cv::Rect vis_box = e.rect();
     cv::Rect box = vis_box;
     const cv::Mat* amodal = nullptr;
-    if (options_.completion) {
-      if (auto it = view.amodal.find(id);
-          it != view.amodal.end() && !it->second.empty() && it->second.size() == view.rgb.size()) {
+    if (options.completion) {
+      if (auto it = maps.amodal ? maps.amodal->find(id) : std::map<int, cv::Mat>::const_iterator();
+          maps.amodal && it != maps.amodal->end() && !it->second.empty() &&
+          it->second.size() == rgb.size()) {
         amodal = &it->second;
         box |= cv::boundingRect(*amodal);
       }
@@ -376,8 +390,8 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
       int votes[kNumClasses] = {};
       for (int y = vis_box.y; y < vis_box.y + vis_box.height; ++y) {
         for (int x = vis_box.x; x < vis_box.x + vis_box.width; ++x) {
-          if (view.instance.at<uint16_t>(y, x) == id) {
-            const int c = view.class_id.at<uchar>(y, x);
+          if (maps.instance.at<uint16_t>(y, x) == id) {
+            const int c = maps.class_id.at<uchar>(y, x);
             if (c < kNumClasses) ++votes[c];
           }
         }
@@ -388,35 +402,37 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
                    ? named->second
                    : std::string(ClassName(l.cls)) + "_" + std::to_string(id);
     }
-    if (!view.depth.empty()) {
+    if (const auto known = maps.vertical.find(id); known != maps.vertical.end()) {
+      l.vertical = known->second;
+    } else if (!maps.depth.empty()) {
       // Lying or standing: the object's height over what it rests on, against the
       // dictionary's two poses.
       const cv::Point c(vis_box.x + vis_box.width / 2, vis_box.y + vis_box.height / 2);
       const float bd = scene.background_depth.at<float>(c);
-      const double support_z = bd > 0 ? view.camera.Unproject(c.x, c.y, bd).z() : 0.0;
-      const cv::Mat vis = view.instance(vis_box) == id;
-      const double h = TopHeight(view.camera, view.depth(vis_box), vis, vis_box.tl(), support_z);
-      l.vertical = EstimateVertical(options_.dictionary, l.name, view.camera, h);
+      const double support_z = bd > 0 ? camera.Unproject(c.x, c.y, bd).z() : 0.0;
+      const cv::Mat vis = maps.instance(vis_box) == id;
+      const double h = TopHeight(camera, maps.depth(vis_box), vis, vis_box.tl(), support_z);
+      l.vertical = EstimateVertical(options.dictionary, l.name, camera, h);
     }
-    const cv::Mat visible = view.instance(box) == id;
+    const cv::Mat visible = maps.instance(box) == id;
     Appearance& a = l.base;
     a.mask = visible.clone();
     if (amodal) a.mask |= (*amodal)(box);
     a.rgb = cv::Mat::zeros(box.size(), CV_8UC3);
-    view.rgb(box).copyTo(a.rgb, visible);
+    rgb(box).copyTo(a.rgb, visible);
     a.affordance = cv::Mat::zeros(box.size(), CV_8UC1);
-    if (!view.affordance.empty()) view.affordance(box).copyTo(a.affordance, visible);
+    if (!maps.affordance.empty()) maps.affordance(box).copyTo(a.affordance, visible);
     a.depth = cv::Mat::zeros(box.size(), CV_32FC1);
-    if (!view.depth.empty()) view.depth(box).copyTo(a.depth, visible);
+    if (!maps.depth.empty()) maps.depth(box).copyTo(a.depth, visible);
     const cv::Mat hidden = a.mask & ~visible;
     if (cv::countNonZero(hidden) > 0) {
       const PoseEntry* entry =
-          options_.dictionary ? options_.dictionary->Find(l.name, l.vertical) : nullptr;
-      Complete(a, visible, hidden, entry, options_.inpaint_radius_px);
+          options.dictionary ? options.dictionary->Find(l.name, l.vertical) : nullptr;
+      Complete(a, visible, hidden, entry, options.inpaint_radius_px);
     }
     l.pivot = cv::Point2d(box.x + (box.width - 1) / 2.0, box.y + (box.height - 1) / 2.0);
     l.Update();
-    if (options_.perspective) {
+    if (options.perspective) {
       // The surface it rests on: the background (objects removed) under the patch centre.
       const cv::Point c(box.x + box.width / 2, box.y + box.height / 2);
       const float bd = scene.background_depth.at<float>(c);
@@ -426,7 +442,7 @@ ParsedScene OraclePerception::Parse(const Observation& observation) const {
     }
     cv::Mat vis_patch = cv::Mat::zeros(l.bbox.size(), CV_8UC1);
     const cv::Rect inter = l.bbox & full;
-    cv::Mat vis_inter = view.instance(inter) == id;
+    cv::Mat vis_inter = maps.instance(inter) == id;
     vis_inter.copyTo(vis_patch(inter - l.bbox.tl()));
     visible_in_bbox[id] = vis_patch;
     scene.layers.push_back(std::move(l));

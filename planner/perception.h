@@ -33,8 +33,8 @@ struct PerceptionOptions {
   bool perspective = true;
 };
 
-/// Turns a top view into a ParsedScene. Implementations: OraclePerception (label images); a
-/// learned one (RGB only) later.
+/// Turns a top view into a ParsedScene. Implementations: OraclePerception (label images) and
+/// learned::LearnedPerception (RGB, networks); MakePerception (perception_factory.h) names them.
 class Perception {
  public:
   virtual ~Perception() = default;
@@ -61,6 +61,25 @@ class OraclePerception : public Perception {
  private:
   PerceptionOptions options_;
 };
+
+/// Label images of a top view, from the renderer (oracle) or from networks (learned): what the
+/// layer builder needs. Images are full-view sized; optional ones may be empty.
+struct LabelMaps {
+  cv::Mat instance;    ///< CV_16UC1 object id, 0 = none (required)
+  cv::Mat class_id;    ///< CV_8UC1 ObjectClass (required)
+  cv::Mat affordance;  ///< CV_8UC1 AffordanceBit mask (empty: none)
+  cv::Mat part;        ///< CV_8UC1 compartment numbers (empty: none)
+  cv::Mat depth;       ///< CV_32FC1 metres (empty: no depth; layers stay flat)
+  const std::map<int, cv::Mat>* amodal = nullptr;  ///< id → whole-object mask (may be null)
+  Identity identity;                               ///< names (empty maps: class-based names, "box")
+  /// Pose per object id when the perception knows it (else read from depth, else lying).
+  std::map<int, bool> vertical;
+};
+
+/// Builds the parsed scene (background inpainted, object layers with completion, affordances,
+/// structure) from `rgb`, the camera and label maps. Both perceptions call it.
+ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const LabelMaps& maps,
+                             const PerceptionOptions& options);
 
 /// Whether an object called `name` whose top is `observed_height_m` above its support stands
 /// vertical: the dictionary pose whose height is closer (false without both poses).

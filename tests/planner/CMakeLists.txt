@@ -7,3 +7,16 @@ simip_test(planner_test LABEL unit
     validity_test.cc
     wall_test.cc
   LIBS simip::planner)
+
+# COCO detection AP (no torch).
+simip_test(coco_eval_test LABEL unit
+  SOURCES coco_eval_test.cc
+  LIBS simip::planner)
+
+# The learned perception: shipped weights on bundled renders, bad weight files (libtorch).
+if(SIMIP_WITH_TORCH)
+  simip_test(learned_test LABEL unit
+    SOURCES learned_test.cc
+    LIBS simip::planner)
+  add_dependencies(learned_test simip)
+endif()

@@ -1,0 +1,74 @@
+#include "planner/learned/dataset.h"
+
+#include <filesystem>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/errors.h"
+#include "core/io.h"
+#include "core/labels.h"
+
+namespace simip::planner::learned {
+
+std::vector<DatasetImage> LoadDataset(const std::string& dir, const std::string& split) {
+  const std::string file = dir + "/annotations.json";
+  if (!std::filesystem::exists(file)) {
+    throw InputError(file, 0, "", "dataset annotations missing (make one with `simip generate`)");
+  }
+  Json j;
+  try {
+    j = Json::parse(ReadFile(file));
+  } catch (const Json::exception& e) {
+    throw InputError(file, 0, "", std::string("malformed JSON: ") + e.what());
+  }
+  std::vector<DatasetImage> out;
+  try {
+    std::map<int, size_t> index;
+    for (const auto& ji : j.at("images")) {
+      const std::string s = ji.value("split", "");
+      if (!split.empty() && s != split) continue;
+      if (ji.value("camera", "top") != "top") continue;
+      DatasetImage im;
+      im.image_id = ji.at("id").get<int>();
+      im.split = s;
+      im.rgb = dir + "/" + ji.at("file_name").get<std::string>();
+      im.instance = dir + "/" + ji.at("instance_file").get<std::string>();
+      im.class_id = dir + "/" + ji.at("class_file").get<std::string>();
+      im.affordance = dir + "/" + ji.at("affordance_file").get<std::string>();
+      im.depth = dir + "/" + ji.at("depth_file").get<std::string>();
+      im.camera = CameraFromJson(ji.at("camera_model"));
+      im.camera.name = "top";
+      index[im.image_id] = out.size();
+      out.push_back(std::move(im));
+    }
+    for (const auto& ja : j.at("annotations")) {
+      const auto it = index.find(ja.at("image_id").get<int>());
+      if (it == index.end()) continue;
+      DatasetObject o;
+      o.object_id = ja.at("object_id").get<int>();
+      o.cls = static_cast<ObjectClass>(ja.at("category_id").get<int>());
+      const auto& b = ja.at("bbox");
+      o.bbox =
+          cv::Rect(b.at(0).get<int>(), b.at(1).get<int>(), b.at(2).get<int>(), b.at(3).get<int>());
+      o.vertical = ja.value("lying", "horizontal") == "vertical";
+      o.name = ja.value("name", "");
+      if (o.bbox.area() <= 0) continue;
+      out[it->second].objects.push_back(std::move(o));
+    }
+  } catch (const Json::exception& e) {
+    throw InputError(file, 0, "", std::string("not a simip COCO dataset: ") + e.what());
+  }
+  if (out.empty()) {
+    throw InputError(file, 0, "", "no top-view images in split '" + split + "'");
+  }
+  return out;
+}
+
+cv::Mat ReadImage(const std::string& path, int expected_type) {
+  cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (m.empty()) throw InputError(path, 0, "", "missing or unreadable image");
+  if (m.type() != expected_type) throw InputError(path, 0, "", "unexpected image type");
+  return m;
+}
+
+}  // namespace simip::planner::learned

@@ -1,0 +1,193 @@
+#include "planner/learned/learned_perception.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "core/errors.h"
+
+namespace simip::planner::learned {
+namespace {
+
+float BoxIou(const cv::Rect2f& a, const cv::Rect2f& b) {
+  const float inter = (a & b).area();
+  const float uni = a.area() + b.area() - inter;
+  return uni > 0 ? inter / uni : 0.f;
+}
+
+// Compartment numbers: connected components of the box's place-on pixels (≥ min_px), numbered
+// by image position, row by row (rows of 60 px), left to right.
+int LabelCompartments(const cv::Mat& instance, const cv::Mat& affordance, int box_id,
+                      cv::Mat* part) {
+  *part = cv::Mat::zeros(instance.size(), CV_8UC1);
+  if (box_id == 0) return 0;
+  cv::Mat floor = (instance == box_id) & ((affordance & kPlaceOn) != 0);
+  cv::morphologyEx(floor, floor, cv::MORPH_OPEN, cv::Mat::ones(3, 3, CV_8UC1));
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(floor, labels, stats, centroids, 4, CV_32S);
+  struct Comp {
+    int label;
+    double cx, cy;
+  };
+  std::vector<Comp> comps;
+  for (int i = 1; i < n; ++i) {
+    if (stats.at<int>(i, cv::CC_STAT_AREA) < 600) continue;
+    comps.push_back({i, centroids.at<double>(i, 0), centroids.at<double>(i, 1)});
+  }
+  std::sort(comps.begin(), comps.end(), [](const Comp& a, const Comp& b) {
+    const int ra = static_cast<int>(a.cy / 60), rb = static_cast<int>(b.cy / 60);
+    return ra != rb ? ra < rb : a.cx < b.cx;
+  });
+  if (comps.size() > 250) comps.resize(250);
+  std::vector<uchar> lut(static_cast<size_t>(n), 0);
+  for (size_t k = 0; k < comps.size(); ++k)
+    lut[static_cast<size_t>(comps[k].label)] = static_cast<uchar>(k + 1);
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uchar* p = part->ptr<uchar>(y);
+    for (int x = 0; x < labels.cols; ++x) p[x] = lut[static_cast<size_t>(l[x])];
+  }
+  return static_cast<int>(comps.size());
+}
+
+}  // namespace
+
+LearnedModels::LearnedModels(const std::string& dir, int threads) {
+  SetTorchThreads(threads);
+  if (!std::filesystem::is_directory(dir)) {
+    throw InputError(dir, 0, "", "models folder missing (expected detector.pt and segmenter.pt)");
+  }
+  detector_ = std::make_shared<const Detector>(dir + "/detector.pt");
+  segmenter_ = std::make_shared<const Segmenter>(dir + "/segmenter.pt");
+}
+
+LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep_score) const {
+  LearnedOutput o;
+  o.detections = detector_->Detect(bgr, min_score, 100);
+  const auto crops = segmenter_->Segment(bgr, o.detections);
+  const cv::Rect full(0, 0, bgr.cols, bgr.rows);
+  o.masks.resize(o.detections.size());
+  o.mask_rects.resize(o.detections.size());
+  for (size_t i = 0; i < crops.size(); ++i) {
+    const cv::Rect r = crops[i].crop & full;
+    o.mask_rects[i] = r;
+    o.masks[i] = cv::Mat::zeros(r.size(), CV_8UC1);
+    if (r.area() == 0) continue;
+    o.masks[i] = crops[i].object(r - crops[i].crop.tl()) > 0.5f;
+    const cv::Rect tight = cv::boundingRect(o.masks[i]);
+    if (tight.area() > 0) o.detections[i].bbox = cv::Rect2f(tight + r.tl());
+  }
+  // Which detections become objects.
+  bool have_box = false;
+  for (size_t i = 0; i < o.detections.size(); ++i) {
+    const Detection& d = o.detections[i];
+    if (d.score < keep_score || cv::countNonZero(o.masks[i]) < 30) continue;
+    if (d.cls == ObjectClass::kBox && have_box) continue;
+    bool dup = false;
+    for (int k : o.kept)
+      dup = dup || BoxIou(o.detections[static_cast<size_t>(k)].bbox, d.bbox) > 0.7f;
+    if (dup) continue;
+    if (d.cls == ObjectClass::kBox) have_box = true;
+    o.kept.push_back(static_cast<int>(i));
+  }
+  // Paste: each pixel goes to the kept mask with the highest probability above 0.5.
+  cv::Mat best(bgr.size(), CV_32FC1, cv::Scalar(0.5f));
+  o.instance = cv::Mat::zeros(bgr.size(), CV_16UC1);
+  o.class_id = cv::Mat::zeros(bgr.size(), CV_8UC1);
+  o.affordance = cv::Mat::zeros(bgr.size(), CV_8UC1);
+  for (size_t k = 0; k < o.kept.size(); ++k) {
+    const size_t i = static_cast<size_t>(o.kept[k]);
+    const CropMasks& c = crops[i];
+    const cv::Rect r = c.crop & full;
+    if (r.area() == 0) continue;
+    const cv::Point off = r.tl() - c.crop.tl();
+    const uint16_t id = static_cast<uint16_t>(k + 1);
+    const uchar cls = static_cast<uchar>(o.detections[i].cls);
+    if (o.detections[i].cls == ObjectClass::kBox) o.box_instance = id;
+    for (int y = 0; y < r.height; ++y) {
+      const float* p = c.object.ptr<float>(y + off.y) + off.x;
+      float* b = best.ptr<float>(y + r.y) + r.x;
+      uint16_t* in = o.instance.ptr<uint16_t>(y + r.y) + r.x;
+      uchar* cl = o.class_id.ptr<uchar>(y + r.y) + r.x;
+      uchar* af = o.affordance.ptr<uchar>(y + r.y) + r.x;
+      for (int x = 0; x < r.width; ++x) {
+        if (p[x] <= b[x]) continue;
+        b[x] = p[x];
+        in[x] = id;
+        cl[x] = cls;
+        uchar bits = 0;
+        for (int a = 0; a < 4; ++a) {
+          if (c.aff[static_cast<size_t>(a)].at<float>(y + off.y, x + off.x) > 0.5f) bits |= 1 << a;
+        }
+        af[x] = bits;
+      }
+    }
+  }
+  o.compartments = LabelCompartments(o.instance, o.affordance, o.box_instance, &o.part);
+  return o;
+}
+
+LearnedPerception::LearnedPerception(std::shared_ptr<const LearnedModels> models,
+                                     PerceptionOptions options, bool use_depth)
+    : models_(std::move(models)), options_(std::move(options)), use_depth_(use_depth) {
+  if (!use_depth_) options_.perspective = false;
+}
+
+LabelMaps LearnedPerception::Labels(const cv::Mat& bgr, const cv::Mat& depth,
+                                    LearnedOutput* out) const {
+  LearnedOutput o = models_->Run(bgr);
+  LabelMaps maps;
+  maps.instance = o.instance;
+  maps.class_id = o.class_id;
+  maps.affordance = o.affordance;
+  maps.part = o.part;
+  if (use_depth_) maps.depth = depth;
+  maps.identity.box = "box";
+  for (int k = 1; k <= o.compartments; ++k)
+    maps.identity.compartments[k] = "box/compartment_" + std::to_string(k);
+  // Names: the dictionary's asset of that class when it is the only one, else the asset whose
+  // mean colour is nearest when clearly so (a yellow vs a blue cup), else "<class>_<id>".
+  std::set<std::string> used;
+  std::vector<std::pair<double, int>> by_confidence;
+  for (size_t k = 0; k < o.kept.size(); ++k)
+    by_confidence.emplace_back(-o.detections[static_cast<size_t>(o.kept[k])].score,
+                               static_cast<int>(k));
+  std::sort(by_confidence.begin(), by_confidence.end());
+  for (const auto& [neg_score, k] : by_confidence) {
+    const Detection& d = o.detections[static_cast<size_t>(o.kept[static_cast<size_t>(k)])];
+    const int id = k + 1;
+    if (!use_depth_ || depth.empty()) maps.vertical[id] = d.vertical();
+    if (d.cls == ObjectClass::kBox) continue;
+    std::string name = std::string(ClassName(d.cls)) + "_" + std::to_string(id);
+    if (options_.dictionary) {
+      std::map<std::string, cv::Scalar> candidates;
+      for (const PoseEntry* e : options_.dictionary->Entries()) {
+        if (e->cls != d.cls || candidates.count(e->name)) continue;
+        candidates[e->name] = cv::mean(e->appearance.rgb, e->appearance.mask);
+      }
+      const cv::Mat mine = o.instance == id;
+      const cv::Scalar m = cv::mean(bgr, mine);
+      std::vector<std::pair<double, std::string>> dist;
+      for (const auto& [n, c] : candidates) dist.emplace_back(cv::norm(m - c), n);
+      std::sort(dist.begin(), dist.end());
+      if (dist.size() == 1 || (dist.size() > 1 && dist[0].first < 0.6 * dist[1].first)) {
+        if (!used.count(dist[0].second)) name = dist[0].second;
+      }
+    }
+    used.insert(name);
+    maps.identity.objects[id] = name;
+  }
+  if (out) *out = std::move(o);
+  return maps;
+}
+
+ParsedScene LearnedPerception::Parse(const Observation& observation) const {
+  const View& view = observation.view;
+  const LabelMaps maps =
+      Labels(view.rgb, observation.has(kChannelDepth) ? view.depth : cv::Mat(), nullptr);
+  return BuildParsedScene(view.rgb, view.camera, maps, options_);
+}
+
+}  // namespace simip::planner::learned

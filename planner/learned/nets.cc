@@ -1,0 +1,340 @@
+#include "planner/learned/nets.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <opencv2/imgproc.hpp>
+
+#include "core/errors.h"
+#include "planner/learned/detector.h"
+
+namespace simip::planner::learned {
+
+namespace F = torch::nn::functional;
+
+ConvBnReluImpl::ConvBnReluImpl(int in, int out, int stride) {
+  conv = register_module(
+      "conv", torch::nn::Conv2d(
+                  torch::nn::Conv2dOptions(in, out, 3).stride(stride).padding(1).bias(false)));
+  bn = register_module("bn", torch::nn::BatchNorm2d(out));
+}
+
+torch::Tensor ConvBnReluImpl::forward(const torch::Tensor& x) {
+  return torch::relu(bn->forward(conv->forward(x)));
+}
+
+namespace {
+
+torch::nn::Sequential Stage(int in, int out, int stride) {
+  return torch::nn::Sequential(ConvBnRelu(in, out, stride), ConvBnRelu(out, out, 1));
+}
+
+torch::Tensor Up2(const torch::Tensor& x) {
+  return F::interpolate(x, F::InterpolateFuncOptions()
+                               .scale_factor(std::vector<double>{2.0, 2.0})
+                               .mode(torch::kNearest));
+}
+
+}  // namespace
+
+DetectorNetImpl::DetectorNetImpl(int w) : width(w) {
+  e1 = register_module("e1", Stage(3, w, 2));          // /2
+  e2 = register_module("e2", Stage(w, 2 * w, 2));      // /4
+  e3 = register_module("e3", Stage(2 * w, 4 * w, 2));  // /8
+  e4 = register_module("e4", Stage(4 * w, 8 * w, 2));  // /16
+  u3 = register_module("u3", ConvBnRelu(12 * w, 4 * w));
+  u2 = register_module("u2", ConvBnRelu(6 * w, 4 * w));
+  hm_head = register_module(
+      "hm_head",
+      torch::nn::Sequential(torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, 4 * w, 3).padding(1)),
+                            torch::nn::ReLU(),
+                            torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, kDetClasses, 1))));
+  reg_head = register_module(
+      "reg_head",
+      torch::nn::Sequential(
+          torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, 4 * w, 3).padding(1)),
+          torch::nn::ReLU(),
+          torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, kDetOut - kDetClasses, 1))));
+  // Focal-loss prior: start with P(object) ≈ 0.1 everywhere.
+  torch::NoGradGuard g;
+  hm_head[2]->as<torch::nn::Conv2d>()->bias.fill_(-2.19f);
+}
+
+torch::Tensor DetectorNetImpl::forward(const torch::Tensor& x) {
+  const auto a = e1->forward(x);
+  const auto b = e2->forward(a);
+  const auto c = e3->forward(b);
+  const auto d = e4->forward(c);
+  auto y = u3->forward(torch::cat({Up2(d), c}, 1));
+  y = u2->forward(torch::cat({Up2(y), b}, 1));
+  return torch::cat({hm_head->forward(y), reg_head->forward(y)}, 1);
+}
+
+SegmenterNetImpl::SegmenterNetImpl(int w) : width(w) {
+  // One convolution at full crop resolution each way: the widest tensors cost the most.
+  e1 = register_module("e1", torch::nn::Sequential(ConvBnRelu(kSegIn, w, 1)));
+  e2 = register_module("e2", Stage(w, 2 * w, 1));
+  e3 = register_module("e3", Stage(2 * w, 4 * w, 1));
+  e4 = register_module("e4", Stage(4 * w, 8 * w, 1));
+  b = register_module("b", Stage(8 * w, 8 * w, 1));
+  d4 = register_module("d4", Stage(16 * w, 4 * w, 1));
+  d3 = register_module("d3", Stage(8 * w, 2 * w, 1));
+  d2 = register_module("d2", Stage(4 * w, w, 1));
+  d1 = register_module("d1", torch::nn::Sequential(ConvBnRelu(2 * w, w, 1)));
+  object_head =
+      register_module("object_head", torch::nn::Conv2d(torch::nn::Conv2dOptions(w, 1, 1)));
+  affordance_head =
+      register_module("affordance_head", torch::nn::Conv2d(torch::nn::Conv2dOptions(w, 4, 1)));
+}
+
+torch::Tensor SegmenterNetImpl::forward(const torch::Tensor& x) {
+  const auto s1 = e1->forward(x);                              // 128
+  const auto s2 = e2->forward(torch::max_pool2d(s1, {2, 2}));  // 64
+  const auto s3 = e3->forward(torch::max_pool2d(s2, {2, 2}));  // 32
+  const auto s4 = e4->forward(torch::max_pool2d(s3, {2, 2}));  // 16
+  auto y = b->forward(torch::max_pool2d(s4, {2, 2}));          // 8
+  y = d4->forward(torch::cat({Up2(y), s4}, 1));
+  y = d3->forward(torch::cat({Up2(y), s3}, 1));
+  y = d2->forward(torch::cat({Up2(y), s2}, 1));
+  y = d1->forward(torch::cat({Up2(y), s1}, 1));
+  return torch::cat({object_head->forward(y), affordance_head->forward(y)}, 1);
+}
+
+void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
+                 const torch::serialize::OutputArchive* extra) {
+  torch::serialize::OutputArchive ar;
+  ar.write("meta", torch::tensor({kWeightsMagic, kWeightsVersion, static_cast<int64_t>(kind),
+                                  static_cast<int64_t>(width)},
+                                 torch::kInt64));
+  torch::serialize::OutputArchive m;
+  module.save(m);
+  ar.write("model", m);
+  (void)extra;
+  const std::string tmp = path + ".tmp";
+  ar.save_to(tmp);
+  std::filesystem::rename(tmp, path);
+}
+
+namespace {
+
+const char* KindName(NetKind k) { return k == NetKind::kDetector ? "detector" : "segmenter"; }
+
+torch::serialize::InputArchive OpenArchive(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(path, 0, "", "weights file missing");
+  if (std::filesystem::file_size(path, ec) == 0)
+    throw InputError(path, 0, "", "weights file empty");
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(path);
+  } catch (const c10::Error& e) {
+    throw InputError(path, 0, "", "not a readable weights file (truncated or corrupt)");
+  } catch (const std::exception& e) {
+    throw InputError(path, 0, "", std::string("not a readable weights file: ") + e.what());
+  }
+  return ar;
+}
+
+int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, NetKind kind) {
+  torch::Tensor meta;
+  try {
+    ar.read("meta", meta);
+  } catch (const c10::Error&) {
+    throw InputError(path, 0, "", "not a simip weights file (no header)");
+  }
+  if (meta.dim() != 1 || meta.numel() != 4 || meta.scalar_type() != torch::kInt64 ||
+      meta[0].item<int64_t>() != kWeightsMagic) {
+    throw InputError(path, 0, "", "not a simip weights file (bad header)");
+  }
+  if (meta[1].item<int64_t>() != kWeightsVersion) {
+    throw InputError(path, 0, "",
+                     "weights format version " + std::to_string(meta[1].item<int64_t>()) +
+                         ", expected " + std::to_string(kWeightsVersion));
+  }
+  const int64_t k = meta[2].item<int64_t>();
+  if (k != static_cast<int64_t>(kind)) {
+    throw InputError(path, 0, "",
+                     std::string("mismatched weights: expected a ") + KindName(kind) +
+                         ", the file holds " +
+                         (k == static_cast<int64_t>(NetKind::kDetector)    ? "a detector"
+                          : k == static_cast<int64_t>(NetKind::kSegmenter) ? "a segmenter"
+                                                                           : "something else"));
+  }
+  const int64_t w = meta[3].item<int64_t>();
+  if (w < 4 || w > 128) throw InputError(path, 0, "", "bad network width in header");
+  return w;
+}
+
+}  // namespace
+
+int ReadWeightsWidth(const std::string& path, NetKind kind) {
+  auto ar = OpenArchive(path);
+  return static_cast<int>(CheckMeta(ar, path, kind));
+}
+
+void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& path) {
+  auto ar = OpenArchive(path);
+  CheckMeta(ar, path, kind);
+  std::map<std::string, std::vector<int64_t>> shapes;
+  for (const auto& p : module.named_parameters()) shapes[p.key()] = p.value().sizes().vec();
+  for (const auto& p : module.named_buffers()) shapes[p.key()] = p.value().sizes().vec();
+  try {
+    torch::serialize::InputArchive m;
+    ar.read("model", m);
+    module.load(m);
+  } catch (const c10::Error& e) {
+    std::string what = e.what_without_backtrace();
+    if (what.size() > 160) what = what.substr(0, 160) + "…";
+    throw InputError(path, 0, "", "mismatched weights: " + what);
+  }
+  for (const auto& p : module.named_parameters()) {
+    if (p.value().sizes().vec() != shapes[p.key()]) {
+      throw InputError(path, 0, "", "mismatched weights: shape of '" + p.key() + "'");
+    }
+  }
+  for (const auto& p : module.named_buffers()) {
+    if (p.value().sizes().vec() != shapes[p.key()]) {
+      throw InputError(path, 0, "", "mismatched weights: shape of '" + p.key() + "'");
+    }
+  }
+}
+
+torch::Tensor DetectorInput(const cv::Mat& bgr) {
+  cv::Mat small;
+  cv::resize(bgr, small, cv::Size(kDetW, kDetH), 0, 0, cv::INTER_AREA);
+  auto t = torch::from_blob(small.data, {kDetH, kDetW, 3}, torch::kUInt8).clone();
+  return t.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0).sub_(0.5);
+}
+
+cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation) {
+  cv::Mat canvas = cv::Mat::zeros(crop.size(), img.type());
+  const cv::Rect inter = crop & cv::Rect(0, 0, img.cols, img.rows);
+  if (inter.area() > 0) img(inter).copyTo(canvas(inter - crop.tl()));
+  cv::Mat out;
+  cv::resize(canvas, out, cv::Size(kSegSize, kSegSize), 0, 0, interpolation);
+  return out;
+}
+
+torch::Tensor SegmenterInput(const cv::Mat& crop_bgr128, ObjectClass cls) {
+  auto rgb = torch::from_blob(crop_bgr128.data, {kSegSize, kSegSize, 3}, torch::kUInt8)
+                 .permute({2, 0, 1})
+                 .to(torch::kFloat32)
+                 .div_(255.0)
+                 .sub_(0.5);
+  auto planes = torch::zeros({kDetClasses, kSegSize, kSegSize});
+  const int c = static_cast<int>(cls) - 1;
+  if (c >= 0 && c < kDetClasses) planes[c].fill_(1.0f);
+  return torch::cat({rgb, planes}, 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void SetTorchThreads(int threads) { at::set_num_threads(std::max(1, threads)); }
+
+cv::Rect CropAround(const cv::Rect2f& b) {
+  const float mx = 0.15f * b.width + 4, my = 0.15f * b.height + 4;
+  const int x0 = static_cast<int>(std::floor(b.x - mx)),
+            y0 = static_cast<int>(std::floor(b.y - my));
+  const int x1 = static_cast<int>(std::ceil(b.x + b.width + mx));
+  const int y1 = static_cast<int>(std::ceil(b.y + b.height + my));
+  return cv::Rect(x0, y0, std::max(8, x1 - x0), std::max(8, y1 - y0));
+}
+
+struct Detector::Impl {
+  DetectorNet net{nullptr};
+};
+
+Detector::Detector(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  const int w = ReadWeightsWidth(path, NetKind::kDetector);
+  impl_->net = DetectorNet(w);
+  LoadWeights(*impl_->net, NetKind::kDetector, path);
+  impl_->net->eval();
+}
+
+Detector::~Detector() = default;
+
+std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int max_dets) const {
+  CV_Assert(bgr.type() == CV_8UC3);
+  torch::NoGradGuard ng;
+  const auto out = impl_->net->forward(DetectorInput(bgr).unsqueeze(0))[0];
+  const auto heat = torch::sigmoid(out.slice(0, kDetHm, kDetHm + kDetClasses));
+  const auto peak = torch::max_pool2d(heat.unsqueeze(0), {3, 3}, {1, 1}, {1, 1})[0];
+  const auto kept = heat * (heat == peak).to(torch::kFloat32);
+  const auto flat = kept.reshape({-1});
+  const int k = std::min<int64_t>(max_dets, flat.numel());
+  const auto top = flat.topk(k);
+  const auto scores = std::get<0>(top).contiguous();
+  const auto idx = std::get<1>(top).contiguous();
+  const auto reg = out.contiguous();
+  const float* s = scores.data_ptr<float>();
+  const int64_t* ix = idx.data_ptr<int64_t>();
+  const float* r = reg.data_ptr<float>();
+  const int plane = kDetOutH * kDetOutW;
+  const float sx = static_cast<float>(bgr.cols) / kDetW, sy = static_cast<float>(bgr.rows) / kDetH;
+  std::vector<Detection> dets;
+  for (int i = 0; i < k; ++i) {
+    if (s[i] < min_score) break;
+    const int c = static_cast<int>(ix[i] / plane);
+    const int cell = static_cast<int>(ix[i] % plane);
+    const int y = cell / kDetOutW, x = cell % kDetOutW;
+    auto at = [&](int ch) { return r[ch * plane + cell]; };
+    const float cx = (x + at(kDetOff + 2 * c)) * kDetStride * sx;
+    const float cy = (y + at(kDetOff + 2 * c + 1)) * kDetStride * sy;
+    const float w = std::max(1.0f, at(kDetWh + 2 * c) * kDetStride * sx);
+    const float h = std::max(1.0f, at(kDetWh + 2 * c + 1) * kDetStride * sy);
+    Detection d;
+    d.cls = static_cast<ObjectClass>(c + 1);
+    d.bbox = cv::Rect2f(cx - w / 2, cy - h / 2, w, h);
+    d.score = s[i];
+    d.vertical_prob = 1.0f / (1.0f + std::exp(-at(kDetPose + c)));
+    dets.push_back(d);
+  }
+  return dets;
+}
+
+struct Segmenter::Impl {
+  SegmenterNet net{nullptr};
+};
+
+Segmenter::Segmenter(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  const int w = ReadWeightsWidth(path, NetKind::kSegmenter);
+  impl_->net = SegmenterNet(w);
+  LoadWeights(*impl_->net, NetKind::kSegmenter, path);
+  impl_->net->eval();
+}
+
+Segmenter::~Segmenter() = default;
+
+std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
+                                          const std::vector<Detection>& dets) const {
+  CV_Assert(bgr.type() == CV_8UC3);
+  std::vector<CropMasks> out(dets.size());
+  if (dets.empty()) return out;
+  torch::NoGradGuard ng;
+  std::vector<torch::Tensor> inputs;
+  for (size_t i = 0; i < dets.size(); ++i) {
+    out[i].crop = CropAround(dets[i].bbox);
+    inputs.push_back(SegmenterInput(CropResize(bgr, out[i].crop, cv::INTER_AREA), dets[i].cls));
+  }
+  const auto logits = impl_->net->forward(torch::stack(inputs)).contiguous();
+  for (size_t i = 0; i < dets.size(); ++i) {
+    for (int ch = 0; ch < kSegOut; ++ch) {
+      cv::Mat small(kSegSize, kSegSize, CV_32FC1,
+                    logits[static_cast<int64_t>(i)][ch].data_ptr<float>());
+      cv::Mat big;
+      cv::resize(small, big, out[i].crop.size(), 0, 0, cv::INTER_LINEAR);
+      // Logits are resized, then squashed: sharper edges than resizing probabilities.
+      cv::exp(-big, big);
+      big = 1.0 / (1.0 + big);
+      if (ch == 0) {
+        out[i].object = big;
+      } else {
+        out[i].aff.push_back(big);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace simip::planner::learned

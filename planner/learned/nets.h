@@ -1,0 +1,73 @@
+#pragma once
+// Network definitions and weight-file helpers shared by inference (nets.cc) and training
+// (train.cc). Includes torch: include only from planner/learned/*.cc.
+
+#include <torch/torch.h>
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "core/view.h"
+
+namespace simip::planner::learned {
+
+constexpr int kDetW = 256, kDetH = 192, kDetStride = 4;
+constexpr int kDetOutW = kDetW / kDetStride, kDetOutH = kDetH / kDetStride;
+constexpr int kDetClasses = 7;  // ObjectClass 1…7
+// Output channels: heatmap 7, size 2×7, offset 2×7, pose 7.
+constexpr int kDetHm = 0, kDetWh = 7, kDetOff = 21, kDetPose = 35, kDetOut = 42;
+constexpr int kSegSize = 96;
+constexpr int kSegIn = 3 + kDetClasses;
+constexpr int kSegOut = 5;  // object, grasp, place-on, obstruct, hole
+
+enum class NetKind : int64_t { kDetector = 1, kSegmenter = 2 };
+constexpr int64_t kWeightsMagic = 0x5131D1;
+constexpr int64_t kWeightsVersion = 1;
+
+struct ConvBnReluImpl : torch::nn::Module {
+  ConvBnReluImpl(int in, int out, int stride = 1);
+  torch::Tensor forward(const torch::Tensor& x);
+  torch::nn::Conv2d conv{nullptr};
+  torch::nn::BatchNorm2d bn{nullptr};
+};
+TORCH_MODULE(ConvBnRelu);
+
+/// Encoder 16-32-64-128 (strides 2…16), decoder with skips back to stride 4, then heads.
+struct DetectorNetImpl : torch::nn::Module {
+  explicit DetectorNetImpl(int width = 16);
+  torch::Tensor forward(const torch::Tensor& x);  // [B,3,192,256] → [B,42,48,64]
+  int width;
+  torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr};
+  ConvBnRelu u3{nullptr}, u2{nullptr};
+  torch::nn::Sequential hm_head{nullptr}, reg_head{nullptr};
+};
+TORCH_MODULE(DetectorNet);
+
+/// U-Net, encoder w-2w-4w-8w-8w, decoder with skips, heads object (1) and affordance (4).
+struct SegmenterNetImpl : torch::nn::Module {
+  explicit SegmenterNetImpl(int width = 16);
+  torch::Tensor forward(const torch::Tensor& x);  // [B,10,96,96] → [B,5,96,96]
+  int width;
+  torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr}, b{nullptr};
+  torch::nn::Sequential d4{nullptr}, d3{nullptr}, d2{nullptr}, d1{nullptr};
+  torch::nn::Conv2d object_head{nullptr}, affordance_head{nullptr};
+};
+TORCH_MODULE(SegmenterNet);
+
+/// Writes `module` with a header (magic, version, kind, width) to `path` atomically.
+void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
+                 const torch::serialize::OutputArchive* extra = nullptr);
+/// Reads the header of a weights file; throws InputError for a missing, empty, truncated or
+/// foreign file or another kind.
+int ReadWeightsWidth(const std::string& path, NetKind kind);
+/// Loads parameters and buffers into `module`, checking every name and shape.
+void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& path);
+
+/// Detector input: BGR image resized to 256×192, CHW float in [-0.5, 0.5].
+torch::Tensor DetectorInput(const cv::Mat& bgr);
+/// Segmenter RGB crop: `crop` of the BGR image (zero outside), resized to 96×96.
+cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation);
+/// Segmenter input planes of one crop: [10,96,96] float.
+torch::Tensor SegmenterInput(const cv::Mat& crop_bgr128, ObjectClass cls);
+
+}  // namespace simip::planner::learned

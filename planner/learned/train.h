@@ -1,0 +1,38 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace simip::planner::learned {
+
+struct TrainOptions {
+  std::string kind;  ///< "detector" or "segmenter"
+  std::vector<std::string> data_dirs;
+  std::string split = "train";
+  std::string out;  ///< weights file; the checkpoint is `out + ".ckpt"`
+  int epochs = 10;
+  uint64_t seed = 0;
+  int threads = 1;
+  int batch = 16;
+  /// Called after every batch: batches done (including earlier runs), total, running loss.
+  std::function<void(int64_t done, int64_t total, double loss)> progress;
+  /// Called with a line of text (data loaded, epoch done, resumed, …).
+  std::function<void(const std::string&)> log;
+};
+
+struct TrainResult {
+  int start_epoch = 0;  ///< > 0 when resumed from a checkpoint
+  int epochs = 0;
+  int64_t samples = 0;  ///< training samples per epoch (images or crops)
+  double seconds = 0;   ///< this process's time (load + train)
+  double final_loss = 0;
+};
+
+/// Trains a network, checkpointing every epoch to `out.ckpt` (atomically) and resuming from it
+/// when the same command runs again; writes `out` when done. Deterministic for a seed and a
+/// thread count. Throws InputError for bad data or a checkpoint of another configuration.
+TrainResult Train(const TrainOptions& options);
+
+}  // namespace simip::planner::learned

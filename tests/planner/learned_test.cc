@@ -1,0 +1,148 @@
+// The shipped learned perception (models/learned) on bundled renders, and its weight loading.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "core/errors.h"
+#include "core/io.h"
+#include "core/labels.h"
+#include "planner/learned/detector.h"
+#include "planner/learned/learned_perception.h"
+#include "planner/perception_factory.h"
+
+namespace simip::planner::learned {
+namespace {
+
+const std::string kModels = std::string(SIMIP_SOURCE_DIR) + "/models/learned";
+const std::string kData = std::string(SIMIP_SOURCE_DIR) + "/tests/data/learned";
+
+class ShippedWeights : public ::testing::TestWithParam<const char*> {};
+
+// Floor for the shipped weights: every object found (IoU ≥ 0.5 with some predicted instance)
+// and instance mIoU ≥ 0.9 on each bundled render.
+TEST_P(ShippedWeights, FindEveryObjectWithInstanceMiouAbove90) {
+  const LearnedModels models(kModels);
+  const std::string dir = kData + "/" + GetParam();
+  const cv::Mat rgb = cv::imread(dir + "/rgb.png", cv::IMREAD_COLOR);
+  const cv::Mat gt = cv::imread(dir + "/instance.png", cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(rgb.empty());
+  ASSERT_EQ(gt.type(), CV_16UC1);
+  const LearnedOutput out = models.Run(rgb);
+  std::map<int, int> gt_px;
+  for (auto it = gt.begin<uint16_t>(); it != gt.end<uint16_t>(); ++it)
+    if (*it) ++gt_px[*it];
+  double sum = 0;
+  for (const auto& [id, area] : gt_px) {
+    const cv::Mat g = gt == id;
+    double best = 0;
+    for (size_t k = 1; k <= out.kept.size(); ++k) {
+      const cv::Mat p = out.instance == static_cast<int>(k);
+      const int inter = cv::countNonZero(g & p);
+      if (inter == 0) continue;
+      best = std::max(best, static_cast<double>(inter) / cv::countNonZero(g | p));
+    }
+    EXPECT_GE(best, 0.5) << GetParam() << ": object " << id << " (" << area << " px) not found";
+    sum += best;
+  }
+  EXPECT_GE(sum / static_cast<double>(gt_px.size()), 0.9) << GetParam();
+  EXPECT_EQ(out.kept.size(), gt_px.size()) << GetParam() << ": ghost or missing objects";
+}
+
+INSTANTIATE_TEST_SUITE_P(Renders, ShippedWeights,
+                         ::testing::Values("three_objects", "six_objects", "seven_objects",
+                                           "stack_apple_in_cup", "box_b_rotated"));
+
+TEST(LearnedPerception, DeclaresRgbOnlyAndParsesARender) {
+  PerceptionOptions opt;
+  const auto p = MakePerception("learned", opt, kModels);
+  EXPECT_EQ(p->name(), "learned");
+  EXPECT_EQ(p->channels(), 0u);
+  EXPECT_EQ(MakePerception("learned-rgbd", opt, kModels)->channels(),
+            static_cast<unsigned>(kChannelDepth));
+  View v;
+  v.rgb = cv::imread(kData + "/six_objects/rgb.png", cv::IMREAD_COLOR);
+  v.camera = CameraFromJson(
+      Json::parse(ReadFile(kData + "/six_objects/labels.json")).at("cameras").at("top"));
+  const ParsedScene s = p->Parse(Observe(v, p->channels()));
+  EXPECT_EQ(s.layers.size(), 6u);
+  EXPECT_NE(s.box_id, 0);
+  EXPECT_GE(cv::countNonZero(s.background_part), 1000) << "no compartments found";
+}
+
+// --- bad weights ----------------------------------------------------------------------------
+
+class BadWeights : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("simip_bad_weights_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& bytes) {
+    const std::string p = (dir_ / name).string();
+    std::ofstream(p, std::ios::binary) << bytes;
+    return p;
+  }
+  std::string Expect(const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "no InputError";
+    return "";
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(BadWeights, MissingEmptyGarbageTruncatedAndMismatchedAreInputErrors) {
+  const std::string missing = (dir_ / "none.pt").string();
+  EXPECT_NE(Expect([&] { Detector d(missing); }).find("weights file missing"), std::string::npos);
+  const std::string empty = Write("empty.pt", "");
+  EXPECT_NE(Expect([&] { Detector d(empty); }).find("empty"), std::string::npos);
+  const std::string garbage = Write("garbage.pt", std::string(4096, 'x'));
+  EXPECT_NE(Expect([&] { Segmenter s(garbage); }).find("not a readable weights file"),
+            std::string::npos);
+  const std::string whole = ReadFile(kModels + "/detector.pt");
+  const std::string cut = Write("cut.pt", whole.substr(0, whole.size() / 2));
+  EXPECT_NE(Expect([&] { Detector d(cut); }).find(cut), std::string::npos);
+  // A segmenter file where a detector is expected, and the other way round.
+  EXPECT_NE(Expect([&] { Detector d(kModels + "/segmenter.pt"); }).find("mismatched"),
+            std::string::npos);
+  EXPECT_NE(Expect([&] { Segmenter s(kModels + "/detector.pt"); }).find("mismatched"),
+            std::string::npos);
+  EXPECT_NE(Expect([&] {
+              LearnedModels m((dir_ / "no_such_dir").string());
+            }).find("models folder missing"),
+            std::string::npos);
+  EXPECT_NE(Expect([&] {
+              MakePerception("learnt", PerceptionOptions{}, kModels);
+            }).find("unknown perception"),
+            std::string::npos);
+}
+
+TEST_F(BadWeights, CommandLineSaysErrorAndExits2) {
+  Write("detector.pt", "not torch");
+  const std::string cmd = std::string(SIMIP_BINARY_DIR) + "/simip plan --rgb " + kData +
+                          "/six_objects/rgb.png --camera " + kData +
+                          "/six_objects/labels.json --perception learned --models " +
+                          dir_.string() + " --out " + (dir_ / "out").string() + " 2> " +
+                          (dir_ / "err.txt").string();
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  const std::string err = ReadFile((dir_ / "err.txt").string());
+  EXPECT_EQ(err.rfind("error: " + (dir_ / "detector.pt").string() + ": ", 0), 0u) << err;
+}
+
+}  // namespace
+}  // namespace simip::planner::learned
