@@ -201,14 +201,12 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     const int steps_before = world.steps_taken();
     rec.exec = sim::ExecuteAction(world, cmd, eo);
     if (rec.exec.grasped) {
-      // Did the gripper take the object the plan meant? The grasped body's box in the view the
-      // plan was made on against the plan's grasp box (no names: works for any perception).
+      // Did the gripper take the object the plan meant? The grasped body's visible pixels in
+      // the render before the step against the planned object's visible pixels in the scene the
+      // step was imagined on (same camera; no names or ids cross: works for any perception).
       const int id = states.at(static_cast<size_t>(rec.exec.body)).id;
-      const cv::Mat mine = cap.views[0].instance == id;
-      const cv::Rect gb = cv::countNonZero(mine) ? cv::boundingRect(mine) : cv::Rect();
-      const double inter = (gb & ps.grasp_bbox).area();
-      const double uni = gb.area() + ps.grasp_bbox.area() - inter;
-      rec.grasp_match_iou = uni > 0 ? inter / uni : 0.0;
+      const cv::Mat planned = current.scenes.at(k)->ComposeInstance() == ps.object_id;
+      rec.grasp_match_iou = MaskIou(cap.views[0].instance == id, planned);
     }
     run.physics_steps += world.steps_taken() - steps_before;
     run.execute_ms += Ms(t0, Clock::now());

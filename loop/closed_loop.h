@@ -58,7 +58,7 @@ struct StepRecord {
   /// missed_target | disturbed
   std::string failure;
   std::string grasped;               ///< name of the body the gripper took ("" if none)
-  double grasp_match_iou = 0;        ///< its image box before the step vs the plan's grasp box
+  double grasp_match_iou = 0;        ///< its visible mask vs the planned object's, before the step
   sim::PlaceUnder target;            ///< what lay under the plan's place point before the step
   std::string ended_kind, ended_in;  ///< where the grasped object is after the step
   bool fidelity = false;             ///< the moved object has a mask in imagination or physics
