@@ -81,6 +81,8 @@ Json RunOne(const Scenario& s, const CheckArgs& args, const sim::AssetCatalogue&
   lo.seed = args.common.seed;
   lo.timing = !args.no_timing;
   lo.keep_images = !args.common.out.empty();
+  lo.perception = args.perception;
+  lo.models_dir = DefaultModelsDir();
   const loop::RunResult run = loop::RunClosedLoop(s.scene, catalogue, &dict, renderer, lo);
   const loop::ExpectVerdict v =
       loop::CheckExpect(s.scene.expect.For(args.method), run, args.enforce_time);
@@ -109,8 +111,11 @@ int RunCheck(const CheckArgs& args) {
   if (!loop::MethodFromName(args.method)) {
     throw InputError("--method", 0, "", "unknown method '" + args.method + "'");
   }
-  if (args.perception != "oracle") {
-    throw InputError("--perception", 0, "", "simip check runs the oracle perception only");
+  if (args.perception != "oracle" && args.perception != "learned" &&
+      args.perception != "learned-rgbd") {
+    throw InputError(
+        "--perception", 0, "",
+        "unknown perception '" + args.perception + "' (oracle, learned, learned-rgbd)");
   }
   const auto& catalogue = Catalogue(args.common);
   std::vector<Scenario> all;

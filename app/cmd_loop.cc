@@ -35,9 +35,9 @@ planner::PoseDictionary LoadDictionary(const std::string& dir_arg) {
 }
 
 void CheckPerception(const std::string& p) {
-  if (p != "oracle") {
+  if (p != "oracle" && p != "learned" && p != "learned-rgbd") {
     throw InputError("--perception", 0, "",
-                     "'" + p + "' is not available: only 'oracle' is implemented so far");
+                     "unknown perception '" + p + "' (oracle, learned, learned-rgbd)");
   }
 }
 
@@ -167,6 +167,8 @@ int RunRun(const RunArgs& args) {
   lo.method = *method;
   lo.seed = args.common.seed;
   lo.timing = !args.no_timing;
+  lo.perception = args.perception;
+  lo.models_dir = DefaultModelsDir();
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
   loop::WriteRunOutputs(args.common.out, run);
@@ -219,6 +221,8 @@ int RunBenchCommand(const BenchArgs& args) {
   if (o.methods.empty()) throw InputError("--methods", 0, "", "no method given");
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   o.scene_set = args.scene_set;
+  o.perception = args.perception;
+  o.models_dir = DefaultModelsDir();
   o.folds = args.folds;
   o.random_repeats = args.random_repeats > 0 ? args.random_repeats : (args.folds > 1 ? 4 : 1);
   std::tie(o.noise_pos_mm, o.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);

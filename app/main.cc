@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
   c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
-  c_run->add_option("--perception", run.perception, "oracle")->capture_default_str();
+  c_run->add_option("--perception", run.perception, "oracle | learned | learned-rgbd")
+      ->capture_default_str();
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
   c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
   c_run->add_flag("--check-expect", run.check_expect,
@@ -85,7 +86,8 @@ int main(int argc, char** argv) {
   check.common.out.clear();
   c_check->add_option("PATH", check.paths, "scenario files or folders (recursive)")->required();
   c_check->add_option("--method", check.method, "method to plan with")->capture_default_str();
-  c_check->add_option("--perception", check.perception, "oracle")->capture_default_str();
+  c_check->add_option("--perception", check.perception, "oracle | learned | learned-rgbd")
+      ->capture_default_str();
   c_check->add_option("--posedict", check.posedict, "pose dictionary directory");
   c_check->add_option("--jobs", check.jobs, "worker processes")->check(CLI::Range(1, 64));
   c_check->add_option("--junit", check.junit, "write JUnit XML here");
@@ -116,7 +118,8 @@ int main(int argc, char** argv) {
                    "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
   c_bench->add_option("--scale", bench.scale, "resolution scale")->check(CLI::Range(0.125, 2.0));
-  c_bench->add_option("--perception", bench.perception, "oracle")->capture_default_str();
+  c_bench->add_option("--perception", bench.perception, "oracle | learned | learned-rgbd")
+      ->capture_default_str();
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
   c_bench->add_option("--scene-set", bench.scene_set, "random | paper (plan lengths as Table III)")

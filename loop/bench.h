@@ -20,13 +20,15 @@ struct BenchOptions {
   double scale = 1.0;
   bool timing = true;
   bool quiet = false;
-  int samples = 4;                   ///< scenes whose images go into the report
-  std::string posedict_dir;          ///< pose dictionary directory
-  std::string assets_dir;            ///< empty = bundled
-  std::string scene_set = "random";  ///< random | paper (DESIGN.md §7)
-  int folds = 1;                     ///< disjoint test sets of `scenes` scenes each
-  int random_repeats = 1;            ///< runs of the `random` method per scene (paper: 4)
-  double noise_pos_mm = 0;           ///< --exec-noise
+  int samples = 4;                    ///< scenes whose images go into the report
+  std::string posedict_dir;           ///< pose dictionary directory
+  std::string assets_dir;             ///< empty = bundled
+  std::string scene_set = "random";   ///< random | paper (DESIGN.md §7)
+  int folds = 1;                      ///< disjoint test sets of `scenes` scenes each
+  int random_repeats = 1;             ///< runs of the `random` method per scene (paper: 4)
+  std::string perception = "oracle";  ///< oracle | learned | learned-rgbd
+  std::string models_dir;             ///< learned weights
+  double noise_pos_mm = 0;            ///< --exec-noise
   double noise_yaw_deg = 0;
 };
 

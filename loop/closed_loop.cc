@@ -10,6 +10,7 @@
 #include "loop/bench.h"
 #include "loop/metrics.h"
 #include "planner/perception.h"
+#include "planner/perception_factory.h"
 #include "planner/plan_output.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
@@ -141,7 +142,10 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   planner::PerceptionOptions popt;
   popt.completion = opt.method.completion;
   popt.dictionary = dictionary;
-  const planner::OraclePerception perception(popt);
+  const std::unique_ptr<planner::Perception> perception_ptr =
+      planner::MakePerception(opt.perception, popt, opt.models_dir);
+  const planner::Perception& perception = *perception_ptr;
+  const bool same_ids = perception.name() == "oracle";  // layer id = body id
   run.perception = perception.name();
   planner::PlannerOptions plan_opt;
   plan_opt.method = opt.method.search;
@@ -228,8 +232,15 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     const cv::Mat imagined_rgb = imagined->ComposeRgb();
     const cv::Mat imagined_inst = imagined->ComposeInstance();
     cv::Rect moved_box;
-    for (const int id : imagined->Subtree(ps.object_id)) {
-      const cv::Mat mi = imagined_inst == id, ma = actual.instance == id;
+    // The planned object against the body the gripper took; what it carries by id when the
+    // perception's ids are the renderer's.
+    const int grasped_id =
+        rec.exec.grasped ? after.at(static_cast<size_t>(rec.exec.body)).id : ps.object_id;
+    std::vector<int> moved = {ps.object_id};
+    if (same_ids) moved = imagined->Subtree(ps.object_id);
+    for (const int id : moved) {
+      const int actual_id = id == ps.object_id && !same_ids ? grasped_id : id;
+      const cv::Mat mi = imagined_inst == id, ma = actual.instance == actual_id;
       const bool any_i = cv::countNonZero(mi) > 0, any_a = cv::countNonZero(ma) > 0;
       if (!any_i && !any_a) continue;
       if (any_i) moved_box |= cv::boundingRect(mi);

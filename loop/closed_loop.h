@@ -36,6 +36,9 @@ struct LoopOptions {
   bool timing = true;       ///< false: all timing fields are 0 (byte-identical outputs)
   int max_steps = 12;       ///< executed steps at most (re-planning may go on)
   sim::ExecutorOptions executor;
+  std::string perception =
+      "oracle";              ///< oracle | learned | learned-rgbd (planner/perception_factory.h)
+  std::string models_dir;    ///< learned weights (detector.pt, segmenter.pt)
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
   double noise_yaw_deg = 0;  ///< σ on the final yaw
 };
