@@ -32,7 +32,7 @@ struct Camera {
                        const Eigen::Vector3d& up_W);
 };
 
-/// The default rig of DESIGN.md §3: the top camera 1.0 m above the table centre (image x
+/// The default rig of docs/outputs.md: the top camera 1.0 m above the table centre (image x
 /// along world +x, image down along world −y), and four elevated side cameras at azimuths
 /// 45°, 135°, 225°, 315° looking at the centre. `scale` multiplies the resolution.
 struct CameraRig {

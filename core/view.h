@@ -9,7 +9,7 @@
 
 namespace simip {
 
-/// Affordance bits of DESIGN.md §3 (paper Table I).
+/// Affordance bits of docs/outputs.md (paper Table I).
 enum AffordanceBit : uint8_t {
   kGrasp = 1,
   kPlaceOn = 2,

@@ -23,7 +23,7 @@ struct BenchOptions {
   int samples = 4;                    ///< scenes whose images go into the report
   std::string posedict_dir;           ///< pose dictionary directory
   std::string assets_dir;             ///< empty = bundled
-  std::string scene_set = "random";   ///< random | paper (DESIGN.md §7)
+  std::string scene_set = "random";   ///< random | paper (docs/judge.md)
   int folds = 1;                      ///< disjoint test sets of `scenes` scenes each
   int random_repeats = 1;             ///< runs of the `random` method per scene (paper: 4)
   std::string perception = "oracle";  ///< oracle | learned | learned-rgbd
@@ -52,7 +52,7 @@ std::pair<double, double> WilsonInterval(int k, int n);
 /// `out/` at once; otherwise run `simip merge`. Returns the number of runs done now.
 int RunBench(const BenchOptions& options);
 
-/// Aggregates run files (any order) into results.json (DESIGN.md §4 keys).
+/// Aggregates run files (any order) into results.json (docs/outputs.md).
 Json AggregateRuns(const std::vector<Json>& runs, uint64_t seed, int scenes,
                    const std::vector<std::string>& method_order, int folds = 1);
 /// results.md: the paper's Table III (success by plan length) and Table IV (success by step)

@@ -24,7 +24,7 @@ struct Method {
   bool completion = true;
   bool replan = false;
 };
-/// The methods of DESIGN.md §6 by name; nullopt if unknown.
+/// The methods of docs/methods.md by name; nullopt if unknown.
 std::optional<Method> MethodFromName(const std::string& name);
 std::vector<std::string> MethodNames();
 
@@ -82,7 +82,7 @@ struct RunResult {
   int replans = 0;
   std::vector<StepRecord> steps;
   bool imagined_success = false;
-  bool executed_success = false;  ///< strict judge (DESIGN.md §7) and every step as planned
+  bool executed_success = false;  ///< strict judge (docs/judge.md) and every step as planned
   bool in_box_executed = false;   ///< lenient: every object's centre inside the box
   int objects_packed = 0, objects_total = 0;  ///< strict judge, final state
   std::vector<ObjectRecord> initial_state, final_state;
@@ -102,7 +102,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
                         const planner::PoseDictionary* dictionary, sim::Renderer& renderer,
                         const LoopOptions& options);
 
-/// run.json (DESIGN.md §4 keys).
+/// run.json (docs/outputs.md).
 Json RunToJson(const RunResult& run);
 
 /// Re-judges a run from run.json: the recorded final state of every object and the steps'

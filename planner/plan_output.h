@@ -8,7 +8,7 @@
 
 namespace simip::planner {
 
-/// plan.json (DESIGN.md §4): status, method, perception, seed, objects_outside, steps[]
+/// plan.json (docs/outputs.md): status, method, perception, seed, objects_outside, steps[]
 /// (action, object, class, rotate_deg, flip, target, grasp_bbox, place_bbox, place_px,
 /// place_world, conflict_px, image), timing_ms {perception, search, total}. With `extras` it
 /// also has objects_remaining, imagined_success, checks, nodes, conflict_threshold_px and per

@@ -45,7 +45,7 @@ struct PlannerOptions {
   int max_nodes = 400;
 };
 
-/// One step of the plan (DESIGN.md §4 plan.json steps[]).
+/// One step of the plan (docs/outputs.md, plan.json steps[]).
 struct PlanStep {
   std::string action = "pick_and_place";
   int object_id = 0;

@@ -18,7 +18,7 @@ struct JudgeOptions {
   double rest_ang_speed = 0.2;      ///< rad/s
 };
 
-/// Where one object strictly is, and whether it is packed (DESIGN.md §7).
+/// Where one object strictly is, and whether it is packed (docs/judge.md).
 struct ObjectVerdict {
   int body = -1;  ///< index in State() order
   std::string name, asset;

@@ -69,7 +69,7 @@ struct SceneSpec {
   std::vector<const ObjectSpec*> PlacementOrder() const;
 };
 
-/// Parses and validates a scene (DESIGN.md §5). Every problem is collected and thrown as one
+/// Parses and validates a scene (docs/scenes.md). Every problem is collected and thrown as one
 /// InputError with `file:line: field: what` lines, field like `objects[2].in` or `box.yaw_deg`:
 ///  - unknown keys at any level; missing `format`/`box`/`objects`; wrong types; numbers out of
 ///    range (|x|, |y| <= 10 m, yaw_deg in [-3600, 3600]); names and descriptions not UTF-8;
@@ -148,7 +148,7 @@ SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
 /// Clearance per side the packing estimate leaves, as the planner's 3-D validity does (its
 /// footprint clearance plus a millimetre), metres.
 constexpr double kPlannerClearance = 0.004;
-/// Top camera height used by EstimatePackable's perspective rule (DESIGN.md §3), metres.
+/// Top camera height used by EstimatePackable's perspective rule (docs/outputs.md), metres.
 constexpr double kEstimateCameraHeight = 1.0;
 /// Apparent magnification of a compartment in the top view (its rim is about 7 cm up).
 constexpr double kEstimateCompartmentScale = 1.075;

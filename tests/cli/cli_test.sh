@@ -28,7 +28,7 @@ check "unknown method exits 2" "[ $? -eq 2 ] && grep -q '^error: --method' '$wor
 "$simip" frobnicate 2>/dev/null >/dev/null
 check "unknown command exits 2" "[ $? -eq 2 ]"
 
-# render writes every file of DESIGN.md §4.
+# render writes every file of docs/outputs.md.
 "$simip" render "$src/scenes/design_example.json" --out "$work/render" --quiet
 check "render exit 0" "[ $? -eq 0 ]"
 for f in top/rgb.png top/depth.png top/instance.png top/class.png top/affordance.png \

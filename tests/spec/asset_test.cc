@@ -232,7 +232,7 @@ TEST(AssetCatalogue, DefaultDirFollowsTheEnvironment) {
 }
 
 TEST(AssetCatalogue, BoxesAreSizedAsDesigned) {
-  // DESIGN.md §3: 4–6 compartments; every inner rectangle inside the walls, none overlapping.
+  // 4–6 compartments (docs/scenes.md); every inner rectangle inside the walls, none overlapping.
   for (const std::string& name : AssetCatalogue::Default().BoxNames()) {
     SCOPED_TRACE(name);
     const AssetDef& box = AssetCatalogue::Default().Get(name);
