@@ -148,7 +148,8 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
     EXPECT_FALSE(check.valid()) << planner::VerdictName(check.verdict) << " " << check.conflict_px;
     // The robot does it anyway.
     sim::ActionCommand cmd;
-    const sim::BodyState& cub = *sim::FindBody(world.State(), "green_cuboid");
+    const std::vector<sim::BodyState> states = world.State();
+    const sim::BodyState& cub = *sim::FindBody(states, "green_cuboid");
     cmd.grasp_W = cub.X_WO * Eigen::Vector3d(0, 0, 0.02);
     cmd.place_W = p;
     const sim::ExecutionResult r = sim::ExecuteAction(world, cmd);

@@ -35,7 +35,7 @@ class ExecutorTest : public ::testing::Test {
   }
   /// A point on top of `name` (the test may read poses; the executor may not).
   Eigen::Vector3d Top(const std::string& name, double dx = 0) {
-    const BodyState& b = Find(world_->State(), name);
+    const BodyState b = Find(world_->State(), name);  // a copy: State() is a temporary
     const AssetDef& a = cat_.Get(b.asset);
     return b.X_WO * Eigen::Vector3d(dx, 0, 0) + Eigen::Vector3d(0, 0, a.RestingHeight(b.vertical));
   }
