@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/rng.h"
+#include "sim/spec/in_chain.h"
 
 namespace simip::sim {
 namespace {
@@ -148,30 +149,10 @@ class Packer {
     groups_.clear();
   }
 
-  int Root(size_t i) const {
-    size_t cur = i;
-    for (size_t steps = 0; steps <= parent_.size(); ++steps) {
-      if (parent_[cur] < 0) return static_cast<int>(cur);
-      cur = static_cast<size_t>(parent_[cur]);
-    }
-    return -1;
-  }
-
+  int Root(size_t i) const { return ChainRoot(parent_, i); }
   // True if j is i or (transitively) in i.
-  bool InGroupOf(size_t j, size_t i) const {
-    size_t cur = j;
-    for (size_t steps = 0; steps <= parent_.size(); ++steps) {
-      if (cur == i) return true;
-      if (parent_[cur] < 0) return false;
-      cur = static_cast<size_t>(parent_[cur]);
-    }
-    return true;
-  }
-
-  bool HoldsSomething(size_t j) const {
-    return std::any_of(parent_.begin(), parent_.end(),
-                       [&](int p) { return p == static_cast<int>(j); });
-  }
+  bool InGroupOf(size_t j, size_t i) const { return InChainOf(parent_, j, i); }
+  bool HoldsSomething(size_t j) const { return sim::HoldsSomething(parent_, j); }
 
   std::vector<bool> Poses(size_t i) const {
     if (!fixed_[i] && defs_[i]->has_vertical) return {vertical_[i], !vertical_[i]};

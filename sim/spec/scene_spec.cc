@@ -10,6 +10,7 @@
 
 #include "core/errors.h"
 #include "core/json_doc.h"
+#include "sim/spec/in_chain.h"
 
 namespace simip::sim {
 namespace {
@@ -727,31 +728,9 @@ class PackEstimator {
   static constexpr int kInBox = -2;
 
   // Root of i's chain, or -1 on a cycle.
-  int Root(size_t i) const {
-    size_t cur = i;
-    for (size_t steps = 0; steps <= parent_.size(); ++steps) {
-      if (parent_[cur] < 0) return static_cast<int>(cur);
-      cur = static_cast<size_t>(parent_[cur]);
-    }
-    return -1;
-  }
-
-  bool InGroupOf(size_t j, size_t i) const {
-    size_t cur = j;
-    for (size_t steps = 0; steps <= parent_.size(); ++steps) {
-      if (cur == i) return true;
-      if (parent_[cur] < 0) return false;
-      cur = static_cast<size_t>(parent_[cur]);
-    }
-    return true;
-  }
-
-  bool HasChild(size_t j) const {
-    for (int p : parent_) {
-      if (p == static_cast<int>(j)) return true;
-    }
-    return false;
-  }
+  int Root(size_t i) const { return ChainRoot(parent_, i); }
+  bool InGroupOf(size_t j, size_t i) const { return InChainOf(parent_, j, i); }
+  bool HasChild(size_t j) const { return HoldsSomething(parent_, j); }
 
   // Height of i and everything inside it above i's base.
   double GroupHeight(size_t i, bool vertical, int depth = 0) const {
