@@ -385,19 +385,23 @@ void ParsedScene::ComposeRoi(cv::Rect roi, const std::vector<int>& exclude, cv::
   cv::Mat zbuf = cv::Mat::zeros(roi.size(), CV_32FC1);
   cv::Mat zid = cv::Mat::zeros(roi.size(), CV_32SC1);
   cv::Mat zguess = cv::Mat::zeros(roi.size(), CV_8UC1);
-  auto rests_in = [&](int child, int ancestor) {
-    const Layer* c = Find(child);
-    for (int hops = 0; c && c->parent != 0 && hops < 16; ++hops) {
-      if (c->parent == ancestor) return true;
-      c = Find(c->parent);
-    }
-    return false;
+  auto has = [](const std::vector<int>& v, int id) {
+    return std::find(v.begin(), v.end(), id) != v.end();
   };
   for (int id : DrawOrder()) {
     if (std::find(exclude.begin(), exclude.end(), id) != exclude.end()) continue;
     const Layer* l = Find(id);
     const cv::Rect inter = l->bbox & roi;
     if (inter.area() == 0) continue;
+    // What this layer rests in, and what rests in it: once per layer, not per pixel.
+    std::vector<int> ancestors;
+    for (const Layer* c = l; c->parent != 0 && ancestors.size() < 16;) {
+      ancestors.push_back(c->parent);
+      c = Find(c->parent);
+      if (!c) break;
+    }
+    std::vector<int> contents = Subtree(id);
+    contents.erase(contents.begin());
     const cv::Rect src = inter - l->bbox.tl();
     const cv::Rect dst = inter - roi.tl();
     // Flat (paper) layers keep the depth they were seen with, which means nothing after a move.
@@ -413,9 +417,9 @@ void ParsedScene::ComposeRoi(cv::Rect roi, const std::vector<int>& exclude, cv::
         const float raw = ld ? ld[x] : 0.0f;
         const bool guess = raw < 0;
         const float d = std::abs(raw);
-        const bool over_own_guess = zg[x] && zi[x] != 0 && rests_in(id, zi[x]);
+        const bool over_own_guess = zg[x] && zi[x] != 0 && has(ancestors, zi[x]);
         if (d > 0 && z[x] > 0 && d > z[x] && !over_own_guess) continue;
-        if (guess && zi[x] != 0 && rests_in(zi[x], id)) continue;
+        if (guess && zi[x] != 0 && has(contents, zi[x])) continue;
         if (d > 0) {
           z[x] = d;
           zi[x] = id;
