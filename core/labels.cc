@@ -3,7 +3,6 @@
 #include "core/errors.h"
 
 namespace simip {
-namespace {
 
 Json MatToJson(const Eigen::MatrixXd& m) {
   Json rows = Json::array();
@@ -22,8 +21,6 @@ Eigen::MatrixXd MatFromJson(const Json& j, int rows, int cols) {
   }
   return m;
 }
-
-}  // namespace
 
 const ObjectLabel* SceneLabels::FindById(int id) const {
   for (const auto& o : objects) {

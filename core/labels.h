@@ -39,6 +39,10 @@ struct SceneLabels {
   const ObjectLabel* FindByName(const std::string& name) const;
 };
 
+/// A matrix as rows of numbers, and back (throws Json::exception on a malformed value).
+Json MatToJson(const Eigen::MatrixXd& m);
+Eigen::MatrixXd MatFromJson(const Json& j, int rows, int cols);
+
 Json CameraToJson(const Camera& c);
 Camera CameraFromJson(const Json& j);
 Json LabelsToJson(const SceneLabels& labels);

@@ -311,16 +311,10 @@ Json Vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()});
 Json RecordToJson(const ObjectRecord& r) {
   const sim::BodyState& b = r.state;
   const sim::ObjectVerdict& v = r.verdict;
-  Json X = Json::array();
-  for (int i = 0; i < 4; ++i) {
-    Json row = Json::array();
-    for (int j = 0; j < 4; ++j) row.push_back(b.X_WO.matrix()(i, j));
-    X.push_back(row);
-  }
   return {{"name", b.name},
           {"asset", b.asset},
           {"id", b.id},
-          {"X_WO", X},
+          {"X_WO", MatToJson(b.X_WO.matrix())},
           {"lin_speed", b.lin_speed},
           {"ang_speed", b.ang_speed},
           {"kind", v.kind},
@@ -339,9 +333,7 @@ sim::BodyState StateFromJson(const Json& j) {
   b.name = j.at("name").get<std::string>();
   b.asset = j.at("asset").get<std::string>();
   b.id = j.at("id").get<int>();
-  for (int i = 0; i < 4; ++i) {
-    for (int k = 0; k < 4; ++k) b.X_WO.matrix()(i, k) = j.at("X_WO").at(i).at(k).get<double>();
-  }
+  b.X_WO.matrix() = MatFromJson(j.at("X_WO"), 4, 4);
   b.lin_speed = j.at("lin_speed").get<double>();
   b.ang_speed = j.at("ang_speed").get<double>();
   return b;
@@ -404,15 +396,8 @@ Json RunToJson(const RunResult& run) {
   j["objects_outside_before"] = run.outside_before;
   j["objects_outside_after"] = run.outside_after;
   j["failure_class"] = run.failure_class;
-  {
-    Json X = Json::array();
-    for (int i = 0; i < 4; ++i) {
-      Json row = Json::array();
-      for (int k = 0; k < 4; ++k) row.push_back(run.box.X_WO.matrix()(i, k));
-      X.push_back(row);
-    }
-    j["box"] = {{"name", run.box.name}, {"asset", run.box.asset}, {"X_WO", X}};
-  }
+  j["box"] = {
+      {"name", run.box.name}, {"asset", run.box.asset}, {"X_WO", MatToJson(run.box.X_WO.matrix())}};
   Json is = Json::array(), fs = Json::array();
   for (const auto& r : run.initial_state) is.push_back(RecordToJson(r));
   for (const auto& r : run.final_state) fs.push_back(RecordToJson(r));
@@ -442,9 +427,7 @@ Rejudged RejudgeRun(const Json& run, const sim::AssetCatalogue& catalogue,
     b.name = box.at("name").get<std::string>();
     b.asset = box.at("asset").get<std::string>();
     b.id = 1;
-    for (int i = 0; i < 4; ++i) {
-      for (int k = 0; k < 4; ++k) b.X_WO.matrix()(i, k) = box.at("X_WO").at(i).at(k).get<double>();
-    }
+    b.X_WO.matrix() = MatFromJson(box.at("X_WO"), 4, 4);
     states.push_back(b);
     for (const Json& o : fs) {
       states.push_back(StateFromJson(o));
