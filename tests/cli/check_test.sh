@@ -4,10 +4,7 @@
 set -uo pipefail
 simip=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work/suite/nested"
-fails=0 passes=0
-check() {  # name, condition (command)
-  if eval "$2"; then passes=$((passes + 1)); else echo "FAIL: $1"; fails=$((fails + 1)); fi
-}
+source "$(dirname "$0")/check_lib.sh"
 cp "$src/scenes/one_object.json" "$work/suite/passing.json"
 # One step is needed, zero expected: fails.
 sed 's/"expect": {.*}/"expect": {"plan_status": "solved", "max_steps": 0}/' \
@@ -74,5 +71,4 @@ check "deterministic XML (jobs 1 = jobs 2)" "cmp -s '$work/c1.xml' '$work/c2.xml
 "$simip" check "$work/nope" 2>"$work/err" >/dev/null
 check "missing path: exit 2" "[ $? -eq 2 ] && grep -q '^error: .*nope: no such file' '$work/err'"
 
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

@@ -4,10 +4,7 @@
 set -uo pipefail
 simip=$1 src=$2 work=$3
 rm -rf "$work" && mkdir -p "$work"
-fails=0 passes=0
-check() {  # name, condition (command)
-  if eval "$2"; then passes=$((passes + 1)); else echo "FAIL: $1"; fails=$((fails + 1)); fi
-}
+source "$(dirname "$0")/check_lib.sh"
 
 # Bad usage and bad input: exit 2 with one error line.
 "$simip" render "$src/tests/data/scenes/does_not_exist.json" --out "$work/x" 2>"$work/err" >/dev/null
@@ -119,5 +116,4 @@ check "merging unrelated benches exits 2" "[ $? -eq 2 ] && grep -q 'hash' '$work
 "$simip" merge "$work/shard0" "$work/shard0" --out "$work/dup_merge" --quiet 2>"$work/err"
 check "merging a shard twice exits 2" "[ $? -eq 2 ] && grep -q 'overlapping shards' '$work/err'"
 
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

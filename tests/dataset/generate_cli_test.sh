@@ -4,10 +4,7 @@
 set -uo pipefail
 simip=$1 work=$2
 rm -rf "$work" && mkdir -p "$work"
-fails=0 passes=0
-check() {  # name, condition
-  if eval "$2"; then passes=$((passes + 1)); else echo "FAIL: $1"; fails=$((fails + 1)); fi
-}
+source "$(dirname "$0")/../cli/check_lib.sh"
 bad() {  # name, expected message regex, args…
   local name=$1 re=$2; shift 2
   "$simip" "$@" >/dev/null 2>"$work/err"
@@ -62,5 +59,4 @@ printf '\x00' | dd of="$f" bs=1 seek=60 conv=notrunc status=none
 check "verify corrupt exits 1" "[ $? -eq 1 ]"
 check "verify names the file" "grep -q '^corrupt: images/.*000001_rgb.png' '$work/out'"
 
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish
