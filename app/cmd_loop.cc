@@ -172,7 +172,8 @@ int RunRun(const RunArgs& args) {
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
   loop::WriteRunOutputs(args.common.out, run);
-  if (args.random_scene) WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
+  if (args.random_scene || ParseBenchSceneId(args.scene))
+    WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   const std::string expect =
       scene.has_expect ? loop::CheckExpect(scene.expect.For(method->name), run).why : "";
   if (!args.common.quiet) {

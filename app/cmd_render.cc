@@ -22,7 +22,7 @@ int RunRender(const RenderArgs& args) {
       sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance);
   sim::WriteCapture(args.common.out, capture);
   if (!args.top_only) sim::WriteIpm(args.common.out, capture);
-  if (args.random_scene) {
+  if (args.random_scene || ParseBenchSceneId(args.scene)) {
     WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   }
   if (!args.common.quiet) {

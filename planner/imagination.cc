@@ -345,14 +345,18 @@ int Imagination::CountConflict3D(const SurfaceModel& model, const Eigen::Vector3
   }
   const Eigen::Matrix3d M = scene_.camera.X_WC.linear() * scene_.camera.K.inverse();
   const Eigen::Vector3d o = scene_.camera.X_WC.translation();
-  // Anything solid above the support inside the footprint is in the way, however tall.
+  // Anything solid above the support inside the footprint is in the way, however tall: an
+  // obstruct surface, and also a place-on one (a plate's edge under one corner is no floor —
+  // the object would stand on two levels and tip). Only a container's hole is left out: its
+  // floor is below its rim, which is obstruct.
+  constexpr uchar kSolid = kObstruct | kPlaceOn | kGrasp;
   const double z_lo = origin.z() + 0.002;
   int count = 0;
   for (int y = 0; y < roi.height; ++y) {
     const uchar* a = aff.ptr<uchar>(roi.y + y) + roi.x;
     const float* d = depth.ptr<float>(y);
     for (int x = 0; x < roi.width; ++x) {
-      if (!(a[x] & kObstruct) || !(d[x] > 0)) continue;
+      if (!(a[x] & kSolid) || !(d[x] > 0)) continue;
       const Eigen::Vector3d p = o + M * Eigen::Vector3d(roi.x + x, roi.y + y, 1.0) * d[x];
       const cv::Point2f q(static_cast<float>(p.x()), static_cast<float>(p.y()));
       if (p.z() < z_lo) continue;

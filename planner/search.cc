@@ -227,8 +227,62 @@ std::vector<std::string> Names(const ParsedScene& s, const std::vector<int>& ids
   return out;
 }
 
-// First valid placement of `id` over regions (in the given order) × points × flips × angles.
-// `best_fail` receives the attempt with the smallest conflict.
+// Nudged copies of place point `p`: 8 directions at two distances (≈ 3 and 6 mm at the
+// reference resolution), nearest first.
+std::vector<cv::Point> Nudges(const Imagination& im, cv::Point p) {
+  const double s = std::max(1.0, im.scene().width() / 1024.0 * 3.0);
+  std::vector<cv::Point> out;
+  for (int r = 1; r <= 2; ++r) {
+    for (int k = 0; k < 8; ++k) {
+      const double a = k * CV_PI / 4;
+      out.emplace_back(p.x + static_cast<int>(std::lround(r * s * std::cos(a))),
+                       p.y + static_cast<int>(std::lround(r * s * std::sin(a))));
+    }
+  }
+  return out;
+}
+
+// The valid placement of `id` at point `p` over flips × angles: the first one, or with
+// `least_conflict` the one with the fewest conflict pixels, then moved a few millimetres where
+// that still touches something (same target, never into a container: that goes on its axis).
+std::optional<std::pair<Action, ActionCheck>> ValidAt(Context& ctx, Imagination& im, int id,
+                                                      cv::Point p, const std::vector<bool>& flips,
+                                                      std::pair<Action, ActionCheck>* best_fail,
+                                                      int* best_fail_conflict) {
+  std::optional<std::pair<Action, ActionCheck>> best;
+  for (bool flip : flips) {
+    for (int ang : ctx.angles.For(im, id, flip)) {
+      if (!ctx.Spend()) return std::nullopt;
+      const Action a{id, ang, flip, p};
+      const ActionCheck c = im.Check(a);
+      if (c.valid()) {
+        if (!best || c.conflict_px < best->second.conflict_px) best = std::make_pair(a, c);
+        if (!ctx.opt.least_conflict || c.conflict_px == 0) return best;
+        continue;
+      }
+      if (best_fail && c.verdict != Verdict::kOutsideImage && c.conflict_px < *best_fail_conflict) {
+        *best_fail_conflict = c.conflict_px;
+        *best_fail = {a, c};
+      }
+    }
+  }
+  if (!best || best->second.into_hole) return best;
+  for (const cv::Point& q : Nudges(im, p)) {
+    if (best->second.conflict_px == 0) break;
+    if (!ctx.Spend()) return std::nullopt;
+    const Action a{id, best->first.rotate_deg, best->first.flip, q};
+    const ActionCheck c = im.Check(a);
+    if (c.valid() && c.target_layer == best->second.target_layer &&
+        c.target_part == best->second.target_part && c.conflict_px < best->second.conflict_px) {
+      best = std::make_pair(a, c);
+    }
+  }
+  return best;
+}
+
+// First valid placement of `id` over regions (in the given order) × points × flips × angles
+// (see ValidAt for how a point's placement is chosen). `best_fail` receives the attempt with the
+// smallest conflict.
 std::optional<std::pair<Action, ActionCheck>> FirstValid(
     Context& ctx, Imagination& im, int id, const std::vector<PlaceRegion>& regions,
     std::pair<Action, ActionCheck>* best_fail) {
@@ -236,18 +290,8 @@ std::optional<std::pair<Action, ActionCheck>> FirstValid(
   int best_conflict = INT32_MAX;
   for (const PlaceRegion& r : regions) {
     for (const cv::Point& p : r.points) {
-      for (bool flip : flips) {
-        for (int ang : ctx.angles.For(im, id, flip)) {
-          if (!ctx.Spend()) return std::nullopt;
-          const Action a{id, ang, flip, p};
-          const ActionCheck c = im.Check(a);
-          if (c.valid()) return std::make_pair(a, c);
-          if (best_fail && c.verdict != Verdict::kOutsideImage && c.conflict_px < best_conflict) {
-            best_conflict = c.conflict_px;
-            *best_fail = {a, c};
-          }
-        }
-      }
+      auto found = ValidAt(ctx, im, id, p, flips, best_fail, &best_conflict);
+      if (found || ctx.timed_out) return found;
     }
   }
   return std::nullopt;

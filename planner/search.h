@@ -39,6 +39,11 @@ struct PlannerOptions {
   bool allow_flip = true;
   /// Extra target pixels per place region besides its most free point.
   int jitter_points = 4;
+  /// At a place point, take the valid (flip, rotation) with the fewest conflict pixels instead of
+  /// the first valid one, and where that still touches an obstruct pixel, try the point moved by
+  /// a few millimetres. Both stay inside the paper's rule (fewer than 30 px); they only prefer
+  /// the placement with the most room. Off: the first valid placement, as the paper reads.
+  bool least_conflict = true;
   /// Budget of validity checks over the whole search; exceeding it gives `timeout`.
   int64_t max_checks = 400000;
   /// dfs, best-first: budget of expanded scenes (backtracking).

@@ -66,6 +66,16 @@ SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 "$simip" bench --scenes 6 --seed 
   --methods simip,random --out "$work/slurm1" --quiet --no-timing
 check "slurm env selects the shard" "diff -r '$work/shard1/runs' '$work/slurm1/runs' >/dev/null"
 
+# A bench run re-run on its own: SCENE is the run's "scene" id, --seed its "seed".
+seed3=$(sed -n 's/^ *"seed": \([0-9]*\),*$/\1/p' "$work/all/runs/00003_simip.json" | head -1)
+"$simip" run random:5:3 --seed "$seed3" --out "$work/rerun3" --quiet --no-timing
+check "bench scene id re-runs the bench run" "[ $? -eq 0 ] && [ -s '$work/rerun3/scene.json' ] && python3 -c '
+import json, sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+sys.exit(0 if a[\"plan\"] == b[\"plan\"] and a[\"final_state\"] == b[\"final_state\"] else 1)' '$work/all/runs/00003_simip.json' '$work/rerun3/run.json'"
+"$simip" run paper:x:3 --out "$work/badid" --quiet 2>"$work/err"
+check "malformed bench scene id exits 2" "[ $? -eq 2 ] && grep -q 'SET:SEED:INDEX' '$work/err'"
+
 
 # The judge: re-judging a run from its recorded final state agrees with the run.
 "$simip" judge "$work/run1" > "$work/judge.txt"

@@ -161,5 +161,55 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
   }
 }
 
+// A place-on surface higher than the support under part of the footprint is uneven ground, not
+// free floor: a cuboid stood up with one corner over a plate's edge would stand on two levels
+// and tip. Imagination rejects it; the same placement clear of the plate is valid.
+TEST(Obstruct, StandingPartlyOnAPlateIsAConflict) {
+  const sim::AssetDef& box = Cat().Get("box_b");
+  const sim::Compartment* c1 = box.FindCompartment("compartment_1");
+  const double cy = (c1->min_m.y() + c1->max_m.y()) / 2;
+  // The 160 mm plate against compartment 1's -x wall; 58 mm of floor left on its +x side.
+  const double plate_x = c1->min_m.x() + 0.082;
+  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_b", "x": 0, "y": 0, "yaw_deg": 0},
+    "objects": [{"name": "blue_plate", "asset": "blue_plate", "x": -0.10, "y": 0.28, "yaw_deg": 0},
+                {"name": "blue_cuboid", "asset": "blue_cuboid", "x": 0.15, "y": 0.30,
+                 "yaw_deg": 0}]})",
+                                               "s.json", Cat());
+  const CameraRig rig = CameraRig::Default();
+  sim::World world(scene, Cat());
+  world.Settle();
+  // The robot puts the plate there (scene files drop objects at a compartment's centre).
+  sim::ActionCommand put;
+  put.grasp_W = Eigen::Vector3d(-0.10, 0.28, 0.01);
+  put.place_W = Eigen::Vector3d(plate_x, cy, box.bottom);
+  ASSERT_TRUE(sim::ExecuteAction(world, put).grasped);
+  const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
+  planner::PerceptionOptions po;
+  po.dictionary = &Dict();
+  const planner::ParsedScene parsed = planner::OraclePerception(po).Parse(
+      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+  const planner::Layer* cub = nullptr;
+  for (const auto& l : parsed.layers) cub = l.name == "blue_cuboid" ? &l : cub;
+  ASSERT_NE(cub, nullptr);
+  planner::Imagination im(parsed, &Dict(), {}, 0);
+  const auto check_at = [&](double x) {
+    const auto px = rig.top.Project(Eigen::Vector3d(x, cy, box.bottom));
+    EXPECT_TRUE(px);
+    const planner::Action a{
+        cub->id, 0, true,
+        cv::Point(static_cast<int>(std::lround(px->x())), static_cast<int>(std::lround(px->y())))};
+    return im.Check(a, true);
+  };
+  // Footprint centre 18 mm from the plate's edge: a 50 x 40 mm footprint reaches ≥ 2 mm onto it
+  // whichever way it is turned.
+  const planner::ActionCheck on_edge = check_at(plate_x + 0.080 + 0.018);
+  EXPECT_FALSE(on_edge.valid()) << planner::VerdictName(on_edge.verdict);
+  EXPECT_GE(on_edge.conflict_px, 30);
+  // 30 mm further, the footprint is on the floor with room between plate and divider.
+  const planner::ActionCheck clear = check_at(plate_x + 0.080 + 0.031);
+  EXPECT_TRUE(clear.valid()) << planner::VerdictName(clear.verdict) << " " << clear.conflict_px;
+}
+
 }  // namespace
 }  // namespace simip::loop
