@@ -136,20 +136,28 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
     }
   }
   if (top > 1e8f) return centre;
-  // The pixel farthest from the edges of the highest band (within 3 mm of the top): the middle
-  // of a rim, away from what rests in it and from the outer wall.
+  // The middle of the highest band (within 3 mm of the top; the pixels farthest from its
+  // edges: a rim's mid line, away from the outer wall), and on it the point farthest from
+  // anything else seen inside the bbox (what rests in it, a tall thing leaning over the rim).
   cv::Mat own = (inst == l.id) & (d > 0) & (d < top + 0.003f);
   cv::Mat padded, dist;
   cv::copyMakeBorder(own, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
   cv::distanceTransform(padded, dist, cv::DIST_L2, 3);
+  double max_d = 0;
+  cv::minMaxLoc(dist, nullptr, &max_d, nullptr, nullptr, padded);
+  const cv::Mat others = (inst != l.id) & (inst != 0);
+  cv::Mat away;
+  if (cv::countNonZero(others) > 0) cv::distanceTransform(~others, away, cv::DIST_L2, 3);
   float best_d = -1;
   cv::Point best(-1, -1);
   for (int y = 0; y < inst.rows; ++y) {
     for (int x = 0; x < inst.cols; ++x) {
-      if (!own.at<uchar>(y, x) || !(d.at<float>(y, x) > 0) || d.at<float>(y, x) >= top + 0.01f)
-        continue;
-      if (dist.at<float>(y + 1, x + 1) > best_d) {
-        best_d = dist.at<float>(y + 1, x + 1);
+      if (!own.at<uchar>(y, x)) continue;
+      const float mid = dist.at<float>(y + 1, x + 1);
+      if (mid < max_d - 0.75) continue;
+      const float score = away.empty() ? mid : away.at<float>(y, x);
+      if (score > best_d) {
+        best_d = score;
         best = cv::Point(x, y);
       }
     }

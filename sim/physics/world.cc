@@ -1,5 +1,6 @@
 #include "sim/physics/world.h"
 
+#include <BulletCollision/NarrowPhaseCollision/btGjkEpa2.h>
 #include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 #include <btBulletDynamicsCommon.h>
 
@@ -369,12 +370,33 @@ bool World::InContact(int body, const std::vector<int>& ignore) const {
 
 double World::dt() const { return 1.0 / impl_->opt.step_hz; }
 
+namespace {
+
+/// Signed distance (m) from a world point to a collision object's true surface (negative
+/// inside): convex shapes through GJK/EPA, compounds as the nearest child.
+double SignedDistance(const btCollisionShape* shape, const btTransform& X, const btVector3& p) {
+  if (shape->isCompound()) {
+    const auto* c = static_cast<const btCompoundShape*>(shape);
+    double best = 1e9;
+    for (int i = 0; i < c->getNumChildShapes(); ++i) {
+      best = std::min(best, SignedDistance(c->getChildShape(i), X * c->getChildTransform(i), p));
+    }
+    return best;
+  }
+  if (!shape->isConvex()) return 0.0;
+  btGjkEpaSolver2::sResults r;
+  return btGjkEpaSolver2::SignedDistance(p, 0, static_cast<const btConvexShape*>(shape), X, r);
+}
+
+}  // namespace
+
 RayHit World::RayDown(double x, double y, const std::vector<int>& ignore) const {
   // Bullet's two convex ray casts fail differently: the default sub-simplex cast is off by
   // millimetres on boxes (a compartment floor reported above a container's floor standing on
   // it), the GJK cast misses thin cylinders (a container's floor disc) at some angles. Per
-  // object, the GJK hit is taken where there is one, else the sub-simplex hit; the nearest
-  // object wins.
+  // object, the GJK hit is taken where there is one, else the sub-simplex hit if the point it
+  // reports lies on the object (within 1 mm: the sub-simplex cast also reports hits beside a
+  // box's edge); the nearest object wins.
   const btVector3 from(x, y, 2.0), to(x, y, -0.1);
   std::map<const btCollisionObject*, std::pair<double, btVector3>> best_of;
   for (const bool gjk : {true, false}) {
@@ -389,7 +411,12 @@ RayHit World::RayDown(double x, double y, const std::vector<int>& ignore) const 
       if (it == mine.end() || f < it->second.first) mine[o] = {f, cb.m_hitPointWorld[i]};
     }
     for (const auto& [o, hit] : mine) {
-      if (!best_of.count(o)) best_of[o] = hit;
+      if (best_of.count(o)) continue;
+      if (!gjk && std::abs(SignedDistance(o->getCollisionShape(), o->getWorldTransform(),
+                                          hit.second)) > 0.001) {
+        continue;
+      }
+      best_of[o] = hit;
     }
   }
   RayHit out;

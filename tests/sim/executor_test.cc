@@ -83,6 +83,31 @@ TEST_F(ExecutorTest, GraspAtTheCupsCentreTakesTheAppleInIt) {
   EXPECT_EQ(Find(s, "yellow_cup").container, "");
 }
 
+// What the gripper finds under a point is the true shape: a ray 1.5 mm or more beside the
+// cuboid's edges or corners hits the table, 1.5 mm or more inside hits the cuboid.
+TEST_F(ExecutorTest, RayDownHitsTheTrueShapeAtEdgesAndCorners) {
+  const BodyState b = Find(world_->State(), "blue_cuboid");
+  const Eigen::Vector3d half = Eigen::Vector3d(0.160, 0.050, 0.040) / 2;
+  int checked = 0;
+  for (double t = -1.0; t <= 1.0; t += 0.125) {
+    for (double d : {-0.004, -0.0015, 0.0015, 0.004}) {
+      // Along the long and the short sides, and out from a corner along its diagonal.
+      const Eigen::Vector3d pts[] = {
+          {t * half.x(), half.y() + d, 0},
+          {half.x() + d, t * half.y(), 0},
+          {(half.x() + d / std::sqrt(2.0)) * (t < 0 ? -1 : 1), half.y() + d / std::sqrt(2.0), 0}};
+      for (const Eigen::Vector3d& p_O : pts) {
+        const Eigen::Vector3d p = b.X_WO * p_O;
+        const RayHit hit = world_->RayDown(p.x(), p.y());
+        const bool on_cuboid = hit.body >= 0 && world_->asset(hit.body).name == "blue_cuboid";
+        EXPECT_EQ(on_cuboid, d < 0) << "t " << t << " d " << d << " at " << p.transpose();
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 17 * 4 * 3);
+}
+
 TEST_F(ExecutorTest, NothingUnderTheGraspPointIsAMiss) {
   const ExecutionResult r =
       ExecuteAction(*world_, Cmd({0.3, -0.3, 0.0}, CompartmentFloor("compartment_1")));
