@@ -21,7 +21,21 @@ void MakeDirs(const std::string& dir) {
   if (dir.empty()) return;
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (ec) throw std::runtime_error("cannot create directory " + dir + ": " + ec.message());
+  // An output folder that cannot be made is a bad --out: exit 2, like other bad input.
+  if (ec) throw InputError(dir, 0, "", "cannot create the output directory: " + ec.message());
+}
+
+void RemoveOwnedFiles(const std::string& dir, const std::string& prefix,
+                      const std::string& suffix) {
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.size() >= prefix.size() + suffix.size() &&
+        name.compare(0, prefix.size(), prefix) == 0 &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      std::filesystem::remove(e.path(), ec);
+    }
+  }
 }
 
 void WriteFileAtomic(const std::string& path, std::string_view bytes) {
@@ -29,7 +43,7 @@ void WriteFileAtomic(const std::string& path, std::string_view bytes) {
   if (p.has_parent_path()) MakeDirs(p.parent_path().string());
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  if (fd < 0) throw InputError(path, 0, "", std::string("cannot write: ") + std::strerror(errno));
   size_t done = 0;
   while (done < bytes.size()) {
     ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);

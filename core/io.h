@@ -9,10 +9,13 @@ namespace simip {
 
 using Json = nlohmann::ordered_json;
 
-/// Creates `dir` and its parents. Throws std::runtime_error on failure.
+/// Creates `dir` and its parents. Throws InputError (a bad output folder) on failure.
 void MakeDirs(const std::string& dir);
+/// Removes the files in `dir` (not below) whose names start with `prefix` and end with `suffix`:
+/// a command empties a reused output folder of the numbered files it owns before writing.
+void RemoveOwnedFiles(const std::string& dir, const std::string& prefix, const std::string& suffix);
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
-/// Parent folders are created. Throws std::runtime_error on failure.
+/// Parent folders are created. Throws InputError when the file cannot be created.
 void WriteFileAtomic(const std::string& path, std::string_view bytes);
 /// PNG (8- or 16-bit, 1 or 3 channels), written atomically with fixed compression so the
 /// bytes are reproducible.

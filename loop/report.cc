@@ -127,7 +127,7 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
   for (int k = 0; k < 16; ++k) {
     char step[32], cmp[40];
     std::snprintf(step, sizeof step, "/step_%02d.png", k);
-    std::snprintf(cmp, sizeof cmp, "/compare_step_%d.png", k);
+    std::snprintf(cmp, sizeof cmp, "/compare_step_%02d.png", k);
     if (std::filesystem::exists(dir + step)) h << ImgTag(cv::imread(dir + step), 256);
     if (std::filesystem::exists(dir + cmp)) h << ImgTag(cv::imread(dir + cmp), 768);
   }

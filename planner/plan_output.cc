@@ -226,6 +226,8 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
 void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& initial_rgb,
                       bool json_extras) {
   MakeDirs(dir);
+  RemoveOwnedFiles(dir, "step_", ".png");  // a reused --out keeps no step of an earlier plan
+  RemoveOwnedFiles(dir, "tree", ".png");
   WriteJsonAtomic(dir + "/plan.json", PlanToJson(plan, json_extras));
   WriteFileAtomic(dir + "/plan.txt", PlanToText(plan));
   if (!initial_rgb.empty()) {

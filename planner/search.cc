@@ -28,6 +28,10 @@ class AngleSets {
   explicit AngleSets(int step) : step_(std::max(1, step)) {}
 
   const std::vector<int>& For(Imagination& im, int id, bool flip) {
+    // Round things (cans, cups, bowls, plates, apples) look and fit the same at every angle:
+    // turning them is never proposed (a polygonal footprint would otherwise pick a turn for a
+    // pixel less of conflict).
+    if (const Layer* l = im.scene().Find(id); l && IsRound(l->cls)) return zero_;
     const Appearance& a0 = im.Pose(id, flip, 0);
     const auto key = std::make_pair(static_cast<const void*>(a0.mask.data), flip);
     auto it = sets_.find(key);
@@ -55,8 +59,13 @@ class AngleSets {
   }
 
  private:
+  static bool IsRound(ObjectClass c) {
+    return c == ObjectClass::kCan || c == ObjectClass::kCup || c == ObjectClass::kBowl ||
+           c == ObjectClass::kPlate || c == ObjectClass::kApple;
+  }
   int step_;
   std::map<std::pair<const void*, bool>, std::vector<int>> sets_;
+  const std::vector<int> zero_ = {0};
 };
 
 struct Context {
@@ -218,9 +227,20 @@ PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCh
   double dgrasp = 0;
   const cv::Point2d gc = GraspPixel(s, *l, &dgrasp);
   st.grasp_world = WorldAt(s.camera, gc, dgrasp);
-  const double fx = s.camera.K(0, 0) > 0 ? s.camera.K(0, 0) : 1.0;
-  const double dz = dgrasp > 0 ? dgrasp : 1.0;
-  st.size_mm = Eigen::Vector2d(l->bbox.width * dz / fx * 1000.0, l->bbox.height * dz / fx * 1000.0);
+  // The object's own size: its footprint seen in 3-D (long × short side), not the perspective
+  // bbox (a can's side makes that 40 % too large); flat layers: the bbox at the grasp depth.
+  const std::vector<cv::Point2f> foot =
+      l->model ? l->model->FootprintW(l->origin_W, l->yaw_rad) : std::vector<cv::Point2f>{};
+  if (foot.size() >= 3) {
+    const cv::Size2f r = cv::minAreaRect(foot).size;
+    st.size_mm =
+        Eigen::Vector2d(std::max(r.width, r.height) * 1000.0, std::min(r.width, r.height) * 1000.0);
+  } else {
+    const double fx = s.camera.K(0, 0) > 0 ? s.camera.K(0, 0) : 1.0;
+    const double dz = dgrasp > 0 ? dgrasp : 1.0;
+    st.size_mm =
+        Eigen::Vector2d(l->bbox.width * dz / fx * 1000.0, l->bbox.height * dz / fx * 1000.0);
+  }
   char name[32];
   std::snprintf(name, sizeof(name), "step_%02zu.png", index + 1);
   st.image = name;
