@@ -13,6 +13,7 @@
 #include "core/errors.h"
 #include "core/io.h"
 #include "loop/expect.h"
+#include "loop/external_planner.h"
 #include "planner/pose_dictionary.h"
 #include "sim/render/renderer.h"
 
@@ -71,6 +72,11 @@ std::vector<std::string> ScenarioFiles(const std::vector<std::string>& paths) {
   return files;
 }
 
+/// The method the scenarios are judged as: --method, or "external" with --planner-cmd.
+std::string MethodName(const CheckArgs& args) {
+  return args.planner_cmd.empty() ? args.method : "external";
+}
+
 /// One scenario's outcome, as the worker writes it.
 Json RunOne(const Scenario& s, const CheckArgs& args, const sim::AssetCatalogue& catalogue,
             const planner::PoseDictionary& dict, sim::Renderer& renderer) {
@@ -83,18 +89,29 @@ Json RunOne(const Scenario& s, const CheckArgs& args, const sim::AssetCatalogue&
   lo.keep_images = !args.common.out.empty();
   lo.perception = args.perception;
   lo.models_dir = DefaultModelsDir();
+  const std::string method_name = MethodName(args);
+  // An external planner's files: kept beside the run with --out, else in a scratch folder.
+  const std::string scratch =
+      !args.common.out.empty()
+          ? args.common.out + "/" + s.name + "/planner"
+          : (fs::temp_directory_path() / ("simip-check-" + std::to_string(getpid()) + "-" + s.name))
+                .string();
+  if (!args.planner_cmd.empty()) {
+    lo.external = loop::CommandPlanner(args.planner_cmd, scratch, args.planner_timeout);
+  }
   const loop::RunResult run = loop::RunClosedLoop(s.scene, catalogue, &dict, renderer, lo);
+  if (lo.external && args.common.out.empty()) fs::remove_all(scratch);
   const loop::ExpectVerdict v =
-      loop::CheckExpect(s.scene.expect.For(args.method), run, args.enforce_time);
+      loop::CheckExpect(s.scene.expect.For(method_name), run, args.enforce_time);
   if (!args.common.out.empty()) loop::WriteRunOutputs(args.common.out + "/" + s.name, run);
   const double secs =
       args.no_timing ? 0.0
                      : std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {{"file", s.file},
           {"name", s.name},
-          {"method", args.method},
+          {"method", method_name},
           {"ok", v.ok},
-          {"known_failure", s.scene.expect.For(args.method).known_failure.value_or("")},
+          {"known_failure", s.scene.expect.For(method_name).known_failure.value_or("")},
           {"why", v.why},
           {"over_time", v.over_time},
           {"failure_class", run.failure_class},
@@ -185,7 +202,7 @@ int RunCheck(const CheckArgs& args) {
     if (!s.error.empty()) {
       ++errors;
       std::printf("ERROR %s\n", s.error.c_str());
-      cases << "    <testcase classname=\"simip." << XmlEscape(args.method) << "\" name=\""
+      cases << "    <testcase classname=\"simip." << XmlEscape(MethodName(args)) << "\" name=\""
             << XmlEscape(s.name) << "\" file=\"" << XmlEscape(rel) << "\" time=\"0\">\n"
             << "      <error message=\"malformed scenario\" type=\"input\">" << XmlEscape(s.error)
             << "</error>\n    </testcase>\n";
@@ -200,7 +217,7 @@ int RunCheck(const CheckArgs& args) {
     } catch (const std::exception&) {
       ++errors;
       std::printf("ERROR %s: the run did not finish\n", s.file.c_str());
-      cases << "    <testcase classname=\"simip." << XmlEscape(args.method) << "\" name=\""
+      cases << "    <testcase classname=\"simip." << XmlEscape(MethodName(args)) << "\" name=\""
             << XmlEscape(s.name) << "\" file=\"" << XmlEscape(rel) << "\" time=\"0\">\n"
             << "      <error message=\"the run did not finish\" type=\"crash\"/>\n"
             << "    </testcase>\n";
@@ -231,7 +248,7 @@ int RunCheck(const CheckArgs& args) {
       std::printf("      %s: plan took %.0f ms, over its max_plan_ms (not enforced)\n",
                   s.name.c_str(), r["plan_ms"].get<double>());
     }
-    cases << "    <testcase classname=\"simip." << XmlEscape(args.method) << "\" name=\""
+    cases << "    <testcase classname=\"simip." << XmlEscape(MethodName(args)) << "\" name=\""
           << XmlEscape(s.name) << "\" file=\"" << XmlEscape(rel) << "\" time=\"" << time << "\">\n";
     if (!ok) {
       cases << "      <failure message=\"" << XmlEscape(why) << "\" type=\""
@@ -247,7 +264,7 @@ int RunCheck(const CheckArgs& args) {
   fs::remove_all(tmp, ec);
   const int total = passed + failed + errors;
   std::printf("%d scenarios: %d passed, %d failed, %d errors (method %s)\n", total, passed, failed,
-              errors, args.method.c_str());
+              errors, MethodName(args).c_str());
   if (!args.junit.empty()) {
     char t[32];
     std::snprintf(t, sizeof t, "%.3f", total_s);
@@ -255,9 +272,9 @@ int RunCheck(const CheckArgs& args) {
     x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<testsuites name=\"simip check\" tests=\"" << total << "\" failures=\"" << failed
       << "\" errors=\"" << errors << "\" time=\"" << t << "\">\n"
-      << "  <testsuite name=\"simip check (" << XmlEscape(args.method) << ")\" tests=\"" << total
-      << "\" failures=\"" << failed << "\" errors=\"" << errors << "\" skipped=\"0\" time=\"" << t
-      << "\">\n"
+      << "  <testsuite name=\"simip check (" << XmlEscape(MethodName(args)) << ")\" tests=\""
+      << total << "\" failures=\"" << failed << "\" errors=\"" << errors
+      << "\" skipped=\"0\" time=\"" << t << "\">\n"
       << cases.str() << "  </testsuite>\n</testsuites>\n";
     WriteFileAtomic(args.junit, x.str());
   }

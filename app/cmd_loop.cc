@@ -13,9 +13,11 @@
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
 #include "loop/expect.h"
+#include "loop/external_planner.h"
 #include "loop/posedict_builder.h"
 #include "planner/perception.h"
 #include "planner/perception_factory.h"
+#include "planner/plan_input.h"
 #include "planner/plan_output.h"
 #include "planner/search.h"
 #include "sim/dataset/generator.h"
@@ -23,6 +25,7 @@
 #include "sim/render/capture.h"
 
 namespace simip::app {
+namespace fs = std::filesystem;
 namespace {
 
 planner::PoseDictionary LoadDictionary(const std::string& dir_arg) {
@@ -170,22 +173,31 @@ int RunRun(const RunArgs& args) {
   lo.perception = args.perception;
   lo.models_dir = DefaultModelsDir();
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
+  if (!args.plan_file.empty()) {
+    lo.external = loop::FixedPlanner(planner::LoadPlanFile(args.plan_file));
+  } else if (!args.planner_cmd.empty()) {
+    // Kept for a look: the observation files and the planner's stderr.
+    lo.external =
+        loop::CommandPlanner(args.planner_cmd, args.common.out + "/planner", args.planner_timeout);
+  }
   const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
   loop::WriteRunOutputs(args.common.out, run);
   if (args.random_scene || ParseBenchSceneId(args.scene))
     WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   const std::string expect =
-      scene.has_expect ? loop::CheckExpect(scene.expect.For(method->name), run).why : "";
+      scene.has_expect ? loop::CheckExpect(scene.expect.For(run.method), run).why : "";
   if (!args.common.quiet) {
-    std::printf("plan: %s, %zu steps (%s); imagined success %s\n",
-                planner::PlanStatusName(run.plan.status), run.plan.steps.size(),
-                method->name.c_str(), run.imagined_success ? "yes" : "no");
+    if (!run.planner_error.empty()) std::printf("planner error: %s\n", run.planner_error.c_str());
+    std::printf("plan: %s, %zu steps (%s); %s %s\n", planner::PlanStatusName(run.plan.status),
+                run.plan.steps.size(), run.method.c_str(),
+                lo.external ? "the planner says solved:" : "imagined success",
+                run.imagined_success ? "yes" : "no");
     int ok = 0;
     for (const auto& s : run.steps) ok += s.executed_ok;
     std::printf("executed: %d/%zu steps as planned; executed success %s%s%s\n", ok,
                 run.steps.size(), run.executed_success ? "yes" : "no",
                 run.failure_class.empty() ? "" : ", failure ", run.failure_class.c_str());
-    std::printf("images: %s/step_00.png … %s/compare_step_%zu.png; report: %s/report.html\n",
+    std::printf("images: %s/step_00.png … %s/compare_step_%02zu.png; report: %s/report.html\n",
                 args.common.out.c_str(), args.common.out.c_str(), run.steps.size(),
                 args.common.out.c_str());
     if (scene.has_expect && args.check_expect) {
@@ -212,9 +224,23 @@ int RunBenchCommand(const BenchArgs& args) {
   o.assets_dir = args.common.assets;
   o.posedict_dir = args.posedict.empty() ? DefaultPosedictDir() : args.posedict;
   LoadDictionary(o.posedict_dir);  // fail early with a clear message
-  std::stringstream ss(args.methods);
+  o.planner_cmd = args.planner_cmd;
+  o.planner_name = args.planner_name;
+  o.planner_timeout_s = args.planner_timeout;
+  if (!o.planner_cmd.empty() && loop::MethodFromName(o.planner_name)) {
+    throw InputError("--planner-name", 0, "",
+                     "'" + o.planner_name + "' is a built-in method: choose another name");
+  }
+  std::stringstream ss(!o.planner_cmd.empty() && !args.methods_given ? o.planner_name
+                                                                     : args.methods);
   std::string item;
   while (std::getline(ss, item, ',')) {
+    if (!o.planner_cmd.empty() && item == o.planner_name) {
+      loop::Method m;
+      m.name = item;
+      o.methods.push_back(m);
+      continue;
+    }
     const auto m = loop::MethodFromName(item);
     if (!m) throw InputError("--methods", 0, "", "unknown method '" + item + "'");
     o.methods.push_back(*m);
@@ -331,6 +357,14 @@ int RunMerge(const MergeArgs& args) {
 }
 
 int RunPosedict(const PosedictArgs& args) {
+  std::error_code ec;
+  if (!args.force && fs::exists(args.common.out) &&
+      fs::equivalent(args.common.out, DefaultPosedictDir(), ec)) {
+    throw InputError("--out", 0, "",
+                     args.common.out +
+                         " is the dictionary the planner loads by default: pass --force to "
+                         "overwrite it");
+  }
   const auto& catalogue = Catalogue(args.common);
   sim::Renderer renderer(catalogue);
   const planner::PoseDictionary dict = loop::BuildPoseDictionary(catalogue, renderer);

@@ -70,7 +70,10 @@ struct RunArgs {
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
-  std::string exec_noise;  ///< "POS_MM,YAW_DEG"
+  std::string exec_noise;   ///< "POS_MM,YAW_DEG"
+  std::string planner_cmd;  ///< plan with this external command instead (docs/protocol.md)
+  double planner_timeout = 60;
+  std::string plan_file;  ///< simip execute: run this plan.json
 };
 int RunRun(const RunArgs& args);
 
@@ -84,6 +87,8 @@ struct CheckArgs {
   std::string junit;
   bool no_timing = false;
   bool enforce_time = false;
+  std::string planner_cmd;
+  double planner_timeout = 60;
 };
 /// `simip check PATH…`: every scenario under the paths planned, executed and judged against
 /// its `expect` block; 0 all hold, 1 one does not, 2 bad input (the others still run).
@@ -113,6 +118,10 @@ struct BenchArgs {
   int random_repeats = -1;  ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
   std::string exec_noise;
   std::string exec_noise_sweep;
+  std::string planner_cmd;
+  std::string planner_name = "external";
+  double planner_timeout = 60;
+  bool methods_given = false;  ///< --methods was on the command line
 };
 int RunBenchCommand(const BenchArgs& args);
 
@@ -124,6 +133,7 @@ int RunMerge(const MergeArgs& args);
 
 struct PosedictArgs {
   CommonOptions common;
+  bool force = false;
 };
 int RunPosedict(const PosedictArgs& args);
 

@@ -1,5 +1,6 @@
 // simip — the command-line entry point. Only this file parses command lines.
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -13,12 +14,36 @@ namespace {
 
 using simip::app::CommonOptions;
 
-void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out) {
+// Which of the shared options a command has: only those it acts on are offered.
+enum : unsigned { kOut = 1, kSeed = 2, kQuiet = 4, kAssets = 8, kAll = 15 };
+
+void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out,
+               unsigned which = kAll) {
   o.out = default_out;
-  cmd->add_option("--out", o.out, "output directory")->capture_default_str();
-  cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
-  cmd->add_flag("--quiet", o.quiet, "no progress output");
-  cmd->add_option("--assets", o.assets, "asset directory (default: the bundled assets/)");
+  if (which & kOut) cmd->add_option("--out", o.out, "output directory")->capture_default_str();
+  // A string first: CLI11 would wrap "-1" to 2^64 - 1 and clamp 2^64 silently.
+  if (which & kSeed) {
+    cmd->add_option_function<std::string>(
+           "--seed",
+           [&o](const std::string& v) {
+             const bool digits = !v.empty() && v.size() <= 20 &&
+                                 v.find_first_not_of("0123456789") == std::string::npos;
+             errno = 0;
+             const unsigned long long x = digits ? std::strtoull(v.c_str(), nullptr, 10) : 0;
+             if (!digits || errno == ERANGE) {
+               throw CLI::ValidationError("--seed", "'" + v +
+                                                        "' is not an integer in 0 … "
+                                                        "18446744073709551615");
+             }
+             o.seed = x;
+           },
+           "random seed (0 … 2^64 - 1)")
+        ->type_name("UINT")
+        ->default_str(std::to_string(o.seed));
+  }
+  if (which & kQuiet) cmd->add_flag("--quiet", o.quiet, "no progress output");
+  if (which & kAssets)
+    cmd->add_option("--assets", o.assets, "asset directory (default: the bundled assets/)");
 }
 
 }  // namespace
@@ -27,6 +52,7 @@ int main(int argc, char** argv) {
   simip::ConfigureRuntime();
   CLI::App app{"simip — a physics-backed testbed for image-based task planning"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("simip ") + SIMIP_VERSION);
 
   simip::app::RenderArgs render;
   auto* c_render = app.add_subcommand("render", "settle a scene and render every camera");
@@ -78,6 +104,23 @@ int main(int argc, char** argv) {
                   "exit 1 if the scene's expect block is not met");
   c_run->add_option("--exec-noise", run.exec_noise,
                     "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  c_run->add_option("--planner-cmd", run.planner_cmd,
+                    "plan with this external command (JSON lines, docs/protocol.md)");
+  c_run->add_option("--planner-timeout", run.planner_timeout, "seconds for the external planner")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 86400.0));
+
+  simip::app::RunArgs execute;
+  auto* c_execute = app.add_subcommand(
+      "execute", "execute someone else's plan.json in physics and judge it (as run does)");
+  AddCommon(c_execute, execute.common, "out/execute");
+  c_execute->add_option("SCENE", execute.scene, "scene file or bench scene id")->required();
+  c_execute->add_option("--plan", execute.plan_file, "plan.json (docs/outputs.md)")->required();
+  c_execute->add_flag("--no-timing", execute.no_timing, "write 0 for timings");
+  c_execute->add_option("--exec-noise", execute.exec_noise,
+                        "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  c_execute->add_flag("--check-expect", execute.check_expect,
+                      "exit 1 if the scene's expect block is not met");
 
   simip::app::CheckArgs check;
   auto* c_check = app.add_subcommand(
@@ -94,17 +137,23 @@ int main(int argc, char** argv) {
   c_check->add_flag("--no-timing", check.no_timing, "write 0 for timings (byte-identical output)");
   c_check->add_flag("--enforce-time", check.enforce_time,
                     "fail scenarios whose plan takes longer than their max_plan_ms");
+  c_check->add_option("--planner-cmd", check.planner_cmd,
+                      "plan with this external command (JSON lines, docs/protocol.md)");
+  c_check
+      ->add_option("--planner-timeout", check.planner_timeout, "seconds for the external planner")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 86400.0));
 
   simip::app::JudgeArgs judge;
   auto* c_judge = app.add_subcommand("judge", "re-judge a run from its recorded final state");
-  AddCommon(c_judge, judge.common, "");
+  AddCommon(c_judge, judge.common, "", kAssets | kQuiet);
   c_judge->add_option("RUN_DIR", judge.run_dir, "a folder written by simip run (run.json)")
       ->required();
 
   simip::app::BenchArgs bench;
   auto* c_bench = app.add_subcommand("bench", "many seeded random scenes x methods, closed loop");
+  bench.common.seed = 1;  // before AddCommon: its help shows the real default
   AddCommon(c_bench, bench.common, "out/bench");
-  bench.common.seed = 1;
   c_bench->add_option("--scenes", bench.scenes, "number of random scenes")
       ->check(CLI::Range(1, 1000000));
   c_bench->add_option("--methods", bench.methods, "comma-separated methods")->capture_default_str();
@@ -135,10 +184,19 @@ int main(int argc, char** argv) {
                       "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
   c_bench->add_option("--exec-noise-sweep", bench.exec_noise_sweep,
                       "POS_MM,...: one bench per position noise (yaw noise POS/2 degrees)");
+  c_bench->add_option("--planner-cmd", bench.planner_cmd,
+                      "an external planner (JSON lines, docs/protocol.md) as method "
+                      "--planner-name; alone unless --methods names others");
+  c_bench->add_option("--planner-name", bench.planner_name, "method name of --planner-cmd")
+      ->capture_default_str();
+  c_bench
+      ->add_option("--planner-timeout", bench.planner_timeout, "seconds for the external planner")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 86400.0));
 
   simip::app::MergeArgs merge;
   auto* c_merge = app.add_subcommand("merge", "join bench or dataset shards");
-  AddCommon(c_merge, merge.common, "out/bench");
+  AddCommon(c_merge, merge.common, "out/bench", kOut | kQuiet);
   c_merge->add_option("DIR", merge.dirs, "shard output directories")->required();
 
   simip::app::GenerateArgs generate;
@@ -174,24 +232,26 @@ int main(int argc, char** argv) {
 
   simip::app::VerifyArgs verify;
   auto* c_verify = app.add_subcommand("verify", "check a dataset against its manifest");
-  AddCommon(c_verify, verify.common, "");
+  AddCommon(c_verify, verify.common, "", kQuiet);
   c_verify->add_option("DIR", verify.dir, "dataset directory")->required();
 
   simip::app::AssetsArgs assets;
   auto* c_assets = app.add_subcommand("assets", "list the assets");
-  AddCommon(c_assets, assets.common, "");
+  AddCommon(c_assets, assets.common, "", kAssets);
   simip::app::DescribeArgs describe;
   auto* c_describe = app.add_subcommand("describe", "an asset's shape; a box's compartments");
-  AddCommon(c_describe, describe.common, "");
+  AddCommon(c_describe, describe.common, "", kAssets);
   c_describe->add_option("ASSET", describe.asset, "asset name, e.g. box_c")->required();
 
   simip::app::PosedictArgs posedict;
   auto* c_posedict = app.add_subcommand("posedict", "build the pose dictionary from renders");
-  AddCommon(c_posedict, posedict.common, "models/posedict");
+  AddCommon(c_posedict, posedict.common, "out/posedict");
+  c_posedict->add_flag("--force", posedict.force,
+                       "allow --out to be the committed models/posedict (overwrites it)");
 
   simip::app::TrainArgs train;
   auto* c_train = app.add_subcommand("train", "train the detector or the segmenter");
-  AddCommon(c_train, train.common, "");
+  AddCommon(c_train, train.common, "", kOut | kSeed | kQuiet);
   c_train->add_option("NETWORK", train.network, "detector | segmenter")
       ->required()
       ->check(CLI::IsMember({"detector", "segmenter"}));
@@ -203,7 +263,7 @@ int main(int argc, char** argv) {
 
   simip::app::EvalArgs eval;
   auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");
-  AddCommon(c_eval, eval.common, "out/eval");
+  AddCommon(c_eval, eval.common, "out/eval", kOut | kQuiet);
   c_eval->add_option("--data", eval.data, "dataset folder")->required();
   c_eval->add_option("--models", eval.models, "folder with detector.pt and segmenter.pt");
   c_eval->add_option("--split", eval.split, "split")->capture_default_str();
@@ -211,11 +271,22 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   c_eval->add_option("--threads", eval.threads, "torch threads")->check(CLI::Range(1, 64));
 
+  if (argc > 1 && argv[1][0] != '-') {
+    try {
+      app.get_subcommand(argv[1]);
+    } catch (const CLI::OptionNotFound&) {
+      std::fprintf(stderr, "error: unknown command '%s' (simip --help lists the commands)\n",
+                   argv[1]);
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
@@ -227,9 +298,13 @@ int main(int argc, char** argv) {
     if (*c_self) return simip::app::RunSelfcheck(selfcheck);
     if (*c_plan) return simip::app::RunPlan(plan);
     if (*c_run) return simip::app::RunRun(run);
+    if (*c_execute) return simip::app::RunRun(execute);
     if (*c_judge) return simip::app::RunJudge(judge);
     if (*c_check) return simip::app::RunCheck(check);
-    if (*c_bench) return simip::app::RunBenchCommand(bench);
+    if (*c_bench) {
+      bench.methods_given = c_bench->get_option("--methods")->count() > 0;
+      return simip::app::RunBenchCommand(bench);
+    }
     if (*c_merge) return simip::app::RunMerge(merge);
     if (*c_posedict) return simip::app::RunPosedict(posedict);
     if (*c_generate) return simip::app::RunGenerate(generate);

@@ -14,6 +14,7 @@
 #include "core/errors.h"
 #include "core/rng.h"
 #include "core/sha256.h"
+#include "loop/external_planner.h"
 #include "loop/metrics.h"
 #include "planner/pose_dictionary.h"
 #include "sim/spec/packability.h"
@@ -79,9 +80,15 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     lo.perception = o.perception;
     lo.models_dir = o.models_dir;
     lo.noise_yaw_deg = o.noise_yaw_deg;
+    // An external planner's files live in a scratch folder for the run only.
+    const std::string scratch = o.out + "/.planner/" + fs::path(file).stem().string();
+    if (!o.planner_cmd.empty() && method.name == o.planner_name) {
+      lo.external = CommandPlanner(o.planner_cmd, scratch, o.planner_timeout_s, method.name);
+    }
     const bool sample = w.index < o.samples && w.repeat == 0;
     lo.keep_images = sample;
     const RunResult run = RunClosedLoop(scene, catalogue, &dict, renderer, lo);
+    if (lo.external) fs::remove_all(scratch);
     if (sample) {
       char dir[64];
       std::snprintf(dir, sizeof dir, "/samples/%05d_", w.index);
@@ -150,6 +157,7 @@ std::string BenchOptionsHash(const BenchOptions& o) {
   }
   std::sort(files.begin(), files.end());
   for (const auto& f : files) h.Update(f.filename().string() + "=" + Sha256File(f.string()) + ";");
+  if (!o.planner_cmd.empty()) h.Update("planner=" + o.planner_name + ":" + o.planner_cmd + ";");
   const std::string dict = o.posedict_dir + "/posedict.json";
   if (fs::exists(dict)) h.Update("posedict=" + Sha256File(dict) + ";");
   return h.HexDigest().substr(0, 16);

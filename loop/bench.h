@@ -30,6 +30,10 @@ struct BenchOptions {
   std::string models_dir;             ///< learned weights
   double noise_pos_mm = 0;            ///< --exec-noise
   double noise_yaw_deg = 0;
+  /// --planner-cmd: the method named `planner_name` plans through this command (docs/protocol.md)
+  std::string planner_cmd;
+  std::string planner_name = "external";
+  double planner_timeout_s = 60;
 };
 
 /// The bench scene of global index `g` (fold g / scenes): `random` — RandomScene redrawn until

@@ -45,7 +45,7 @@ void JudgeStep(const std::vector<sim::BodyState>& before, const std::vector<sim:
   }
   const sim::ObjectVerdict* moved = verdict.Find(rec.exec.body);
   rec.grasped = after.at(static_cast<size_t>(rec.exec.body)).name;
-  if (rec.grasp_match_iou < 0.5) {
+  if (rec.grasp_match_iou >= 0 && rec.grasp_match_iou < 0.5) {
     rec.failure = "wrong_object";  // the gripper took something else than the plan's object
     return;
   }
@@ -76,6 +76,46 @@ void JudgeStep(const std::vector<sim::BodyState>& before, const std::vector<sim:
       rec.failure = "disturbed";
       return;
     }
+  }
+}
+
+/// Imagination against physics over the moved objects (the planned object and what it carries
+/// in imagination) with a mask in imagination or in the render: imagined vs rendered, by id.
+/// The planned object is compared with the body the gripper took; what it carries by id when the
+/// perception's ids are the renderer's (`same_ids`).
+void MeasureFidelity(const planner::ParsedScene& imagined, const planner::PlanStep& ps,
+                     const View& actual, const std::vector<sim::BodyState>& after, StepRecord& rec,
+                     bool same_ids, const Camera& top, const LoopOptions& opt) {
+  const cv::Mat imagined_rgb = imagined.ComposeRgb();
+  const cv::Mat imagined_inst = imagined.ComposeInstance();
+  cv::Rect moved_box;
+  const int grasped_id =
+      rec.exec.grasped ? after.at(static_cast<size_t>(rec.exec.body)).id : ps.object_id;
+  std::vector<int> moved = {ps.object_id};
+  if (same_ids) moved = imagined.Subtree(ps.object_id);
+  for (const int id : moved) {
+    const int actual_id = id == ps.object_id && !same_ids ? grasped_id : id;
+    const cv::Mat mi = imagined_inst == id, ma = actual.instance == actual_id;
+    const bool any_i = cv::countNonZero(mi) > 0, any_a = cv::countNonZero(ma) > 0;
+    if (!any_i && !any_a) continue;
+    if (any_i) moved_box |= cv::boundingRect(mi);
+    if (any_a) moved_box |= cv::boundingRect(ma);
+    const double iou = MaskIou(mi, ma);
+    const planner::Layer* layer = imagined.Find(id);
+    rec.iou_per_object[layer ? layer->name : std::to_string(id)] = iou;
+    if (id == ps.object_id) {
+      rec.fidelity = true;
+      rec.mask_iou = iou;
+      const double px = CentroidDistancePx(mi, ma);
+      rec.centroid_err_mm = px < 0 ? -1 : px * 1000.0 / top.K(0, 0);
+    }
+  }
+  rec.psnr_db = PsnrDb(imagined_rgb, actual.rgb);
+  rec.psnr_moved_db =
+      moved_box.area() > 0 ? PsnrDb(imagined_rgb(moved_box), actual.rgb(moved_box)) : 0.0;
+  if (opt.keep_images) {
+    rec.imagined_rgb = imagined_rgb;
+    rec.actual_rgb = actual.rgb;
   }
 }
 
@@ -143,23 +183,40 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   popt.completion = opt.method.completion;
   popt.dictionary = dictionary;
   const std::unique_ptr<planner::Perception> perception_ptr =
-      planner::MakePerception(opt.perception, popt, opt.models_dir);
-  const planner::Perception& perception = *perception_ptr;
-  const bool same_ids = perception.name() == "oracle";  // layer id = body id
-  run.perception = perception.name();
+      opt.external ? nullptr : planner::MakePerception(opt.perception, popt, opt.models_dir);
+  const bool same_ids = perception_ptr && perception_ptr->name() == "oracle";  // layer = body id
+  run.perception = perception_ptr ? perception_ptr->name() : "external";
+  if (opt.external) run.method = opt.external->name;
   planner::PlannerOptions plan_opt;
   plan_opt.method = opt.method.search;
   plan_opt.seed = opt.seed;
   // The planner's side of the wall: images, the camera model and the declared channels.
-  auto observe = [&](const sim::Capture& c) {
-    return planner::Observe(c.views[0], perception.channels(), IdentityFromLabels(c.labels));
+  auto make_plan = [&](const sim::Capture& c, uint64_t seed) {
+    const ObserveFn observe = [&c](unsigned channels) {
+      return planner::Observe(c.views[0], channels, IdentityFromLabels(c.labels));
+    };
+    if (opt.external) return opt.external->plan(observe, seed);
+    return planner::PlanView(observe(perception_ptr->channels()), *perception_ptr, dictionary,
+                             plan_opt);
   };
 
   t0 = Clock::now();
-  planner::Plan plan = planner::PlanView(observe(cap), perception, dictionary, plan_opt);
+  planner::Plan plan;
+  try {
+    plan = make_plan(cap, opt.seed);
+  } catch (const ExternalPlannerError& e) {
+    run.planner_error = e.what();
+    plan = planner::Plan();
+    plan.method = run.method;
+    plan.perception = run.perception;
+  }
   run.plan_ms += Ms(t0, Clock::now());
   run.plan = plan;
-  run.imagined_success = plan.imagined_success();
+  // An external plan imagines nothing: its claim is its status.
+  run.imagined_success = opt.external ? run.planner_error.empty() &&
+                                            (plan.status == planner::PlanStatus::kSolved ||
+                                             plan.status == planner::PlanStatus::kAlreadyPacked)
+                                      : plan.imagined_success();
 
   // `current` is the plan being executed; step k of it is next. With re-planning, a new plan
   // is made on the real render after every executed step, and the planner alone decides from
@@ -170,7 +227,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     if (opt.method.replan && executed > 0) {
       plan_opt.seed = Rng::Derive(opt.seed, static_cast<uint64_t>(executed));
       t0 = Clock::now();
-      current = planner::PlanView(observe(cap), perception, dictionary, plan_opt);
+      current = make_plan(cap, plan_opt.seed);
       run.plan_ms += Ms(t0, Clock::now());
       ++run.replans;
       k = 0;
@@ -179,7 +236,9 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     StepRecord rec;
     rec.planned = current.steps[k];
     const planner::PlanStep& ps = rec.planned;
-    const auto& imagined = current.scenes.at(k + 1);
+    // External plans carry no imagined scenes: no fidelity, the grasp checked by name.
+    const std::shared_ptr<const planner::ParsedScene> imagined =
+        k + 1 < current.scenes.size() ? current.scenes[k + 1] : nullptr;
 
     sim::ActionCommand cmd;
     cmd.grasp_W = ps.grasp_world;
@@ -209,8 +268,14 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
       // the render before the step against the planned object's visible pixels in the scene the
       // step was imagined on (same camera; no names or ids cross: works for any perception).
       const int id = states.at(static_cast<size_t>(rec.exec.body)).id;
-      const cv::Mat planned = current.scenes.at(k)->ComposeInstance() == ps.object_id;
-      rec.grasp_match_iou = MaskIou(cap.views[0].instance == id, planned);
+      if (imagined) {
+        const cv::Mat planned = current.scenes.at(k)->ComposeInstance() == ps.object_id;
+        rec.grasp_match_iou = MaskIou(cap.views[0].instance == id, planned);
+      } else {
+        rec.grasp_match_iou = ps.object.empty()
+                                  ? -1.0
+                                  : states.at(static_cast<size_t>(rec.exec.body)).name == ps.object;
+      }
     }
     run.physics_steps += world.steps_taken() - steps_before;
     run.execute_ms += Ms(t0, Clock::now());
@@ -227,41 +292,10 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     JudgeStep(states, after, verdict, rec);
     rec.executed_ok = rec.failure.empty();
 
-    // Fidelity over the moved objects (the planned object and what it carries in
-    // imagination) with a mask in imagination or in the render: imagined vs rendered, by id.
-    const cv::Mat imagined_rgb = imagined->ComposeRgb();
-    const cv::Mat imagined_inst = imagined->ComposeInstance();
-    cv::Rect moved_box;
-    // The planned object against the body the gripper took; what it carries by id when the
-    // perception's ids are the renderer's.
-    const int grasped_id =
-        rec.exec.grasped ? after.at(static_cast<size_t>(rec.exec.body)).id : ps.object_id;
-    std::vector<int> moved = {ps.object_id};
-    if (same_ids) moved = imagined->Subtree(ps.object_id);
-    for (const int id : moved) {
-      const int actual_id = id == ps.object_id && !same_ids ? grasped_id : id;
-      const cv::Mat mi = imagined_inst == id, ma = actual.instance == actual_id;
-      const bool any_i = cv::countNonZero(mi) > 0, any_a = cv::countNonZero(ma) > 0;
-      if (!any_i && !any_a) continue;
-      if (any_i) moved_box |= cv::boundingRect(mi);
-      if (any_a) moved_box |= cv::boundingRect(ma);
-      const double iou = MaskIou(mi, ma);
-      const planner::Layer* layer = imagined->Find(id);
-      rec.iou_per_object[layer ? layer->name : std::to_string(id)] = iou;
-      if (id == ps.object_id) {
-        rec.fidelity = true;
-        rec.mask_iou = iou;
-        const double px = CentroidDistancePx(mi, ma);
-        rec.centroid_err_mm = px < 0 ? -1 : px * 1000.0 / rig.top.K(0, 0);
-      }
-    }
-    rec.psnr_db = PsnrDb(imagined_rgb, actual.rgb);
-    rec.psnr_moved_db =
-        moved_box.area() > 0 ? PsnrDb(imagined_rgb(moved_box), actual.rgb(moved_box)) : 0.0;
-    if (opt.keep_images) {
-      rec.imagined_rgb = imagined_rgb;
+    if (imagined)
+      MeasureFidelity(*imagined, ps, actual, after, rec, same_ids, rig.top, opt);
+    else if (opt.keep_images)
       rec.actual_rgb = actual.rgb;
-    }
     states = after;
     run.steps.push_back(std::move(rec));
     ++k;
@@ -282,7 +316,9 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   // Why it failed: the first step that did not go as planned; else, with an incomplete plan,
   // the planner; else the object the strict judge did not accept.
   if (!run.executed_success) {
-    if (!run.imagined_success && !opt.method.replan) run.failure_class = "planning";
+    if (!run.planner_error.empty()) run.failure_class = "planner_error";
+    if (!run.imagined_success && !opt.method.replan && run.failure_class.empty())
+      run.failure_class = "planning";
     for (const auto& s : run.steps) {
       if (!run.failure_class.empty()) break;
       if (!s.executed_ok) run.failure_class = "physics:" + s.failure;
@@ -396,6 +432,7 @@ Json RunToJson(const RunResult& run) {
   j["objects_outside_before"] = run.outside_before;
   j["objects_outside_after"] = run.outside_after;
   j["failure_class"] = run.failure_class;
+  if (!run.planner_error.empty()) j["planner_error"] = run.planner_error;
   j["box"] = {
       {"name", run.box.name}, {"asset", run.box.asset}, {"X_WO", MatToJson(run.box.X_WO.matrix())}};
   Json is = Json::array(), fs = Json::array();
@@ -491,11 +528,12 @@ cv::Mat CompareImage(const StepRecord& step) {
 
 void WriteRunOutputs(const std::string& dir, const RunResult& run) {
   planner::WritePlanOutputs(dir, run.plan, run.initial_rgb);
+  RemoveOwnedFiles(dir, "compare_step_", ".png");
   for (size_t i = 0; i < run.steps.size(); ++i) {
     const cv::Mat img = CompareImage(run.steps[i]);
     if (img.empty()) continue;
     char name[64];
-    std::snprintf(name, sizeof name, "/compare_step_%d.png", static_cast<int>(i + 1));
+    std::snprintf(name, sizeof name, "/compare_step_%02d.png", static_cast<int>(i + 1));
     WritePngAtomic(dir + name, img);
   }
   if (!run.final_rgb.empty()) WritePngAtomic(dir + "/final.png", run.final_rgb);

@@ -1,8 +1,11 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
+#include <memory>
 #include <opencv2/core.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -28,6 +31,22 @@ struct Method {
 std::optional<Method> MethodFromName(const std::string& name);
 std::vector<std::string> MethodNames();
 
+/// The observation of the current render with the given channels (the wall's only door).
+using ObserveFn = std::function<planner::Observation(unsigned channels)>;
+
+/// A planner outside simip (`simip execute`, `--planner-cmd`): asked once per plan, with a way
+/// to observe the render with the channels it declares; its plan has no imagined scenes, so a
+/// run has no fidelity figures. Throwing ExternalPlannerError makes the run's failure class
+/// `planner_error` (nothing is executed).
+struct ExternalPlanner {
+  std::string name;  ///< method name in run.json ("external", "execute")
+  std::function<planner::Plan(const ObserveFn& observe, uint64_t seed)> plan;
+};
+class ExternalPlannerError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 struct LoopOptions {
   Method method;
   uint64_t seed = 0;
@@ -41,6 +60,7 @@ struct LoopOptions {
   std::string models_dir;    ///< learned weights (detector.pt, segmenter.pt)
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
   double noise_yaw_deg = 0;  ///< σ on the final yaw
+  std::shared_ptr<const ExternalPlanner> external;  ///< set: plans come from outside
 };
 
 /// Identity channel (names only) from the renderer's labels; poses are not copied.
@@ -61,7 +81,8 @@ struct StepRecord {
   /// missed_target | disturbed
   std::string failure;
   std::string grasped;               ///< name of the body the gripper took ("" if none)
-  double grasp_match_iou = 0;        ///< its visible mask vs the planned object's, before the step
+  double grasp_match_iou = 0;        ///< its visible mask vs the planned object's, before the step;
+                                     ///< external plans: 1 or 0 by name, -1 (unchecked) without one
   sim::PlaceUnder target;            ///< what lay under the plan's place point before the step
   std::string ended_kind, ended_in;  ///< where the grasped object is after the step
   bool fidelity = false;             ///< the moved object has a mask in imagination or physics
@@ -89,7 +110,8 @@ struct RunResult {
   sim::BodyState box;
   std::string perception;
   std::vector<std::string> outside_before, outside_after;
-  std::string failure_class;  ///< "" | planning | physics:<reason> | perception
+  std::string failure_class;  ///< "" | planning | physics:<reason> | perception | planner_error
+  std::string planner_error;  ///< what an external planner did wrong
   int physics_steps = 0;
   double plan_ms = 0, execute_ms = 0, render_ms = 0, total_ms = 0;
   cv::Mat initial_rgb, final_rgb;

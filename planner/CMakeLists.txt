@@ -4,6 +4,7 @@ add_library(simip_planner
   observation.cc
   perception.cc
   perception_factory.cc
+  plan_input.cc
   plan_output.cc
   pose_dictionary.cc
   scene.cc

@@ -7,3 +7,7 @@ add_test(NAME cli.check
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/check)
 set_tests_properties(cli.check PROPERTIES LABELS render TIMEOUT 300)
+add_test(NAME cli.planner
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planner_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/planner)
+set_tests_properties(cli.planner PROPERTIES LABELS render TIMEOUT 600)

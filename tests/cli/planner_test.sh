@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Bring your own plan or planner: `simip execute` repeats a run from its plan.json; the
+# example planner is benchmarked over the JSON-lines protocol; a crashing, silent, garbled or
+# slow planner is the run's failure class planner_error and the bench goes on.
+set -uo pipefail
+simip=$1 src=$2 work=$3
+rm -rf "$work" && mkdir -p "$work"
+source "$(dirname "$0")/check_lib.sh"
+json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print($2)" "$1"; }
+
+# execute: simip's own plan, run again through the executor, ends in the same physics state.
+scene="$src/scenes/three_objects.json"
+"$simip" run "$scene" --out "$work/run" --quiet --no-timing
+"$simip" execute "$scene" --plan "$work/run/plan.json" --out "$work/exec" --quiet --no-timing
+check "execute exit 0" "[ $? -eq 0 ]"
+# plan.json keeps points to 0.1 mm, so the physics may differ in the last digits: the same
+# outcome per step and every object within 2 mm of where the run left it.
+check "execute reaches the run's final state" "python3 -c '
+import json, sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+same = a[\"executed_success\"] == b[\"executed_success\"] and [(s[\"executed_ok\"], s[\"ended_in\"]) for s in a[\"steps\"]] == [(s[\"executed_ok\"], s[\"ended_in\"]) for s in b[\"steps\"]]
+near = all(max(abs(x[\"X_WO\"][i][3] - y[\"X_WO\"][i][3]) for i in range(3)) < 0.002 for x, y in zip(a[\"final_state\"], b[\"final_state\"]))
+sys.exit(0 if same and near and a[\"steps\"] else 1)' '$work/run/run.json' '$work/exec/run.json'"
+check "execute names its method" "[ \"\$(json '$work/exec/run.json' 'd[\"method\"]')\" = execute ]"
+# A hand-written plan: a grasp point where nothing is is a physical outcome, not an error.
+cat > "$work/miss.json" <<'J'
+{"steps": [{"grasp_world": [0.45, 0.35, 0.0], "place_world": [0.0, 0.0, 0.005]}]}
+J
+"$simip" execute "$scene" --plan "$work/miss.json" --out "$work/miss" --quiet --no-timing
+check "a missed grasp is physics:grasp_missed" \
+  "[ \"\$(json '$work/miss/run.json' 'd[\"failure_class\"]')\" = physics:grasp_missed ]"
+# Malformed plans: file:line and exit 2, nothing written.
+printf '{"steps": [\n  {"grasp_world": [0.1, 0.2, 0.0],\n   "rotate_deg": 12.5}]}\n' > "$work/bad.json"
+"$simip" execute "$scene" --plan "$work/bad.json" --out "$work/bad" --quiet 2>"$work/err"
+check "bad plan exits 2" "[ $? -eq 2 ]"
+check "bad plan names file:line and the field" \
+  "grep -q 'bad.json:2: steps\[0\].place_world' '$work/err' && grep -q 'bad.json:3: steps\[0\].rotate_deg' '$work/err'"
+check "bad plan writes nothing" "[ ! -e '$work/bad/run.json' ]"
+printf '{"steps": [], "colour": 1}\n' > "$work/unknown.json"
+"$simip" execute "$scene" --plan "$work/unknown.json" --out "$work/unknown" --quiet 2>"$work/err"
+check "unknown key exits 2" "[ $? -eq 2 ] && grep -q 'colour' '$work/err'"
+
+# The example planner over the protocol, beside simip, on the same scenes.
+planner="python3 $src/examples/planners/one_per_compartment.py"
+"$simip" bench --scenes 6 --seed 3 --planner-cmd "$planner" --planner-name opc \
+  --methods opc,simip --out "$work/bench" --quiet --no-timing
+check "bench with --planner-cmd exit 0" "[ $? -eq 0 ]"
+check "every external run planned (no planner_error)" "python3 -c '
+import glob, json, sys
+runs = [json.load(open(f)) for f in glob.glob(sys.argv[1] + \"/runs/*_opc.json\")]
+ok = len(runs) == 6 and all(r[\"failure_class\"] != \"planner_error\" and r[\"method\"] == \"opc\" for r in runs)
+sys.exit(0 if ok and sum(r[\"executed_success\"] for r in runs) >= 1 else 1)' '$work/bench'"
+check "results.md has both methods" "grep -q '^| opc |' '$work/bench/results.md' && grep -q '^| simip |' '$work/bench/results.md'"
+check "no scratch files left" "[ -z \"\$(ls -A '$work/bench/.planner' 2>/dev/null)\" ]"
+"$simip" run "$scene" --planner-cmd "$planner" --out "$work/ext" --quiet --no-timing
+check "run --planner-cmd keeps the observation" \
+  "[ -s '$work/ext/planner/observation/depth.f32' ] && [ -s '$work/ext/planner/observation/instance.pgm' ] && [ ! -e '$work/ext/planner/observation/class.pgm' ]"
+
+# Planners that misbehave: planner_error with a reason, never a crash of the bench.
+bad_planner() {  # name, command, expected text in planner_error
+  "$simip" bench --scenes 2 --seed 3 --planner-cmd "$2" --planner-timeout 2 \
+    --out "$work/b_$1" --quiet --no-timing
+  check "$1: bench exit 0" "[ $? -eq 0 ]"
+  check "$1: planner_error ($3)" "python3 -c '
+import glob, json, sys
+runs = [json.load(open(f)) for f in glob.glob(sys.argv[1] + \"/runs/*.json\")]
+sys.exit(0 if len(runs) == 2 and all(r[\"failure_class\"] == \"planner_error\" and sys.argv[2] in r[\"planner_error\"] and not r[\"steps\"] for r in runs) else 1)' '$work/b_$1' '$3'"
+}
+bad_planner crash "echo oops >&2; exit 3" "exited with status 3 before sending its hello line (its stderr: oops)"
+bad_planner garbage "echo not json" "malformed hello line"
+bad_planner slow "sleep 30" "timeout waiting for its hello line"
+bad_planner noproto "echo '{\"channels\": []}'" "protocol"
+bad_planner badplan "echo '{\"protocol\": \"simip-planner/1\"}'; read l; echo '{\"plan\": {\"steps\": [{}]}}'" "invalid plan"
+bad_planner says "echo '{\"protocol\": \"simip-planner/1\"}'; read l; echo '{\"error\": \"no idea\"}'" "the planner reported: no idea"
+check "planner_error is a failure class in results.md" "grep -q 'planner_error 2' '$work/b_crash/results.md'"
+finish
