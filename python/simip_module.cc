@@ -1,0 +1,251 @@
+// The Python module `simip`: a scene in the Bullet world rendered by OSMesa, observed as numpy
+// arrays, stepped with the same executor and judged by the same judge as the command line.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstring>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <string>
+
+#include "core/errors.h"
+#include "core/labels.h"
+#include "core/runtime.h"
+#include "loop/bench.h"
+#include "loop/closed_loop.h"
+#include "planner/perception.h"
+#include "planner/plan_output.h"
+#include "planner/pose_dictionary.h"
+#include "planner/search.h"
+#include "sim/physics/executor.h"
+#include "sim/physics/judge.h"
+#include "sim/physics/world.h"
+#include "sim/render/capture.h"
+
+namespace py = pybind11;
+
+namespace simip::python {
+namespace {
+
+py::object FromJson(const Json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+Json ToJson(const py::handle& o) {
+  return Json::parse(py::module_::import("json").attr("dumps")(o).cast<std::string>());
+}
+
+template <typename T>
+py::array_t<T> Array(const cv::Mat& m, int channels) {
+  std::vector<py::ssize_t> shape = {m.rows, m.cols};
+  if (channels > 1) shape.push_back(channels);
+  py::array_t<T> a(shape);
+  const size_t row = static_cast<size_t>(m.cols) * channels * sizeof(T);
+  for (int y = 0; y < m.rows; ++y) {
+    std::memcpy(reinterpret_cast<char*>(a.mutable_data()) + y * row, m.ptr(y), row);
+  }
+  return a;
+}
+
+const std::string& SourceDir() {
+  static const std::string dir = SIMIP_SOURCE_DIR;
+  return dir;
+}
+
+std::string PosedictDir() {
+  if (const char* env = std::getenv("SIMIP_POSEDICT"); env && *env) return env;
+  return SourceDir() + "/models/posedict";
+}
+
+/// Parses "paper:1:3" / "random:5:0" (bench scene ids) or loads a scene file.
+sim::SceneSpec SceneFrom(const std::string& scene, uint64_t seed, const sim::AssetCatalogue& cat) {
+  if (scene.empty()) return sim::RandomScene(seed, cat);
+  const auto a = scene.find(':');
+  const auto b = a == std::string::npos ? a : scene.find(':', a + 1);
+  const std::string set = a == std::string::npos ? "" : scene.substr(0, a);
+  if (b != std::string::npos && (set == "paper" || set == "random")) {
+    return loop::BenchScene(std::stoull(scene.substr(a + 1, b - a - 1)),
+                            std::stoi(scene.substr(b + 1)), cat, set);
+  }
+  return sim::LoadScene(scene, cat);
+}
+
+Json VerdictJson(const sim::SceneVerdict& v) {
+  Json objects = Json::array();
+  for (const auto& o : v.objects) {
+    objects.push_back({{"name", o.name},
+                       {"kind", o.kind},
+                       {"where", o.where},
+                       {"tilt_deg", o.tilt_deg},
+                       {"lying", !o.vertical},
+                       {"at_rest", o.at_rest},
+                       {"packed", o.packed},
+                       {"why", o.why}});
+  }
+  return {{"all_packed", v.all_packed},
+          {"objects_packed", v.packed},
+          {"objects_total", v.objects.size()},
+          {"in_box_lenient", v.in_box_lenient},
+          {"nothing_off_table", v.nothing_off_table},
+          {"objects", objects}};
+}
+
+/// One scene: reset, observe, step with the executor, plan with the built-in planners, judge.
+class Env {
+ public:
+  Env(const std::string& scene, uint64_t seed, double scale)
+      : cat_(sim::AssetCatalogue::Default()),
+        spec_(SceneFrom(scene, seed, cat_)),
+        rig_(CameraRig::Default(scale)),
+        renderer_(cat_),
+        dict_(planner::PoseDictionary::Load(PosedictDir())),
+        seed_(seed) {
+    Reset();
+  }
+
+  py::dict Reset() {
+    world_ = std::make_unique<sim::World>(spec_, cat_);
+    world_->Settle();
+    expected_vertical_.clear();
+    const sim::SceneVerdict v = sim::JudgeScene(world_->State(), cat_);
+    for (const auto& o : v.objects) expected_vertical_[o.body] = o.vertical;
+    steps_ = 0;
+    Capture();
+    return Observation();
+  }
+
+  /// The top view: rgb (H, W, 3 uint8, RGB order), depth (H, W float32, metres along the optical
+  /// axis), instance (uint16), class, affordance, part (uint8), names {id: name} (objects and the
+  /// box; names only, no poses), camera.
+  py::dict Observation() const {
+    const View& v = cap_.views[0];
+    cv::Mat rgb;
+    cv::cvtColor(v.rgb, rgb, cv::COLOR_BGR2RGB);
+    py::dict d;
+    d["rgb"] = Array<uint8_t>(rgb, 3);
+    d["depth"] = Array<float>(v.depth, 1);
+    d["instance"] = Array<uint16_t>(v.instance, 1);
+    d["class"] = Array<uint8_t>(v.class_id, 1);
+    d["affordance"] = Array<uint8_t>(v.affordance, 1);
+    d["part"] = Array<uint8_t>(v.part, 1);
+    py::dict names;
+    for (const ObjectLabel& o : cap_.labels.objects) names[py::int_(o.id)] = o.name;  // and the box
+    d["names"] = names;
+    d["camera"] = Camera();
+    return d;
+  }
+
+  py::object Camera() const { return FromJson(CameraToJson(cap_.views[0].camera)); }
+
+  /// Executes one action (a plan step: grasp_world, place_world, rotate_deg, flip) and returns
+  /// (observation, info) with what the gripper did and the judge's verdict on the new state.
+  py::tuple Step(const py::dict& action) {
+    const Json a = ToJson(action);
+    auto vec = [&](const char* key) {
+      if (!a.contains(key) || !a[key].is_array() || a[key].size() != 3)
+        throw py::value_error(std::string("action needs \"") + key + "\": [x, y, z] in metres");
+      return Eigen::Vector3d(a[key][0].get<double>(), a[key][1].get<double>(),
+                             a[key][2].get<double>());
+    };
+    sim::ActionCommand cmd;
+    cmd.grasp_W = vec("grasp_world");
+    cmd.place_W = vec("place_world");
+    cmd.rotate_deg = a.value("rotate_deg", 0.0);
+    cmd.flip = a.value("flip", false);
+    const std::vector<sim::BodyState> before = world_->State();
+    const sim::ExecutionResult r = sim::ExecuteAction(*world_, cmd);
+    if (r.grasped) expected_vertical_[r.body] = r.vertical;
+    ++steps_;
+    Capture();
+    Json info = {
+        {"grasped", r.grasped ? Json(before.at(static_cast<size_t>(r.body)).name) : Json(nullptr)},
+        {"released", r.released},
+        {"physics_steps", r.steps},
+        {"judge", VerdictJson(Verdict())}};
+    return py::make_tuple(Observation(), FromJson(info));
+  }
+
+  /// The strict judge on the current physics state (docs/judge.md).
+  py::object Judge() const { return FromJson(VerdictJson(Verdict())); }
+
+  /// A plan by a built-in search on the current render (oracle perception): plan.json as a dict;
+  /// its steps can be passed to step() one by one.
+  py::object Plan(const std::string& method) const {
+    const auto m = loop::MethodFromName(method);
+    if (!m || m->replan) throw py::value_error("unknown method '" + method + "'");
+    planner::PerceptionOptions po;
+    po.dictionary = &dict_;
+    po.completion = m->completion;
+    planner::OraclePerception perception(po);
+    planner::PlannerOptions opt;
+    opt.method = m->search;
+    opt.seed = seed_;
+    const planner::Plan plan =
+        planner::PlanView(planner::Observe(cap_.views[0], perception.channels(),
+                                           loop::IdentityFromLabels(cap_.labels)),
+                          perception, &dict_, opt);
+    Json j = planner::PlanToJson(plan, true);
+    return FromJson(j);
+  }
+
+  int steps() const { return steps_; }
+  std::string scene() const { return spec_.file; }
+
+ private:
+  void Capture() { cap_ = sim::CaptureState(world_->State(), cat_, renderer_, rig_, false); }
+  sim::SceneVerdict Verdict() const {
+    return sim::JudgeScene(world_->State(), cat_, expected_vertical_);
+  }
+
+  const sim::AssetCatalogue& cat_;
+  sim::SceneSpec spec_;
+  CameraRig rig_;
+  mutable sim::Renderer renderer_;
+  planner::PoseDictionary dict_;
+  uint64_t seed_;
+  std::unique_ptr<sim::World> world_;
+  std::map<int, bool> expected_vertical_;
+  sim::Capture cap_;
+  int steps_ = 0;
+};
+
+/// The whole closed loop, as `simip run`: run.json as a dict.
+py::object Run(const std::string& scene, const std::string& method, uint64_t seed) {
+  const auto& cat = sim::AssetCatalogue::Default();
+  const auto m = loop::MethodFromName(method);
+  if (!m) throw py::value_error("unknown method '" + method + "'");
+  const planner::PoseDictionary dict = planner::PoseDictionary::Load(PosedictDir());
+  sim::Renderer renderer(cat);
+  loop::LoopOptions lo;
+  lo.method = *m;
+  lo.seed = seed;
+  lo.keep_images = false;
+  return FromJson(
+      loop::RunToJson(loop::RunClosedLoop(SceneFrom(scene, seed, cat), cat, &dict, renderer, lo)));
+}
+
+}  // namespace
+}  // namespace simip::python
+
+PYBIND11_MODULE(simip, m) {
+  using simip::python::Env;
+  simip::ConfigureRuntime();
+  m.doc() = "simip: a physics-backed testbed for image-based task planning (docs/python.md)";
+  py::register_exception<simip::InputError>(m, "InputError", PyExc_ValueError);
+  py::class_<Env>(m, "Env")
+      .def(py::init<const std::string&, uint64_t, double>(), py::arg("scene") = "",
+           py::arg("seed") = 0, py::arg("scale") = 1.0,
+           "A scene file, a bench scene id ('paper:1:3'), or '' for a random scene from `seed`.")
+      .def("reset", &Env::Reset, "Rebuild and settle the scene; returns the observation.")
+      .def("observation", &Env::Observation, "The current top view as numpy arrays.")
+      .def("step", &Env::Step, py::arg("action"),
+           "Execute {grasp_world, place_world, rotate_deg, flip}; returns (observation, info).")
+      .def("plan", &Env::Plan, py::arg("method") = "simip",
+           "plan.json of a built-in search on the current render.")
+      .def("judge", &Env::Judge, "The strict judge's verdict on the current state.")
+      .def_property_readonly("camera", &Env::Camera)
+      .def_property_readonly("steps", &Env::steps)
+      .def_property_readonly("scene", &Env::scene);
+  m.def("run", &simip::python::Run, py::arg("scene"), py::arg("method") = "simip",
+        py::arg("seed") = 0, "The closed loop of `simip run`: run.json as a dict.");
+  m.attr("__version__") = SIMIP_VERSION;
+}
