@@ -14,8 +14,10 @@ $(BUILD)/CMakeCache.txt:
 
 configure: setup $(BUILD)/CMakeCache.txt
 
+# Quiet unless it fails: the full log is kept in $(BUILD)/build.log and printed on failure.
 build: configure
-	@cmake --build $(BUILD) -j $(JOBS)
+	@echo "build: $(BUILD)/ (log: $(BUILD)/build.log)"
+	@cmake --build $(BUILD) -j $(JOBS) >$(BUILD)/build.log 2>&1 || { cat $(BUILD)/build.log; echo "build failed" >&2; exit 1; }
 
 demo: build
 	@bash scripts/demo.sh $(BUILD)
@@ -24,10 +26,10 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE slow
 
 # The unit, render and scenario tests again under ASan + UBSan + LSan (RelWithDebInfo, own tree;
-# ~12 min to build on 2 cores; without libtorch: the learned networks are not sanitized). Leaks Mesa
+# ~12 min to build on 2 cores; without libtorch and the Python module: neither is sanitized). Leaks Mesa
 # keeps until exit are suppressed in tests/lsan.supp.
 sanitize: setup
-	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMIP_SANITIZE=ON -DSIMIP_WITH_TORCH=OFF >/dev/null
+	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSIMIP_SANITIZE=ON -DSIMIP_WITH_TORCH=OFF -DSIMIP_WITH_PYTHON=OFF >/dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \

@@ -3,6 +3,7 @@ add_library(simip_loop
   bench.cc
   closed_loop.cc
   expect.cc
+  perception_audit.cc
   external_planner.cc
   metrics.cc
   posedict_builder.cc

@@ -123,8 +123,6 @@ int CountRunFiles(const std::string& dir) {
   return n;
 }
 
-double Pct(int num, int den) { return den == 0 ? 0.0 : 100.0 * num / den; }
-
 }  // namespace
 
 sim::SceneSpec BenchScene(uint64_t seed, int g, const sim::AssetCatalogue& catalogue,
@@ -255,6 +253,7 @@ int RunBench(const BenchOptions& o) {
     const bool tty = isatty(STDERR_FILENO);
     const auto t_start = std::chrono::steady_clock::now();
     int failed = 0, last_decile = -1;
+    auto last_line = t_start;
     size_t alive = pids.size();
     while (alive > 0) {
       for (auto& pid : pids) {
@@ -267,7 +266,7 @@ int RunBench(const BenchOptions& o) {
         }
       }
       if (!o.quiet) {
-        // Rate and ETA; a bar on a terminal, a line every 10% in a log.
+        // Rate and ETA; a bar on a terminal, a line every 10% (or 30 s) in a log.
         const int done = CountRunFiles(o.out) - already;
         const double s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -278,13 +277,15 @@ int RunBench(const BenchOptions& o) {
           std::fprintf(stderr, "\rbench [%-30.*s] %d/%d runs, %.1f runs/s, ETA %.0f s   ",
                        30 * done / std::max(1, total), "##############################", done,
                        total, rate, eta);
-        } else if (decile != last_decile) {
+        } else if (decile != last_decile ||
+                   std::chrono::steady_clock::now() - last_line > std::chrono::seconds(30)) {
           std::fprintf(stderr, "bench: %d/%d runs (%d%%), %.1f runs/s, ETA %.0f s\n", done, total,
-                       10 * decile, rate, eta);
+                       100 * done / std::max(1, total), rate, eta);
           last_decile = decile;
+          last_line = std::chrono::steady_clock::now();
         }
       }
-      if (alive > 0) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      if (alive > 0) std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
     const bool show = !o.quiet && tty;
     if (show) std::fprintf(stderr, "\n");
@@ -308,6 +309,8 @@ struct Tally {
   std::vector<double> iou, centroid, psnr, psnr_moved, plan_ms, plan_ms_step, total_ms;
   int agree = 0, agree_n = 0;
   std::vector<double> step_iou, step_ok;  // for the correlation
+  // The paper's Table V: perception on the start scene of successful / failed plans.
+  std::array<std::vector<double>, 3> audit_ok, audit_failed;  // detection mAP, instance, affordance
 
   void Add(const Json& r, bool zero_step_not_applicable) {
     ++runs;
@@ -328,6 +331,13 @@ struct Tally {
       bl[2] += im;
     }
     if (!e) failures[r["failure_class"].get<std::string>()]++;
+    if (r.contains("perception_audit") && applicable_run) {
+      const Json& a = r["perception_audit"];
+      auto& dst = e ? audit_ok : audit_failed;
+      dst[0].push_back(a["detection_map"].get<double>());
+      dst[1].push_back(a["instance_miou"].get<double>());
+      dst[2].push_back(a["affordance_miou"].get<double>());
+    }
     int k = 0;
     for (const Json& st : r["steps"]) {
       ++k;
@@ -450,6 +460,21 @@ Json AggregateRuns(const std::vector<Json>& runs_in, uint64_t seed, int scenes,
     m["psnr_moved_db_p10"] = Quantile(all.psnr_moved, 0.1);
     m["imagination_physics_agreement"] = Frac(all.agree, all.agree_n);
     m["iou_step_success_correlation"] = Correlation(all.step_iou, all.step_ok);
+    if (!all.audit_ok[0].empty() || !all.audit_failed[0].empty()) {
+      Json t5 = Json::object();
+      const char* keys[] = {"detection_map", "instance_miou", "affordance_miou"};
+      for (int q = 0; q < 3; ++q) {
+        const auto [om, osd] = MeanSd(all.audit_ok[q]);
+        const auto [fm, fsd] = MeanSd(all.audit_failed[q]);
+        t5[keys[q]] = {{"successful_mean", om},
+                       {"successful_sd", osd},
+                       {"failed_mean", fm},
+                       {"failed_sd", fsd}};
+      }
+      t5["successful_runs"] = all.audit_ok[0].size();
+      t5["failed_runs"] = all.audit_failed[0].size();
+      m["perception_by_outcome"] = t5;
+    }
     m["plan_ms_median"] = Median(all.plan_ms);
     m["plan_ms_per_step_median"] = Median(all.plan_ms_step);
     m["closed_loop_ms_median"] = Median(all.total_ms);

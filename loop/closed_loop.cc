@@ -212,6 +212,9 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   }
   run.plan_ms += Ms(t0, Clock::now());
   run.plan = plan;
+  if (perception_ptr && !same_ids && !plan.scenes.empty()) {
+    run.perception_audit = AuditPerception(*plan.scenes.front(), cap.views[0], cap.labels);
+  }
   // An external plan imagines nothing: its claim is its status.
   run.imagined_success = opt.external ? run.planner_error.empty() &&
                                             (plan.status == planner::PlanStatus::kSolved ||
@@ -317,6 +320,10 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   // the planner; else the object the strict judge did not accept.
   if (!run.executed_success) {
     if (!run.planner_error.empty()) run.failure_class = "planner_error";
+    // A failed plan made on a parse that differs from the truth (a missed or ghost object, a
+    // wrong class or pose, a mask IoU below 0.8) is perception's failure.
+    if (run.perception_audit && run.perception_audit->differs() && run.failure_class.empty())
+      run.failure_class = "perception";
     if (!run.imagined_success && !opt.method.replan && run.failure_class.empty())
       run.failure_class = "planning";
     for (const auto& s : run.steps) {
@@ -433,6 +440,7 @@ Json RunToJson(const RunResult& run) {
   j["objects_outside_after"] = run.outside_after;
   j["failure_class"] = run.failure_class;
   if (!run.planner_error.empty()) j["planner_error"] = run.planner_error;
+  if (run.perception_audit) j["perception_audit"] = AuditToJson(*run.perception_audit);
   j["box"] = {
       {"name", run.box.name}, {"asset", run.box.asset}, {"X_WO", MatToJson(run.box.X_WO.matrix())}};
   Json is = Json::array(), fs = Json::array();

@@ -5,12 +5,14 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "core/io.h"
 #include "core/labels.h"
+#include "loop/perception_audit.h"
 #include "planner/observation.h"
 #include "planner/search.h"
 #include "sim/physics/executor.h"
@@ -112,6 +114,8 @@ struct RunResult {
   std::vector<std::string> outside_before, outside_after;
   std::string failure_class;  ///< "" | planning | physics:<reason> | perception | planner_error
   std::string planner_error;  ///< what an external planner did wrong
+  /// A perception other than the oracle: its parse of the start against the labels.
+  std::optional<PerceptionAudit> perception_audit;
   int physics_steps = 0;
   double plan_ms = 0, execute_ms = 0, render_ms = 0, total_ms = 0;
   cv::Mat initial_rgb, final_rgb;

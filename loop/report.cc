@@ -112,10 +112,23 @@ std::vector<std::string> MethodsOf(const Json& results) {
 }
 
 /// `title` defaults to the folder name.
+/// A captioned picture (caption as text, readable at any zoom); nothing if the file is missing.
+std::string Figure(const std::string& file, int width_px, const std::string& caption) {
+  if (!std::filesystem::exists(file)) return "";
+  const cv::Mat img = cv::imread(file);
+  if (img.empty()) return "";
+  return "<figure>" + ImgTag(img, width_px) + "<figcaption>" + Escape(caption) +
+         "</figcaption></figure>";
+}
+
+/// One run folder as a person reads it: the plan's text, the start, then one row per step
+/// (heading with what happened; imagined after the step | imagined, actual and their
+/// difference), the planning tree and the final state. Step headings come from run.json when
+/// the folder has one (a run), else from the plan alone.
 std::string SampleHtml(const std::string& dir, std::string title = "") {
   std::ostringstream h;
   if (title.empty()) title = std::filesystem::path(dir).filename().string();
-  h << "<h3>" << Escape(title) << "</h3>";
+  h << "<h2>" << Escape(title) << "</h2>";
   const std::string txt = dir + "/plan.txt";
   if (std::filesystem::exists(txt)) {
     std::ifstream f(txt);
@@ -123,22 +136,56 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
     ss << f.rdbuf();
     h << "<pre>" << Escape(ss.str()) << "</pre>";
   }
-  h << "<div class=\"row\">";
-  for (int k = 0; k < 16; ++k) {
+  Json run;
+  if (std::filesystem::exists(dir + "/run.json")) {
+    try {
+      run = Json::parse(ReadFile(dir + "/run.json"));
+    } catch (const std::exception&) {
+    }
+  }
+  h << "<div class=\"row\">"
+    << Figure(dir + "/step_00.png", 384, "the start: the render the planner saw") << "</div>";
+  for (int k = 1; k < 100; ++k) {
     char step[32], cmp[40];
     std::snprintf(step, sizeof step, "/step_%02d.png", k);
     std::snprintf(cmp, sizeof cmp, "/compare_step_%02d.png", k);
-    if (std::filesystem::exists(dir + step)) h << ImgTag(cv::imread(dir + step), 256);
-    if (std::filesystem::exists(dir + cmp)) h << ImgTag(cv::imread(dir + cmp), 768);
+    const bool has_step = std::filesystem::exists(dir + step);
+    const bool has_cmp = std::filesystem::exists(dir + cmp);
+    if (!has_step && !has_cmp) break;
+    std::string heading = "Step " + std::to_string(k);
+    if (run.contains("steps") && k <= static_cast<int>(run["steps"].size())) {
+      const Json& st = run["steps"][k - 1];
+      heading += ": " + st.value("object", std::string("?")) + " → " +
+                 st.value("target", std::string("?")) + " — ";
+      heading += st.value("executed_ok", false)
+                     ? std::string("executed as planned")
+                     : "failed: " + st.value("failure", std::string("?"));
+      if (st.value("fidelity", false)) {
+        char iou[48];
+        std::snprintf(iou, sizeof iou, " (mask IoU %.3f)", st.value("mask_iou", 0.0));
+        heading += iou;
+      }
+    }
+    h << "<h3>" << Escape(heading) << "</h3><div class=\"row\">"
+      << Figure(dir + step, 320, "imagined after the step: moved object circled, target marked")
+      << Figure(dir + cmp, 960,
+                "left: imagined · middle: actual (physics, re-rendered) · right: difference × 3")
+      << "</div>";
   }
-  h << "</div>";
+  h << "<div class=\"row\">"
+    << Figure(dir + "/tree.png", 960,
+              "the planning tree: one column per step, tried branches, failed ones crossed, the "
+              "chosen path dashed")
+    << Figure(dir + "/final.png", 384, "the final state (physics)") << "</div>";
   return h.str();
 }
 
 const char* kStyle =
     "<style>body{font-family:sans-serif;margin:24px;max-width:1400px}table{border-collapse:"
     "collapse;margin:8px 0}td,th{border:1px solid #bbb;padding:3px 8px;font-size:13px}"
-    "pre{white-space:pre-wrap}.row{display:flex;gap:8px;flex-wrap:wrap;align-items:flex-start}"
+    "th{background:#eee;text-align:left}pre{white-space:pre-wrap}"
+    ".row{display:flex;gap:12px;flex-wrap:wrap;align-items:flex-start}"
+    "figure{margin:0}figcaption{font-size:14px;color:#333;max-width:960px;margin-top:4px}"
     "</style>";
 
 }  // namespace
@@ -289,7 +336,10 @@ std::string ResultsMarkdown(const Json& r) {
         "`not_released`, `fell_off`; `judge:<why>` — every step went as planned but the final "
         "state breaks a rule of the strict judge for some object (e.g. `outside`: an object the "
         "planner took for packed is not, `on_divider`, `on_rim`, `straddling`, `on_object`); "
-        "`perception` — a wrong parse (learned perception).\n\n";
+        "`perception` — a learned parse of the start that differs from the truth (a missed "
+        "or ghost object, a wrong class or pose, a mask IoU below 0.8; `perception_audit` in "
+        "the run file); `planner_error` — an external planner timed out, crashed or answered "
+        "nonsense.\n\n";
   md << "| method | failed runs | classes |\n|---|---|---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
     int total = 0;
@@ -299,6 +349,36 @@ std::string ResultsMarkdown(const Json& r) {
       classes += (classes.empty() ? "" : ", ") + k + " " + std::to_string(v.get<int>());
     }
     md << "| " << name << " | " << total << " | " << (classes.empty() ? "–" : classes) << " |\n";
+  }
+  bool any_audit = false;
+  for (const auto& [name, m] : r["methods"].items())
+    any_audit |= m.contains("perception_by_outcome");
+  if (any_audit) {
+    md << "\n## Perception on successful and failed plans (the paper's Table V)\n\n"
+          "The parse of each run's start scene against the renderer's labels: detection "
+          "AP@[.50:.95] "
+          "of the layers' boxes, mean mask IoU of the objects (each matched to at most one layer; "
+          "0 if missed), mean IoU of the four affordance bits. Mean (SD) over runs.\n\n"
+          "| method | | successful plans | failed plans |\n|---|---|---|---|\n";
+    for (const auto& [name, m] : r["methods"].items()) {
+      if (!m.contains("perception_by_outcome")) continue;
+      const Json& t = m["perception_by_outcome"];
+      const auto cell = [&](const char* key, const char* side) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.2f%% (%.2f%%)",
+                      100 * t[key][std::string(side) + "_mean"].get<double>(),
+                      100 * t[key][std::string(side) + "_sd"].get<double>());
+        return std::string(b);
+      };
+      md << "| " << name << " | runs | " << t["successful_runs"] << " | " << t["failed_runs"]
+         << " |\n";
+      md << "| | detection mAP | " << cell("detection_map", "successful") << " | "
+         << cell("detection_map", "failed") << " |\n";
+      md << "| | instance mIoU | " << cell("instance_miou", "successful") << " | "
+         << cell("instance_miou", "failed") << " |\n";
+      md << "| | affordance mIoU | " << cell("affordance_miou", "successful") << " | "
+         << cell("affordance_miou", "failed") << " |\n";
+    }
   }
   return md.str();
 }
@@ -398,21 +478,31 @@ std::string RunReportHtml(const Json& run, const std::string& dir) {
   std::ostringstream h;
   h << "<!doctype html><html><head><meta charset=\"utf-8\"><title>simip run</title>" << kStyle
     << "</head><body><h1>simip run: " << Escape(run["scene"].get<std::string>()) << "</h1>";
-  h << "<table><tr><td>method</td><td>" << Escape(run["method"].get<std::string>())
-    << "</td></tr><tr><td>plan status</td><td>" << Escape(run["plan"]["status"].get<std::string>())
-    << "</td></tr><tr><td>imagined success</td><td>" << run["imagined_success"]
-    << "</td></tr><tr><td>executed success (physics)</td><td>" << run["executed_success"]
-    << "</td></tr><tr><td>failure class</td><td>" << Escape(run["failure_class"].get<std::string>())
-    << "</td></tr></table>";
-  h << "<table><tr><td>step</td><td>object</td><td>target</td><td>executed ok</td><td>failure</td>"
-       "<td>mask IoU</td><td>centroid err (mm)</td><td>PSNR (dB)</td></tr>";
+  const auto row = [&](const char* k, const std::string& v) {
+    h << "<tr><th>" << k << "</th><td>" << Escape(v) << "</td></tr>";
+  };
+  h << "<table>";
+  row("method", run["method"].get<std::string>());
+  row("perception", run.value("perception", std::string()));
+  row("plan status", run["plan"]["status"].get<std::string>());
+  row("imagined success", run["imagined_success"].dump());
+  row("executed success (strict judge)", run["executed_success"].dump());
+  row("in box (lenient)", run.value("in_box_executed", false) ? "true" : "false");
+  row("failure class", run["failure_class"].get<std::string>());
+  if (run.contains("planner_error")) row("planner error", run["planner_error"].get<std::string>());
+  h << "</table>";
+  h << "<table><tr><th>step</th><th>object</th><th>target</th><th>executed ok</th>"
+       "<th>failure</th><th>ended in</th><th>mask IoU</th><th>centroid err (mm)</th>"
+       "<th>PSNR (dB)</th></tr>";
   for (const Json& s : run["steps"]) {
+    const bool fid = s.value("fidelity", false);
     h << "<tr><td>" << s["index"] << "</td><td>" << Escape(s["object"].get<std::string>())
       << "</td><td>" << Escape(s["target"].get<std::string>()) << "</td><td>" << s["executed_ok"]
       << "</td><td>" << Escape(s["failure"].get<std::string>()) << "</td><td>"
-      << Num(s["mask_iou"].get<double>()) << "</td><td>"
-      << Num(s["centroid_err_mm"].get<double>(), "%.1f") << "</td><td>"
-      << Num(s["psnr_db"].get<double>(), "%.1f") << "</td></tr>";
+      << Escape(s.value("ended_in", std::string())) << "</td><td>"
+      << (fid ? Num(s["mask_iou"].get<double>()) : "–") << "</td><td>"
+      << (fid ? Num(s["centroid_err_mm"].get<double>(), "%.1f") : "–") << "</td><td>"
+      << (fid ? Num(s["psnr_db"].get<double>(), "%.1f") : "–") << "</td></tr>";
   }
   h << "</table>" << SampleHtml(dir, "Plan (imagined) and execution (physics)")
     << "</body></html>\n";

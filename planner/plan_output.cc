@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -177,12 +178,13 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
   }
   size_t rows = 1;
   for (const auto& c : cols) rows = std::max(rows, c.size());
-  cv::Mat canvas(header + static_cast<int>(rows) * (th + label + gap) + gap,
-                 gap + columns * (tw + gap), CV_8UC3, cv::Scalar(255, 255, 255));
+  const int legend = 44, col_gap = gap + 22;  // room for the edges between columns
+  cv::Mat canvas(header + static_cast<int>(rows) * (th + label + gap) + gap + legend,
+                 std::max(960, gap + columns * (tw + col_gap)), CV_8UC3, cv::Scalar(255, 255, 255));
   auto put = [&](const cv::Mat& img, int col, int row, const std::string& text) {
     cv::Mat t;
     cv::resize(img, t, cv::Size(tw, th), 0, 0, cv::INTER_AREA);
-    const cv::Rect r(gap + col * (tw + gap), header + row * (th + label + gap), tw, th);
+    const cv::Rect r(gap + col * (tw + col_gap), header + row * (th + label + gap), tw, th);
     t.copyTo(canvas(r));
     cv::putText(canvas, text, cv::Point(r.x, r.y + th + 12), cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
@@ -190,12 +192,15 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
   };
   for (int c = 0; c < columns; ++c) {
     cv::putText(canvas, c == 0 ? "initial" : "step " + std::to_string(c),
-                cv::Point(gap + c * (tw + gap), 16), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Point(gap + c * (tw + col_gap), 16), cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   const cv::Rect r0 = put(s0.ComposeRgb(), 0, 0, "image_1");
   DrawDashedRect(canvas, cv::Rect(r0.x - 3, r0.y - 3, r0.width + 6, r0.height + 6),
                  cv::Scalar(0, 0, 255), 2);
+  // Where each drawn scene is, to draw an edge from the scene a branch was tried on.
+  std::map<const ParsedScene*, cv::Rect> drawn = {{plan.scenes.front().get(), r0}};
+  const cv::Scalar edge(150, 150, 150);
   for (int c = 1; c < columns; ++c) {
     int row = 0;
     for (const TreeBranch* b : cols[static_cast<size_t>(c)]) {
@@ -209,6 +214,13 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
       if (b->action.rotate_deg) text += " r" + std::to_string(b->action.rotate_deg);
       if (b->action.flip) text += " flip";
       const cv::Rect r = put(small, c, row++, text);
+      if (const auto from = drawn.find(b->before.get()); from != drawn.end()) {
+        const cv::Rect& f = from->second;
+        cv::line(canvas, cv::Point(f.br().x + 2, f.y + f.height / 2),
+                 cv::Point(r.x - 4, r.y + r.height / 2), b->chosen ? cv::Scalar(0, 0, 255) : edge,
+                 b->chosen ? 2 : 1, cv::LINE_AA);
+      }
+      if (b->after) drawn[b->after.get()] = r;
       if (!b->valid) {
         cv::line(canvas, r.tl(), r.br(), cv::Scalar(0, 0, 255), 3, cv::LINE_AA);
         cv::line(canvas, cv::Point(r.x + r.width, r.y), cv::Point(r.x, r.y + r.height),
@@ -220,6 +232,34 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
       }
     }
   }
+  // Legend.
+  const int ly = canvas.rows - legend + 12;
+  cv::Mat& cv_ = canvas;
+  auto text = [&](const std::string& t, int x, int y) {
+    cv::putText(cv_, t, cv::Point(x, y), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+  };
+  int x = gap;
+  DrawDashedRect(canvas, cv::Rect(x, ly - 8, 22, 14), cv::Scalar(0, 0, 255), 2);
+  text("chosen path", x + 28, ly + 3);
+  x += 130;
+  cv::line(canvas, cv::Point(x, ly - 8), cv::Point(x + 22, ly + 6), cv::Scalar(0, 0, 255), 2);
+  cv::line(canvas, cv::Point(x + 22, ly - 8), cv::Point(x, ly + 6), cv::Scalar(0, 0, 255), 2);
+  text("invalid (conflict >= threshold)", x + 28, ly + 3);
+  x += 260;
+  cv::line(canvas, cv::Point(x, ly), cv::Point(x + 22, ly), edge, 1, cv::LINE_AA);
+  text("tried from that scene", x + 28, ly + 3);
+  x += 190;
+  cv::circle(canvas, cv::Point(x + 8, ly - 1), 7, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+  text("moved object", x + 22, ly + 3);
+  x += 120;
+  cv::arrowedLine(canvas, cv::Point(x + 20, ly - 8), cv::Point(x + 4, ly + 4),
+                  cv::Scalar(0, 200, 0), 2, cv::LINE_AA, 0, 0.4);
+  text("target", x + 28, ly + 3);
+  text(
+      "rN: turned N degrees; flip: turned over. Columns: the scene before the plan, then step 1, "
+      "2, ...",
+      gap, ly + 22);
   return canvas;
 }
 

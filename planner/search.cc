@@ -379,6 +379,7 @@ void RunGreedy(Context& ctx, Plan& plan) {
     Record(plan, step, state, chosen->first, chosen->second, true);
     plan.steps.push_back(MakeStep(ctx, im, chosen->first, chosen->second, plan.steps.size()));
     state = std::make_shared<const ParsedScene>(im.Apply(chosen->first));
+    plan.tree.back().after = state;
     plan.scenes.push_back(state);
   }
   Finish(plan, *plan.scenes.back());
@@ -421,6 +422,7 @@ void RunRandom(Context& ctx, Plan& plan) {
     Record(plan, static_cast<int>(step), state, a, c, true);
     plan.steps.push_back(MakeStep(ctx, im, a, c, plan.steps.size()));
     state = std::make_shared<const ParsedScene>(im.Apply(a));
+    plan.tree.back().after = state;
     plan.scenes.push_back(state);
   }
   const bool packed = state->OutsideObjects().empty();
@@ -481,6 +483,7 @@ bool Descend(Context& ctx, Plan& plan, Imagination& im,
   cur.steps.push_back(MakeStep(ctx, im, a, c, cur.steps.size()));
   cur.placements.push_back(PlacementKey(a, c));
   auto next = std::make_shared<const ParsedScene>(im.Apply(a));
+  plan.tree[branch].after = next;
   cur.path.push_back(next);
   cur.chosen.push_back(branch);
   if (expand(ctx, plan, next, depth + 1, sp)) return true;

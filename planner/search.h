@@ -85,6 +85,7 @@ struct TreeBranch {
   bool chosen = false;  ///< on the returned plan
   std::string verdict;
   std::shared_ptr<const ParsedScene> before;  ///< the scene the action was imagined on
+  std::shared_ptr<const ParsedScene> after;   ///< the scene it led to, if the search went on
 };
 
 struct PlanTiming {

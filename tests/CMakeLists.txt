@@ -38,7 +38,9 @@ set_tests_properties(fuzz.scene_loader PROPERTIES LABELS fuzz TIMEOUT 900
   ENVIRONMENT "BUILD_FUZZ=${PROJECT_BINARY_DIR}/fuzz;FUZZ_RUNS=20000")
 
 # The Python module, with pytest (python3-pytest).
-add_test(NAME python.env
-  COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-set_tests_properties(python.env PROPERTIES LABELS render TIMEOUT 300
-  ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SIMIP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+if(SIMIP_WITH_PYTHON)
+  add_test(NAME python.env
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.env PROPERTIES LABELS python TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SIMIP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

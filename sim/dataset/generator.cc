@@ -490,33 +490,48 @@ void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
   writer.Close();
 }
 
-/// Progress on stderr with rate and ETA (only on a terminal and without --quiet).
+/// Progress on stderr with rate and ETA unless --quiet: a rewritten bar on a terminal, else (a
+/// Slurm or CI log) a line every 10% or every 30 s, whichever comes first.
 class ProgressBar {
  public:
   ProgressBar(int total, bool quiet)
       : total_(total),
-        enabled_(!quiet && isatty(STDERR_FILENO) && total > 0),
-        start_(std::chrono::steady_clock::now()) {}
+        enabled_(!quiet && total > 0),
+        tty_(isatty(STDERR_FILENO) != 0),
+        start_(std::chrono::steady_clock::now()),
+        last_line_(start_) {}
   void Update(int done) {
     if (!enabled_) return;
-    const double s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - start_).count();
     const double rate = s > 0 ? done / s : 0;
     const double eta = rate > 0 ? (total_ - done) / rate : 0;
-    const int filled = 30 * done / total_;
-    std::fprintf(stderr, "\rgenerate [%.*s%*s] %d/%d  %.1f captures/s  ETA %dm%02ds ", filled,
-                 "##############################", 30 - filled, "", done, total_, rate,
-                 static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
+    if (tty_) {
+      const int filled = 30 * done / total_;
+      std::fprintf(stderr, "\rgenerate [%.*s%*s] %d/%d  %.1f captures/s  ETA %dm%02ds ", filled,
+                   "##############################", 30 - filled, "", done, total_, rate,
+                   static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
+    } else {
+      const int decile = 10 * done / total_;
+      const bool due = std::chrono::duration<double>(now - last_line_).count() >= 30.0;
+      if (decile == last_decile_ && !due && done != total_) return;
+      last_decile_ = decile;
+      last_line_ = std::chrono::steady_clock::now();
+      std::fprintf(stderr, "generate: %d/%d captures (%d%%), %.2f captures/s, ETA %dm%02ds\n", done,
+                   total_, 100 * done / total_, rate, static_cast<int>(eta) / 60,
+                   static_cast<int>(eta) % 60);
+    }
     std::fflush(stderr);
   }
   void Done() {
-    if (enabled_) std::fprintf(stderr, "\n");
+    if (enabled_ && tty_) std::fprintf(stderr, "\n");
   }
 
  private:
   int total_;
-  bool enabled_;
-  std::chrono::steady_clock::time_point start_;
+  bool enabled_, tty_;
+  int last_decile_ = -1;
+  std::chrono::steady_clock::time_point start_, last_line_;
 };
 
 /// Removes temporary files a killed run of this shard left behind (other shards writing into
@@ -686,14 +701,56 @@ GenerateResult GenerateDataset(const GenerateOptions& o) {
   if (spec.captures < 1 || spec.episode_length < 1 || spec.splits.empty()) {
     throw InputError("--scenes", 0, "", "nothing to generate");
   }
+  // Every split gets at least one episode, or the dataset is refused before anything is made.
+  {
+    std::vector<std::string> names;
+    for (int k = 0; k < spec.folds; ++k) names.push_back("fold" + std::to_string(k));
+    if (spec.folds <= 0) {
+      for (const auto& sp : spec.splits) names.push_back(sp.name);
+    }
+    std::map<std::string, int> per;
+    for (int e = 0; e < spec.episodes(); ++e) ++per[EpisodeSplit(spec, e)];
+    for (const std::string& name : names) {
+      if (per[name] > 0) continue;
+      // An episode's split depends only on the seed and its index: count on until each split
+      // has one.
+      std::map<std::string, int> m;
+      int need = 0;
+      for (int e = 0; e < 1000000 && !need; ++e) {
+        ++m[EpisodeSplit(spec, e)];
+        bool all = true;
+        for (const std::string& q : names) all &= m[q] > 0;
+        if (all) need = (e + 1) * spec.episode_length;
+      }
+      throw InputError("--scenes", 0, "",
+                       "split '" + name + "' gets no scene with --scenes " +
+                           std::to_string(spec.captures) + " (seed " + std::to_string(spec.seed) +
+                           "): every split has one from --scenes " + std::to_string(need) +
+                           ", or change --split");
+    }
+  }
   const std::string spec_file = o.out + "/generate.json";
   if (fs::exists(spec_file)) {
     const DatasetSpec old = DatasetSpec::FromJson(ReadJsonFile(spec_file), spec_file);
-    if (old.ToJson() != spec.ToJson()) {
+    Json a = old.ToJson(), b = spec.ToJson();
+    // More scenes with the same options extend a dataset: capture i depends only on the seed
+    // and i. Anything else differing is refused, naming what differs.
+    const bool grows = a["captures"].get<int>() <= b["captures"].get<int>();
+    a.erase("captures");
+    b.erase("captures");
+    if (a != b || !grows) {
+      std::string diff;
+      const Json was = old.ToJson(), now = spec.ToJson();  // named: items() of a temporary dangles
+      for (const auto& [k, v] : was.items()) {
+        if (now.contains(k) && now[k] != v) {
+          diff += (diff.empty() ? "" : ", ") + k + " " + v.dump() + " (now " + now[k].dump() + ")";
+        }
+      }
       throw InputError(spec_file, 0, "",
-                       "--out holds a dataset generated with other arguments (" +
-                           old.CommandLine() + "); use another --out");
+                       "--out holds a dataset generated with other arguments: " + diff +
+                           (grows ? "" : "; it can grow, not shrink") + ". Use another --out");
     }
+    if (old.captures != spec.captures) WriteJsonAtomic(spec_file, spec.ToJson());
   } else {
     WriteJsonAtomic(spec_file, spec.ToJson());
   }
@@ -803,7 +860,10 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   }
   if (!missing.empty()) {
     std::string list;
-    for (size_t i = 0; i < missing.size() && i < 10; ++i) list += " " + CaptureId(missing[i]);
+    for (size_t i = 0; i < missing.size() && i < 10; ++i) {
+      list += ' ';  // not `" " + id`: GCC 12 warns -Wrestrict (a false positive) on that
+      list += CaptureId(missing[i]);
+    }
     throw InputError(dirs[0], 0, "fragments",
                      std::to_string(missing.size()) + " of " + std::to_string(spec->captures) +
                          " captures missing (" + list.substr(1) +
@@ -830,6 +890,13 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
             CocoCategories().dump() + ",\n\"images\": [\n");
   int64_t n_images = 0, n_annotations = 0;
   std::map<std::string, int64_t> split_images;
+  // One COCO file per split besides the combined one (detectron2, mmdet): images and
+  // annotations collected per split. Ids are dense (1…n in capture order) in every file.
+  struct SplitCoco {
+    std::string images, annotations;
+    int64_t n_images = 0, n_annotations = 0;
+  };
+  std::map<std::string, SplitCoco> per_split;
   for (int c = 0; c < spec->captures; ++c) {
     const std::string& src = dirs[static_cast<size_t>(source[c])];
     const bool copy = !SameDir(src, out);
@@ -860,12 +927,23 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
       h.Update(frag_text);
       files.push_back({"fragments/" + CaptureId(c) + ".json", {h.HexDigest(), frag_text.size()}});
     }
-    for (const auto& im : frag.at("images")) {
+    const std::string split = frag.at("split").get<std::string>();
+    SplitCoco& sc = per_split[split];
+    std::map<int64_t, int64_t> dense;  // the fragment's image id → its place in the dataset
+    for (Json im : frag.at("images")) {
+      dense[im.at("id").get<int64_t>()] = n_images + 1;
+      im["id"] = n_images + 1;
       ann.Write((n_images++ ? ",\n" : "") + im.dump());
-      ++split_images[frag.at("split").get<std::string>()];
+      sc.images += (sc.n_images++ ? ",\n" : "") + im.dump();
+      ++split_images[split];
     }
-    for (const auto& a : frag.at("annotations")) {
+    for (Json a : frag.at("annotations")) {
+      const auto it = dense.find(a.at("image_id").get<int64_t>());
+      if (it == dense.end()) throw InputError(frag_path, 0, "annotations", "unknown image_id");
+      a["image_id"] = it->second;
+      a["id"] = n_annotations + 1;
       part2 << (n_annotations++ ? ",\n" : "") << a.dump();
+      sc.annotations += (sc.n_annotations++ ? ",\n" : "") + a.dump();
     }
   }
   part2.close();
@@ -883,6 +961,17 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   ann.Write("\n]\n}\n");
   const uint64_t ann_bytes = ann.bytes();
   files.push_back({"annotations.json", {ann.Commit(), ann_bytes}});
+  for (const auto& [split, sc] : per_split) {
+    const std::string text = "{\n\"info\": " + info.dump() +
+                             ",\n\"licenses\": [],\n\"categories\": " + CocoCategories().dump() +
+                             ",\n\"images\": [\n" + sc.images + "\n],\n\"annotations\": [\n" +
+                             sc.annotations + "\n]\n}\n";
+    const std::string rel = "annotations/" + split + ".json";
+    WriteFileAtomic(out + "/" + rel, text);
+    Sha256 h;
+    h.Update(text);
+    files.push_back({rel, {h.HexDigest(), text.size()}});
+  }
   std::sort(files.begin(), files.end());
 
   Json m;

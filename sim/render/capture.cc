@@ -95,6 +95,49 @@ Capture CaptureState(const std::vector<BodyState>& states, const AssetCatalogue&
   return c;
 }
 
+namespace {
+
+/// A colour for label value v (0 = black): well apart for neighbouring values, fixed forever.
+cv::Vec3b LabelColour(int v) {
+  if (v == 0) return {0, 0, 0};
+  const uint32_t h = static_cast<uint32_t>(v) * 2654435761u;
+  return {static_cast<uchar>(64 + (h >> 8) % 192), static_cast<uchar>(64 + (h >> 16) % 192),
+          static_cast<uchar>(64 + (h >> 24) % 192)};
+}
+
+/// Label image (uint8/uint16) as colours a viewer shows; the label PNGs themselves look black.
+cv::Mat Preview(const cv::Mat& label) {
+  cv::Mat out(label.size(), CV_8UC3);
+  for (int y = 0; y < label.rows; ++y) {
+    for (int x = 0; x < label.cols; ++x) {
+      const int v = label.depth() == CV_16U ? label.at<uint16_t>(y, x) : label.at<uchar>(y, x);
+      out.at<cv::Vec3b>(y, x) = LabelColour(v);
+    }
+  }
+  return out;
+}
+
+/// Affordance bits as mixed colours: grasp red, place-on green, obstruct blue, hole yellow.
+cv::Mat AffordancePreview(const cv::Mat& aff) {
+  cv::Mat out(aff.size(), CV_8UC3);
+  for (int y = 0; y < aff.rows; ++y) {
+    for (int x = 0; x < aff.cols; ++x) {
+      const uchar b = aff.at<uchar>(y, x);
+      int r = 0, g = 0, bl = 0;
+      if (b & kGrasp) r += 200;
+      if (b & kPlaceOn) g += 200;
+      if (b & kObstruct) bl += 220;
+      if (b & kHole) r += 230, g += 200;
+      out.at<cv::Vec3b>(y, x) = {static_cast<uchar>(std::min(bl, 255)),
+                                 static_cast<uchar>(std::min(g, 255)),
+                                 static_cast<uchar>(std::min(r, 255))};
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 void WriteView(const std::string& dir, const View& view) {
   WritePngAtomic(dir + "/rgb.png", view.rgb);
   if (!view.depth.empty()) {
@@ -105,6 +148,17 @@ void WriteView(const std::string& dir, const View& view) {
     WritePngAtomic(dir + "/class.png", view.class_id);
     WritePngAtomic(dir + "/affordance.png", view.affordance);
     WritePngAtomic(dir + "/part.png", view.part);
+    // Colour previews beside the label images (which look black in a viewer).
+    cv::Mat near;
+    cv::normalize(view.depth, near, 0, 255, cv::NORM_MINMAX, CV_8UC1, view.depth > 0);
+    cv::Mat depth_vis;
+    cv::applyColorMap(255 - near, depth_vis, cv::COLORMAP_VIRIDIS);
+    depth_vis.setTo(cv::Scalar(0, 0, 0), view.depth <= 0);
+    WritePngAtomic(dir + "/depth_vis.png", depth_vis);
+    WritePngAtomic(dir + "/instance_vis.png", Preview(view.instance));
+    WritePngAtomic(dir + "/class_vis.png", Preview(view.class_id));
+    WritePngAtomic(dir + "/part_vis.png", Preview(view.part));
+    WritePngAtomic(dir + "/affordance_vis.png", AffordancePreview(view.affordance));
   }
   for (const auto& [id, mask] : view.amodal) {
     WritePngAtomic(dir + "/amodal/" + std::to_string(id) + ".png", mask);

@@ -72,5 +72,16 @@ bad_planner slow "sleep 30" "timeout waiting for its hello line"
 bad_planner noproto "echo '{\"channels\": []}'" "protocol"
 bad_planner badplan "echo '{\"protocol\": \"simip-planner/1\"}'; read l; echo '{\"plan\": {\"steps\": [{}]}}'" "invalid plan"
 bad_planner says "echo '{\"protocol\": \"simip-planner/1\"}'; read l; echo '{\"error\": \"no idea\"}'" "the planner reported: no idea"
+# simip check with an outside planner: the example solves one apple; a crashing one fails the
+# scenario with planner_error in the JUnit XML.
+"$simip" check "$src/scenes/one_object.json" --planner-cmd "$planner" --no-timing >"$work/check_ok.txt"
+check "check --planner-cmd passes one_object" "[ $? -eq 0 ] && grep -q 'external' '$work/check_ok.txt'"
+"$simip" check "$src/scenes/one_object.json" --planner-cmd "exit 1" --junit "$work/junit.xml" \
+  --no-timing >"$work/check_bad.txt"
+check "check with a crashing planner exits 1" "[ $? -eq 1 ]"
+check "JUnit failure type is planner_error" "python3 -c '
+import sys, xml.etree.ElementTree as ET
+f = ET.parse(sys.argv[1]).getroot().find(\"testsuite/testcase/failure\")
+sys.exit(0 if f is not None and f.get(\"type\") == \"planner_error\" else 1)' '$work/junit.xml'"
 check "planner_error is a failure class in results.md" "grep -q 'planner_error 2' '$work/b_crash/results.md'"
 finish

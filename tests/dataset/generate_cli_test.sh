@@ -12,7 +12,7 @@ bad() {  # name, expected message regex, args…
   check "$name exits 2 (got $rc)" "[ $rc -eq 2 ]"
   check "$name says '$re'" "grep -qE -- '^error: .*$re' '$work/err'"
 }
-small=(--scale 0.25 --episode-length 2 --quiet)
+small=(--scale 0.25 --episode-length 2 --split train --quiet)
 
 bad "no --scenes" "scenes" generate --out "$work/x"
 bad "--scenes 0" "scenes" generate --out "$work/x" --scenes 0

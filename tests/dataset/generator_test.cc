@@ -31,6 +31,7 @@ GenerateOptions Small(const std::string& out, int captures = 8) {
   o.spec.seed = 11;
   o.spec.episode_length = 3;
   o.spec.scale = 0.25;
+  o.spec.splits = {{"train", 1.0}};  // a few episodes cannot fill train/val/test
   return o;
 }
 
@@ -233,7 +234,7 @@ TEST(Generate, SplitsAreByEpisodeAndFoldsBalanced) {
   for (const auto& [k, n] : count) EXPECT_EQ(n, 20) << k;
 
   const std::string out = TempDir("folds");
-  GenerateOptions o = Small(out, 6);
+  GenerateOptions o = Small(out, 10);  // 5 episodes: one per fold
   o.spec.folds = 5;
   o.spec.episode_length = 2;
   GenerateDataset(o);
@@ -280,6 +281,80 @@ TEST(Generate, RefusesAnotherSpecInTheSameFolder) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("captures missing"), std::string::npos) << e.what();
   }
+}
+
+TEST(Generate, OneCocoFilePerSplitWithDenseIds) {
+  const std::string out = TempDir("persplit");
+  GenerateOptions o = Small(out, 8);
+  o.spec.episode_length = 1;
+  o.spec.splits = {{"train", 0.5}, {"test", 0.5}};
+  GenerateDataset(o);
+  const Json all = ReadJson(out + "/annotations.json");
+  // Dense: image ids 1…n, annotation ids 1…m, every annotation on an image of the file.
+  std::set<int64_t> ids;
+  for (const auto& im : all["images"]) ids.insert(im["id"].get<int64_t>());
+  ASSERT_EQ(ids.size(), all["images"].size());
+  EXPECT_EQ(*ids.begin(), 1);
+  EXPECT_EQ(*ids.rbegin(), static_cast<int64_t>(ids.size()));
+  int64_t k = 0;
+  for (const auto& a : all["annotations"]) {
+    EXPECT_EQ(a["id"].get<int64_t>(), ++k);
+    EXPECT_TRUE(ids.count(a["image_id"].get<int64_t>()));
+  }
+  // The split files partition the combined one.
+  size_t images = 0, anns = 0;
+  for (const char* split : {"train", "test"}) {
+    const Json j = ReadJson(out + "/annotations/" + std::string(split) + ".json");
+    ASSERT_FALSE(j["images"].empty()) << split;
+    std::set<int64_t> mine;
+    for (const auto& im : j["images"]) {
+      EXPECT_EQ(im["split"], split);
+      mine.insert(im["id"].get<int64_t>());
+    }
+    for (const auto& a : j["annotations"]) EXPECT_TRUE(mine.count(a["image_id"].get<int64_t>()));
+    images += j["images"].size();
+    anns += j["annotations"].size();
+    EXPECT_EQ(j["categories"], all["categories"]);
+  }
+  EXPECT_EQ(images, all["images"].size());
+  EXPECT_EQ(anns, all["annotations"].size());
+}
+
+TEST(Generate, MoreScenesWithTheSameOptionsExtendADataset) {
+  const std::string grown = TempDir("grown"), fresh = TempDir("fresh");
+  GenerateDataset(Small(grown, 4));
+  GenerateDataset(Small(grown, 7));  // episode 1 was partial (3 + 1): it is completed
+  GenerateDataset(Small(fresh, 7));
+  ExpectSameTree(grown, fresh);
+  // Shrinking, or another option, is refused and says what differs.
+  try {
+    GenerateDataset(Small(grown, 5));
+    FAIL() << "shrinking was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("grow, not shrink"), std::string::npos) << e.what();
+  }
+  GenerateOptions other = Small(grown, 7);
+  other.spec.scale = 0.5;
+  try {
+    GenerateDataset(other);
+    FAIL() << "another scale was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("scale 0.25 (now 0.5)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Generate, AnEmptySplitIsAnErrorThatSaysHowManyScenesItNeeds) {
+  GenerateOptions o = Small(TempDir("empty"), 2);
+  o.spec.splits = {{"train", 0.8}, {"val", 0.1}, {"test", 0.1}};
+  try {
+    GenerateDataset(o);
+    FAIL() << "an empty split was accepted";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("gets no scene with --scenes 2"), std::string::npos) << w;
+    EXPECT_NE(w.find("every split has one from --scenes "), std::string::npos) << w;
+  }
+  EXPECT_FALSE(fs::exists(o.out + "/generate.json"));
 }
 
 }  // namespace

@@ -90,7 +90,7 @@ for _ in $(seq 60); do
 done
 [ $ready -eq 1 ] || skip "the node did not become idle in 60 s (state '$state'): $(grep -iE 'error|fatal' "$work/slurmd.log" "$work/slurmctld.log" | tail -2 | tr '\n' ' ')"
 
-flags=(--scale 0.25 --episode-length 2)
+flags=(--scale 0.25 --episode-length 2 --split train)
 export OUT=$work/ds SCENES=8 SEED=4 SIMIP=$simip
 jid=$(timeout 10 sbatch --parsable --array=0-3 --cpus-per-task=1 --output="$work/gen-%a.out" \
   "$src/scripts/slurm/generate.sbatch" "${flags[@]}") || fail "sbatch of the array failed"

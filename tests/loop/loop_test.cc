@@ -2,8 +2,11 @@
 // random scenes, and imagination vs physics fidelity.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
+#include "loop/perception_audit.h"
 #include "planner/perception.h"
 #include "planner/pose_dictionary.h"
 #include "planner/search.h"
@@ -209,6 +212,50 @@ TEST(Obstruct, StandingPartlyOnAPlateIsAConflict) {
   // 30 mm further, the footprint is on the floor with room between plate and divider.
   const planner::ActionCheck clear = check_at(plate_x + 0.080 + 0.031);
   EXPECT_TRUE(clear.valid()) << planner::VerdictName(clear.verdict) << " " << clear.conflict_px;
+}
+
+// The perception audit (Table V, the `perception` failure class): the oracle's parse agrees
+// with the labels; a parse missing an object, with a wrong class, or a ghost, is caught.
+TEST(PerceptionAudit, OracleParseAgreesAndTamperedParsesAreCaught) {
+  const sim::SceneSpec scene =
+      sim::LoadScene(std::string(SIMIP_SOURCE_DIR) + "/scenes/three_objects.json", Cat());
+  sim::World world(scene, Cat());
+  world.Settle();
+  const sim::Capture cap =
+      sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
+  planner::PerceptionOptions po;
+  po.dictionary = &Dict();
+  const planner::ParsedScene parsed = planner::OraclePerception(po).Parse(
+      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+  const PerceptionAudit ok = AuditPerception(parsed, cap.views[0], cap.labels);
+  EXPECT_FALSE(ok.differs()) << AuditToJson(ok).dump();
+  EXPECT_GT(ok.instance_miou, 0.97);
+  EXPECT_GT(ok.affordance_miou, 0.9);
+  EXPECT_GT(ok.detection_map, 0.9);
+  ASSERT_GE(parsed.layers.size(), 2u);
+
+  planner::ParsedScene missing = parsed;
+  const std::string gone = missing.layers.back().name;
+  missing.layers.pop_back();
+  missing.root_order.erase(
+      std::remove(missing.root_order.begin(), missing.root_order.end(), parsed.layers.back().id),
+      missing.root_order.end());
+  for (auto& l : missing.layers) {
+    l.children.erase(std::remove(l.children.begin(), l.children.end(), parsed.layers.back().id),
+                     l.children.end());
+  }
+  missing.Recompose();
+  const PerceptionAudit m = AuditPerception(missing, cap.views[0], cap.labels);
+  EXPECT_EQ(m.missed, std::vector<std::string>{gone});
+  EXPECT_LT(m.instance_miou, ok.instance_miou);
+  EXPECT_LT(m.detection_map, ok.detection_map);
+
+  planner::ParsedScene relabelled = parsed;
+  relabelled.layers.front().cls =
+      relabelled.layers.front().cls == ObjectClass::kCan ? ObjectClass::kCup : ObjectClass::kCan;
+  const PerceptionAudit c = AuditPerception(relabelled, cap.views[0], cap.labels);
+  EXPECT_EQ(c.wrong_class.size(), 1u);
+  EXPECT_TRUE(c.differs());
 }
 
 }  // namespace
