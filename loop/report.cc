@@ -213,6 +213,15 @@ std::string MeanSd(const Json& v) {
 
 }  // namespace
 
+/// Appends " value |" (or " value |\n") to a table row. Not `row += " " + v + " |"`: GCC 12
+/// warns -Wrestrict on that (a false positive in its inlined string copy).
+void Cell(std::string& row, const std::string& v, const char* tail = "|") {
+  row += ' ';
+  row += v;
+  row += ' ';
+  row += tail;
+}
+
 std::string ResultsMarkdown(const Json& r) {
   std::ostringstream md;
   const int folds = r.value("folds", 1);
@@ -270,17 +279,17 @@ std::string ResultsMarkdown(const Json& r) {
     for (int len = 0; len <= 7; ++len) {
       const std::string key = std::to_string(len);
       const Json& b = m["by_length"][key];
-      cases += " " + std::to_string(b["cases"].get<int>()) + " |";
+      Cell(cases, std::to_string(b["cases"].get<int>()), "|");
       const bool any = b["cases"].get<int>() > 0;
-      imag += " " + (any ? Percent(b["success_imagined"].get<double>()) : std::string("–")) + " |";
-      exec += " " + (any ? Percent(b["success"].get<double>()) : std::string("–")) + " |";
+      Cell(imag, (any ? Percent(b["success_imagined"].get<double>()) : std::string("–")), "|");
+      Cell(exec, (any ? Percent(b["success"].get<double>()) : std::string("–")), "|");
       const Json& bl = m["mean_sd_over_folds"]["by_length_success"];
-      fold += " " + (bl.contains(key) ? MeanSd(bl[key]) : std::string("–")) + " |";
+      Cell(fold, (bl.contains(key) ? MeanSd(bl[key]) : std::string("–")), "|");
     }
-    cases += " " + std::to_string(m.value("applicable_runs", m["runs"].get<int>())) + " |\n";
-    imag += " " + Percent(m["plan_success_imagined"].get<double>()) + " |\n";
-    exec += " " + Percent(m["plan_success_executed"].get<double>()) + " |\n";
-    fold += " " + MeanSd(m["mean_sd_over_folds"]["plan_success_executed"]) + " |\n";
+    Cell(cases, std::to_string(m.value("applicable_runs", m["runs"].get<int>())), "|\n");
+    Cell(imag, Percent(m["plan_success_imagined"].get<double>()), "|\n");
+    Cell(exec, Percent(m["plan_success_executed"].get<double>()), "|\n");
+    Cell(fold, MeanSd(m["mean_sd_over_folds"]["plan_success_executed"]), "|\n");
     md << cases << imag << exec;
     if (folds > 1) md << fold;
   }
@@ -293,15 +302,13 @@ std::string ResultsMarkdown(const Json& r) {
     for (int k = 1; k <= 7; ++k) {
       const std::string key = std::to_string(k);
       const bool any = m["by_step"].contains(key);
-      cases += " " +
-               (any ? std::to_string(m["by_step"][key]["cases"].get<int>()) : std::string("0")) +
-               " |";
-      imag +=
-          " " +
-          (any ? Percent(m["by_step"][key]["valid_imagined"].get<double>()) : std::string("–")) +
-          " |";
-      exec += " " + (any ? Percent(m["by_step"][key]["success"].get<double>()) : std::string("–")) +
-              " |";
+      Cell(cases, (any ? std::to_string(m["by_step"][key]["cases"].get<int>()) : std::string("0")),
+           "|");
+      Cell(imag,
+           (any ? Percent(m["by_step"][key]["valid_imagined"].get<double>()) : std::string("–")),
+           "|");
+      Cell(exec, (any ? Percent(m["by_step"][key]["success"].get<double>()) : std::string("–")),
+           "|");
     }
     md << cases << " " << m["steps"] << " |\n"
        << imag << " |\n"

@@ -15,8 +15,8 @@ TEST(Ipm, TableHomographyAgreesWithProjectingTablePoints) {
   const CameraRig rig = CameraRig::Default();
   for (const Camera& side : rig.side) {
     const cv::Matx33d H = TableHomography(rig.top, side);
-    for (const Eigen::Vector3d p : {Eigen::Vector3d(0.1, -0.2, 0), Eigen::Vector3d(-0.3, 0.15, 0),
-                                    Eigen::Vector3d(0, 0, 0)}) {
+    for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.1, -0.2, 0), Eigen::Vector3d(-0.3, 0.15, 0),
+                                     Eigen::Vector3d(0, 0, 0)}) {
       const auto a = rig.top.Project(p), b = side.Project(p);
       ASSERT_TRUE(a && b);
       const cv::Vec3d q = H * cv::Vec3d(a->x(), a->y(), 1.0);
