@@ -91,7 +91,7 @@ cv::Rect Axes(cv::Mat& img, const std::string& title, const std::string& ylabel,
     cv::putText(img, xlabels[i], {x - 8, plot.y + plot.height + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
                 {0, 0, 0}, 1, cv::LINE_AA);
   }
-  cv::putText(img, ylabel, {plot.x, plot.y + plot.height + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+  cv::putText(img, ylabel, {20, plot.y + plot.height + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
               {0, 0, 0}, 1, cv::LINE_AA);
   return plot;
 }
@@ -390,21 +390,60 @@ std::string ResultsMarkdown(const Json& r) {
   return md.str();
 }
 
+/// A small text label centred at x.
+void Label(cv::Mat& img, const std::string& t, int x, int y, double size, cv::Scalar c) {
+  int base = 0;
+  const cv::Size sz = cv::getTextSize(t, cv::FONT_HERSHEY_SIMPLEX, size, 1, &base);
+  cv::putText(img, t, cv::Point(x - sz.width / 2, y), cv::FONT_HERSHEY_SIMPLEX, size, c, 1,
+              cv::LINE_AA);
+}
+
+constexpr int kFewCases = 10;
+
 cv::Mat PlotSuccessByLength(const Json& r) {
   const std::vector<std::string> names = MethodsOf(r);
   std::vector<std::string> x;
   for (int i = 0; i <= 7; ++i) x.push_back(i == 7 ? "7+" : std::to_string(i));
   cv::Mat img;
   const cv::Rect p = Axes(img, "Executed plan success by plan length",
-                          "plan length (steps); bars: success rate", 8, x, 1.0);
+                          "plan length (steps); bars: success rate, n = cases; hatched: fewer "
+                          "than 10 cases; 'no cases': an empty bin",
+                          8, x, 1.0);
   const int slot = p.width / 8, bw = std::max(3, (slot - 10) / std::max<int>(1, names.size()));
   for (size_t m = 0; m < names.size(); ++m) {
     for (int len = 0; len <= 7; ++len) {
       const Json& b = r["methods"][names[m]]["by_length"][std::to_string(len)];
-      if (b["cases"].get<int>() == 0) continue;
-      const int h = static_cast<int>(p.height * b["success"].get<double>());
+      const int n = b["cases"].get<int>();
       const int x0 = p.x + slot * len + 5 + bw * static_cast<int>(m);
-      cv::rectangle(img, cv::Rect(x0, p.y + p.height - h, bw - 1, h), kColors[m % 6], cv::FILLED);
+      if (n == 0) {
+        // Visibly empty: an outline at the axis and a note, not a missing bar that reads as 0%.
+        cv::rectangle(img, cv::Rect(x0, p.y + p.height - 3, bw - 1, 3), kColors[m % 6], 1);
+        Label(img, "-", x0 + bw / 2, p.y + p.height - 8, 0.4, cv::Scalar(90, 90, 90));
+        continue;
+      }
+      const int h = static_cast<int>(p.height * b["success"].get<double>());
+      const cv::Rect bar(x0, p.y + p.height - h, bw - 1, std::max(h, 1));
+      if (n < kFewCases) {
+        // Few cases: hatched outline, the rate is not to be trusted.
+        cv::rectangle(img, bar, kColors[m % 6], 1);
+        for (int yy = bar.y + bar.height; yy > bar.y; yy -= 6) {
+          cv::line(img, cv::Point(bar.x, yy),
+                   cv::Point(bar.x + bar.width, std::max(bar.y, yy - bar.width)), kColors[m % 6], 1,
+                   cv::LINE_AA);
+        }
+      } else {
+        cv::rectangle(img, bar, kColors[m % 6], cv::FILLED);
+      }
+      Label(img, std::to_string(n), x0 + bw / 2, bar.y - 4, 0.32, cv::Scalar(40, 40, 40));
+    }
+  }
+  for (int len = 0; len <= 7; ++len) {
+    bool any = false;
+    for (const auto& nm : names)
+      any |= r["methods"][nm]["by_length"][std::to_string(len)]["cases"].get<int>() > 0;
+    if (!any) {
+      Label(img, "no cases", p.x + slot * len + slot / 2, p.y + p.height / 2, 0.4,
+            cv::Scalar(90, 90, 90));
     }
   }
   Legend(img, names);
@@ -413,15 +452,17 @@ cv::Mat PlotSuccessByLength(const Json& r) {
 
 cv::Mat PlotFidelityByStep(const Json& r) {
   // Median mask IoU of the moved object, imagined vs rendered after execution (thick), and the
-  // executed step success rate (thin), by step index.
+  // executed step success rate (thin), by step index; n = steps; hollow points rest on fewer
+  // than 10 steps.
   const std::vector<std::string> names = MethodsOf(r);
   std::vector<std::string> x;
   for (int i = 1; i <= 7; ++i) x.push_back(i == 7 ? "7+" : std::to_string(i));
   cv::Mat img;
   const cv::Rect p = Axes(img, "Fidelity by step: median mask IoU (thick), step success (thin)",
-                          "step index", 7, x, 1.0);
+                          "step index; n = steps; hollow points: fewer than 10 steps", 7, x, 1.0);
   for (size_t m = 0; m < names.size(); ++m) {
     std::vector<cv::Point> iou, ok;
+    std::vector<int> counts;
     const Json& bs = r["methods"][names[m]]["by_step"];
     for (int k = 1; k <= 7; ++k) {
       const std::string key = std::to_string(k);
@@ -432,10 +473,18 @@ cv::Mat PlotFidelityByStep(const Json& r) {
           p.y + p.height - static_cast<int>(p.height * bs[key]["mask_iou_median"].get<double>()));
       ok.emplace_back(
           xx, p.y + p.height - static_cast<int>(p.height * bs[key]["success"].get<double>()));
+      counts.push_back(bs[key]["cases"].get<int>());
     }
     cv::polylines(img, iou, false, kColors[m % 6], 3, cv::LINE_AA);
     cv::polylines(img, ok, false, kColors[m % 6], 1, cv::LINE_AA);
-    for (const auto& pt : iou) cv::circle(img, pt, 4, kColors[m % 6], cv::FILLED);
+    for (size_t i = 0; i < iou.size(); ++i) {
+      const bool few = counts[i] < kFewCases;
+      cv::circle(img, iou[i], 4, kColors[m % 6], few ? 1 : cv::FILLED, cv::LINE_AA);
+      if (m == 0) {
+        Label(img, "n=" + std::to_string(counts[i]), iou[i].x, p.y + p.height - 6, 0.32,
+              cv::Scalar(40, 40, 40));
+      }
+    }
   }
   Legend(img, names);
   return img;

@@ -31,6 +31,9 @@ foreach(scene ${SIMIP_SCENES})
 endforeach()
 
 add_subdirectory(cli)
+if(SIMIP_WITH_PYTHON)
+  add_subdirectory(docs)
+endif()
 
 # A bounded libFuzzer run of the scene loader (clang build in build/fuzz).
 add_test(NAME fuzz.scene_loader COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh)
