@@ -1,13 +1,59 @@
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "app/commands.h"
 #include "core/errors.h"
+#include "core/io.h"
 #include "sim/spec/asset.h"
 
 namespace simip::app {
 namespace {
+
+/// A box seen from above, in its own frame (x to the right, y up, as the default top camera
+/// sees a box at yaw 0): walls and dividers in wood, each compartment with its number and
+/// inner size, the frame's axes at the origin. 1 px = 1 mm plus a margin.
+cv::Mat BoxPicture(const sim::AssetDef& a) {
+  const int m = 40, s = 2;  // margin px, px per mm
+  const int w = static_cast<int>(a.size.x() * 1e3) * s, h = static_cast<int>(a.size.y() * 1e3) * s;
+  cv::Mat img(h + 2 * m + 30, w + 2 * m, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto px = [&](double x_m, double y_m) {  // box frame → image (y up)
+    return cv::Point(m + static_cast<int>(std::lround((x_m + a.size.x() / 2) * 1e3 * s)),
+                     m + static_cast<int>(std::lround((a.size.y() / 2 - y_m) * 1e3 * s)));
+  };
+  cv::rectangle(img, px(-a.size.x() / 2, a.size.y() / 2), px(a.size.x() / 2, -a.size.y() / 2),
+                cv::Scalar(120, 170, 205), cv::FILLED);
+  for (const auto& c : a.compartments) {
+    const cv::Point tl = px(c.min_m.x(), c.max_m.y()), br = px(c.max_m.x(), c.min_m.y());
+    cv::rectangle(img, tl, br, cv::Scalar(200, 225, 240), cv::FILLED);
+    const std::string num = c.name.substr(c.name.rfind('_') + 1);
+    char size[32];
+    std::snprintf(size, sizeof size, "%.0f x %.0f", (c.max_m.x() - c.min_m.x()) * 1e3,
+                  (c.max_m.y() - c.min_m.y()) * 1e3);
+    const cv::Point mid((tl.x + br.x) / 2, (tl.y + br.y) / 2);
+    cv::putText(img, num, mid + cv::Point(-10, 4), cv::FONT_HERSHEY_SIMPLEX, 1.1,
+                cv::Scalar(0, 0, 0), 2, cv::LINE_AA);
+    cv::putText(img, size, mid + cv::Point(-34, 30), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  }
+  const cv::Point o = px(0, 0);
+  cv::arrowedLine(img, o, o + cv::Point(60, 0), cv::Scalar(0, 0, 200), 2, cv::LINE_AA, 0, 0.2);
+  cv::arrowedLine(img, o, o + cv::Point(0, -60), cv::Scalar(0, 150, 0), 2, cv::LINE_AA, 0, 0.2);
+  cv::putText(img, "x", o + cv::Point(64, 5), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 200),
+              1, cv::LINE_AA);
+  cv::putText(img, "y", o + cv::Point(-4, -66), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 150, 0), 1, cv::LINE_AA);
+  char title[160];
+  std::snprintf(title, sizeof title,
+                "%s: %.0f x %.0f mm, compartments numbered row by row from the -x/-y corner "
+                "(inner sizes, mm)",
+                a.name.c_str(), a.size.x() * 1e3, a.size.y() * 1e3);
+  cv::putText(img, title, cv::Point(m, h + 2 * m + 12), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return img;
+}
 
 /// Levenshtein distance, for "did you mean".
 size_t EditDistance(const std::string& a, const std::string& b) {
@@ -92,6 +138,12 @@ int RunDescribe(const DescribeArgs& args) {
                   (c.max_m.y() - c.min_m.y()) * 1e3, c.min_m.x() * 1e3, c.max_m.x() * 1e3,
                   c.min_m.y() * 1e3, c.max_m.y() * 1e3);
     }
+    if (!args.picture.empty()) {
+      WritePngAtomic(args.picture, BoxPicture(*a));
+      std::printf("picture: %s\n", args.picture.c_str());
+    }
+  } else if (!args.picture.empty()) {
+    throw InputError("--picture", 0, "", "only a box has a picture of its compartments");
   }
   return 0;
 }

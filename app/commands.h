@@ -28,6 +28,7 @@ int RunAssets(const AssetsArgs& args);
 struct DescribeArgs {
   CommonOptions common;
   std::string asset;
+  std::string picture;  ///< a box: write a top-down drawing of its compartments here (PNG)
 };
 /// `simip describe ASSET`: an asset's shape, and a box's compartments with their sizes.
 int RunDescribe(const DescribeArgs& args);

@@ -242,6 +242,8 @@ int main(int argc, char** argv) {
   auto* c_describe = app.add_subcommand("describe", "an asset's shape; a box's compartments");
   AddCommon(c_describe, describe.common, "", kAssets);
   c_describe->add_option("ASSET", describe.asset, "asset name, e.g. box_c")->required();
+  c_describe->add_option("--picture", describe.picture,
+                         "a box: write a top-down drawing of its numbered compartments (PNG)");
 
   simip::app::PosedictArgs posedict;
   auto* c_posedict = app.add_subcommand("posedict", "build the pose dictionary from renders");

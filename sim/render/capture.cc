@@ -172,7 +172,11 @@ void WriteIpm(const std::string& dir, const Capture& capture) {
   MakeDirs(dir + "/ipm");
   WritePngAtomic(dir + "/ipm/rgb.png", ipm.rgb);
   WritePngAtomic(dir + "/ipm/instance.png", ipm.instance);
-  WritePngAtomic(dir + "/ipm/views.png", ipm.views);
+  // A picture, not a count image that looks black: grey = 63 × the number of side views that
+  // see the pixel (0 black … 4 white-ish).
+  cv::Mat views_vis;
+  ipm.views.convertTo(views_vis, CV_8UC1, 63.0);
+  WritePngAtomic(dir + "/ipm/views.png", views_vis);
 }
 
 void WriteCapture(const std::string& dir, const Capture& capture) {

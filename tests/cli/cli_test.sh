@@ -66,6 +66,12 @@ SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 "$simip" bench --scenes 6 --seed 
   --methods simip,random --out "$work/slurm1" --quiet --no-timing
 check "slurm env selects the shard" "diff -r '$work/shard1/runs' '$work/slurm1/runs' >/dev/null"
 
+# A box's picture; other assets have none.
+"$simip" describe box_b --picture "$work/box_b.png" >/dev/null
+check "describe --picture writes a PNG" "[ -s '$work/box_b.png' ]"
+"$simip" describe red_apple --picture "$work/apple.png" 2>"$work/err" >/dev/null
+check "describe --picture of an apple exits 2" "[ $? -eq 2 ] && grep -q 'only a box' '$work/err'"
+
 # A bench run re-run on its own: SCENE is the run's "scene" id, --seed its "seed".
 seed3=$(sed -n 's/^ *"seed": \([0-9]*\),*$/\1/p' "$work/all/runs/00003_simip.json" | head -1)
 "$simip" run random:5:3 --seed "$seed3" --out "$work/rerun3" --quiet --no-timing
