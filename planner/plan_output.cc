@@ -110,7 +110,10 @@ Json PlanToJson(const Plan& plan, bool extras) {
 
 std::string PlanToText(const Plan& plan) {
   std::ostringstream out;
-  for (size_t k = 0; k < plan.steps.size(); ++k) {
+  // A plan from elsewhere (simip execute, --planner-cmd) has only points: no Algorithm 1 lines
+  // (they name image boxes) and short sentences.
+  const bool external = plan.scenes.empty();
+  for (size_t k = 0; k < plan.steps.size() && !external; ++k) {
     const PlanStep& s = plan.steps[k];
     const std::string image = "image_" + std::to_string(k + 1);
     out << "Grasp(\"" << ClassName(s.cls) << "\", Bbox(\"" << s.object << "\", \"" << image
@@ -120,9 +123,18 @@ std::string PlanToText(const Plan& plan) {
     out << "Place_at(\"" << s.target_class << "\", Bbox(\"" << ShortTarget(s) << "\", \"" << image
         << "\"))\n";
   }
-  if (!plan.steps.empty()) out << "\n";
+  if (!plan.steps.empty() && !external) out << "\n";
   for (size_t k = 0; k < plan.steps.size(); ++k) {
     const PlanStep& s = plan.steps[k];
+    if (external) {
+      out << "Step " << (k + 1) << ": pick up " << (s.object.empty() ? "what is" : s.object)
+          << " at (" << Mm(s.grasp_world.x()) << ", " << Mm(s.grasp_world.y()) << ") mm";
+      if (s.flip) out << ", flip it onto its other side";
+      if (s.rotate_deg != 0) out << ", rotate it by " << s.rotate_deg << " degrees";
+      out << " and put it down at (" << Mm(s.place_world.x()) << ", " << Mm(s.place_world.y())
+          << ") mm" << (s.target.empty() ? "" : " (" + s.target + ")") << ".\n";
+      continue;
+    }
     out << "Step " << (k + 1) << ": pick up " << s.object << " (" << ClassName(s.cls) << ", "
         << Mm(s.size_mm.x() / 1000.0) << " x " << Mm(s.size_mm.y() / 1000.0) << " mm) at ("
         << Mm(s.grasp_world.x()) << ", " << Mm(s.grasp_world.y()) << ") mm";
@@ -144,9 +156,12 @@ std::string PlanToText(const Plan& plan) {
       break;
     case PlanStatus::kNoValidAction:
     case PlanStatus::kTimeout: {
-      out << "Status: " << PlanStatusName(plan.status) << "; objects remaining outside the box:";
-      for (size_t i = 0; i < plan.remaining.size(); ++i) {
-        out << (i ? ", " : " ") << plan.remaining[i];
+      out << "Status: " << PlanStatusName(plan.status);
+      if (!plan.remaining.empty()) {
+        out << "; objects remaining outside the box:";
+        for (size_t i = 0; i < plan.remaining.size(); ++i) {
+          out << (i ? ", " : " ") << plan.remaining[i];
+        }
       }
       out << ".\n";
       break;
