@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <memory>
 
 #include "core/errors.h"
@@ -21,36 +20,12 @@ const sim::AssetCatalogue& Catalogue(const CommonOptions& o) {
   return *custom;
 }
 
-std::optional<BenchSceneId> ParseBenchSceneId(const std::string& s) {
-  // A file of that name wins: "paper:1:3" is only an id when no such file exists.
-  std::error_code ec;
-  if (std::filesystem::exists(s, ec)) return std::nullopt;
-  const auto a = s.find(':');
-  const auto b = a == std::string::npos ? a : s.find(':', a + 1);
-  if (b == std::string::npos) return std::nullopt;
-  BenchSceneId id;
-  id.set = s.substr(0, a);
-  if (id.set != "paper" && id.set != "random") return std::nullopt;
-  const std::string seed = s.substr(a + 1, b - a - 1), index = s.substr(b + 1);
-  const auto digits = [](const std::string& t) {
-    return !t.empty() && t.size() <= 18 &&
-           std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
-  };
-  if (!digits(seed) || !digits(index) || index.size() > 9) {
-    throw InputError("SCENE", 0, "",
-                     "'" + s + "' is neither a file nor a bench scene id SET:SEED:INDEX");
-  }
-  id.seed = std::stoull(seed);
-  id.index = std::stoi(index);
-  return id;
-}
-
 sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
                              bool random_scene) {
   if (random_scene) return sim::RandomScene(o.seed, Catalogue(o));
   if (scene_path.empty())
     throw InputError("SCENE", 0, "", "a scene file or --random-scene is required");
-  if (auto id = ParseBenchSceneId(scene_path)) {
+  if (auto id = loop::ParseBenchSceneId(scene_path)) {
     return loop::BenchScene(id->seed, id->index, Catalogue(o), id->set);
   }
   return sim::LoadScene(scene_path, Catalogue(o));

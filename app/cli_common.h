@@ -19,17 +19,6 @@ struct CommonOptions {
 /// The catalogue named by --assets, or the bundled one.
 const sim::AssetCatalogue& Catalogue(const CommonOptions& o);
 
-/// A bench scene named as in run.json's "scene": SET:SEED:INDEX (SET = paper | random).
-struct BenchSceneId {
-  std::string set;
-  uint64_t seed = 0;
-  int index = 0;
-};
-
-/// The id `s` names, or nullopt when `s` is an existing file or not of that form. Throws
-/// InputError for "paper:…"/"random:…" with a malformed seed or index.
-std::optional<BenchSceneId> ParseBenchSceneId(const std::string& s);
-
 /// SCENE file, a bench scene id (paper:1:223 re-creates bench scene 223 of seed 1), or a
 /// random scene for --random-scene with the seed.
 sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,

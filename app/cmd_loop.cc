@@ -182,7 +182,7 @@ int RunRun(const RunArgs& args) {
   }
   const loop::RunResult run = loop::RunClosedLoop(scene, catalogue, &dict, renderer, lo);
   loop::WriteRunOutputs(args.common.out, run);
-  if (args.random_scene || ParseBenchSceneId(args.scene))
+  if (args.random_scene || loop::ParseBenchSceneId(args.scene))
     WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   const std::string expect =
       scene.has_expect ? loop::CheckExpect(scene.expect.For(run.method), run).why : "";

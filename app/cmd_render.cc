@@ -2,6 +2,7 @@
 
 #include "app/commands.h"
 #include "core/io.h"
+#include "loop/bench.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
 #include "sim/render/renderer.h"
@@ -22,7 +23,7 @@ int RunRender(const RenderArgs& args) {
       sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance);
   sim::WriteCapture(args.common.out, capture);
   if (!args.top_only) sim::WriteIpm(args.common.out, capture);
-  if (args.random_scene || ParseBenchSceneId(args.scene)) {
+  if (args.random_scene || loop::ParseBenchSceneId(args.scene)) {
     WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   }
   if (!args.common.quiet) {

@@ -138,6 +138,30 @@ sim::SceneSpec BenchScene(uint64_t seed, int g, const sim::AssetCatalogue& catal
   return s;
 }
 
+std::optional<BenchSceneId> ParseBenchSceneId(const std::string& s) {
+  // A file of that name wins: "paper:1:3" is only an id when no such file exists.
+  std::error_code ec;
+  if (fs::exists(s, ec)) return std::nullopt;
+  const auto a = s.find(':');
+  const auto b = a == std::string::npos ? a : s.find(':', a + 1);
+  if (b == std::string::npos) return std::nullopt;
+  BenchSceneId id;
+  id.set = s.substr(0, a);
+  if (id.set != "paper" && id.set != "random") return std::nullopt;
+  const std::string seed = s.substr(a + 1, b - a - 1), index = s.substr(b + 1);
+  const auto digits = [](const std::string& t) {
+    return !t.empty() && t.size() <= 18 &&
+           std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  if (!digits(seed) || !digits(index) || index.size() > 9) {
+    throw InputError("SCENE", 0, "",
+                     "'" + s + "' is neither a file nor a bench scene id SET:SEED:INDEX");
+  }
+  id.seed = std::stoull(seed);
+  id.index = std::stoi(index);
+  return id;
+}
+
 std::string BenchOptionsHash(const BenchOptions& o) {
   Sha256 h;
   char line[256];

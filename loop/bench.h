@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,17 @@ struct BenchOptions {
 /// Never filtered by any planner's model.
 sim::SceneSpec BenchScene(uint64_t seed, int g, const sim::AssetCatalogue& catalogue,
                           const std::string& scene_set = "random");
+
+/// A bench scene named as in run.json's "scene": SET:SEED:INDEX (SET = paper | random).
+struct BenchSceneId {
+  std::string set;
+  uint64_t seed = 0;
+  int index = 0;
+};
+
+/// The id `s` names, or nullopt when `s` is an existing file or not of that form. Throws
+/// InputError for "paper:…"/"random:…" with a malformed seed or index.
+std::optional<BenchSceneId> ParseBenchSceneId(const std::string& s);
 
 /// Hash of everything that decides a bench run's bytes: scene set, seed, scenes per fold,
 /// scale, execution noise, the asset files, the pose dictionary and the binary's version.

@@ -4,17 +4,10 @@
 #include <opencv2/imgproc.hpp>
 #include <tuple>
 
+#include "loop/metrics.h"
 #include "planner/learned/coco_eval.h"
 
 namespace simip::loop {
-namespace {
-
-double Iou(const cv::Mat& a, const cv::Mat& b) {
-  const int i = cv::countNonZero(a & b), u = cv::countNonZero(a | b);
-  return u == 0 ? 0.0 : static_cast<double>(i) / u;
-}
-
-}  // namespace
 
 PerceptionAudit AuditPerception(const planner::ParsedScene& parsed, const View& truth,
                                 const SceneLabels& labels) {
@@ -45,7 +38,7 @@ PerceptionAudit AuditPerception(const planner::ParsedScene& parsed, const View& 
   std::vector<std::tuple<double, size_t, size_t>> pairs;
   for (size_t i = 0; i < objs.size(); ++i) {
     for (size_t j = 0; j < lays.size(); ++j) {
-      const double iou = Iou(objs[i].mask, lays[j].mask);
+      const double iou = MaskIou(objs[i].mask, lays[j].mask);
       if (iou > 0) pairs.emplace_back(iou, i, j);
     }
   }
@@ -87,7 +80,7 @@ PerceptionAudit AuditPerception(const planner::ParsedScene& parsed, const View& 
     for (const uchar bit : {kGrasp, kPlaceOn, kObstruct, kHole}) {
       const cv::Mat p = (parsed.affordance & bit) != 0, t = (truth.affordance & bit) != 0;
       if (cv::countNonZero(p | t) == 0) continue;
-      aff_sum += Iou(p, t);
+      aff_sum += MaskIou(p, t);
       ++bits;
     }
   }

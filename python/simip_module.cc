@@ -56,15 +56,12 @@ std::string PosedictDir() {
   return SourceDir() + "/models/posedict";
 }
 
-/// Parses "paper:1:3" / "random:5:0" (bench scene ids) or loads a scene file.
+/// A scene file, a bench scene id ("paper:1:3", as simip run takes it), or "" for a random
+/// scene from `seed`.
 sim::SceneSpec SceneFrom(const std::string& scene, uint64_t seed, const sim::AssetCatalogue& cat) {
   if (scene.empty()) return sim::RandomScene(seed, cat);
-  const auto a = scene.find(':');
-  const auto b = a == std::string::npos ? a : scene.find(':', a + 1);
-  const std::string set = a == std::string::npos ? "" : scene.substr(0, a);
-  if (b != std::string::npos && (set == "paper" || set == "random")) {
-    return loop::BenchScene(std::stoull(scene.substr(a + 1, b - a - 1)),
-                            std::stoi(scene.substr(b + 1)), cat, set);
+  if (auto id = loop::ParseBenchSceneId(scene)) {
+    return loop::BenchScene(id->seed, id->index, cat, id->set);
   }
   return sim::LoadScene(scene, cat);
 }

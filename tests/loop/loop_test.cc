@@ -30,6 +30,14 @@ sim::Renderer& SharedRenderer() {
   return r;
 }
 
+/// The oracle's parse of a capture's top view, as the closed loop makes it.
+planner::ParsedScene OracleParse(const sim::Capture& cap) {
+  planner::PerceptionOptions po;
+  po.dictionary = &Dict();
+  return planner::OraclePerception(po).Parse(
+      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+}
+
 // Over 50 rendered bench scenes (packable by the independent geometric check, not by the
 // planner's own model), dfs reaches an imagined "nothing outside" in 34 (seeded, so the figure
 // is the same on every run); the floor guards against regressions. Under the old filter, which
@@ -136,10 +144,7 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
     sim::World world(scene, Cat());
     world.Settle();
     const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
-    planner::PerceptionOptions po;
-    po.dictionary = &Dict();
-    const planner::ParsedScene parsed = planner::OraclePerception(po).Parse(
-        planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+    const planner::ParsedScene parsed = OracleParse(cap);
     ASSERT_EQ(parsed.layers.size(), 1u);
     planner::Imagination im(parsed, &Dict(), {}, 0);
     const auto px = rig.top.Project(p);
@@ -188,10 +193,7 @@ TEST(Obstruct, StandingPartlyOnAPlateIsAConflict) {
   put.place_W = Eigen::Vector3d(plate_x, cy, box.bottom);
   ASSERT_TRUE(sim::ExecuteAction(world, put).grasped);
   const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
-  planner::PerceptionOptions po;
-  po.dictionary = &Dict();
-  const planner::ParsedScene parsed = planner::OraclePerception(po).Parse(
-      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+  const planner::ParsedScene parsed = OracleParse(cap);
   const planner::Layer* cub = nullptr;
   for (const auto& l : parsed.layers) cub = l.name == "blue_cuboid" ? &l : cub;
   ASSERT_NE(cub, nullptr);
@@ -223,10 +225,7 @@ TEST(PerceptionAudit, OracleParseAgreesAndTamperedParsesAreCaught) {
   world.Settle();
   const sim::Capture cap =
       sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
-  planner::PerceptionOptions po;
-  po.dictionary = &Dict();
-  const planner::ParsedScene parsed = planner::OraclePerception(po).Parse(
-      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels)));
+  const planner::ParsedScene parsed = OracleParse(cap);
   const PerceptionAudit ok = AuditPerception(parsed, cap.views[0], cap.labels);
   EXPECT_FALSE(ok.differs()) << AuditToJson(ok).dump();
   EXPECT_GT(ok.instance_miou, 0.97);
