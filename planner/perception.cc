@@ -324,7 +324,7 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
   // Background: the scene with its movable objects removed, processed in regions around the
   // objects (merged where they overlap) so the cost follows the objects, not the image.
   cv::Mat removed = cv::Mat::zeros(H, W, CV_8UC1);
-  const int margin = static_cast<int>(options.inpaint_radius_px) + 8;
+  const int margin = static_cast<int>(options.inpaint_radius_px) + 8 + options.mask_margin_px;
   std::vector<cv::Rect> regions;
   for (const auto& [id, e] : extents) {
     const cv::Rect r = e.rect();
@@ -346,7 +346,13 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
     }
   }
   cv::Mat removed_dilated;
-  cv::dilate(removed, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1);
+  cv::dilate(removed, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1 + options.mask_margin_px);
+  // What is filled under the objects: their masks, grown by the margin when masks are uncertain
+  // (a learned mask one pixel short of a bowl's rim leaves rim depth for the fill to spread).
+  cv::Mat removed_fill = removed;
+  if (options.mask_margin_px > 0) {
+    cv::dilate(removed, removed_fill, cv::Mat(), cv::Point(-1, -1), options.mask_margin_px);
+  }
   const bool have_empty =
       !options.empty_background.empty() && options.empty_background.size() == rgb.size();
   // Inpainting rather than an empty-table render by default: it needs no extra data and works
@@ -366,7 +372,7 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
     }
     cv::Mat a = scene.background_affordance(roi), p = scene.background_part(roi),
             d = scene.background_depth(roi);
-    FillNearest({&a, &p, &d}, removed(roi));
+    FillNearest({&a, &p, &d}, removed_fill(roi));
   }
 
   // Object layers.
@@ -414,7 +420,14 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
       const double h = TopHeight(camera, maps.depth(vis_box), vis, vis_box.tl(), support_z);
       l.vertical = EstimateVertical(options.dictionary, l.name, camera, h);
     }
-    const cv::Mat visible = maps.instance(box) == id;
+    cv::Mat visible = maps.instance(box) == id;
+    if (options.mask_margin_px > 0 && !maps.depth.empty()) {
+      // An uncertain mask's pixels that lie on the surface under the object (within 3 mm of the
+      // filled background depth) are table, not object: dropped, or the 3-D model's footprint
+      // grows by what the perspective makes of a one-pixel halo.
+      const cv::Mat on_support = (scene.background_depth(box) - maps.depth(box)) < 0.003f;
+      visible.setTo(0, on_support);
+    }
     Appearance& a = l.base;
     a.mask = visible.clone();
     if (amodal) a.mask |= (*amodal)(box);

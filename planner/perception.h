@@ -31,6 +31,11 @@ struct PerceptionOptions {
   /// Perspective-aware imagination: give every layer a 3-D surface model from the depth image
   /// (see SurfaceModel). Off: layers move as flat patches, exactly as in the paper.
   bool perspective = true;
+  /// Pixels around each object mask that the background fill (RGB, depth, affordance, part)
+  /// also replaces: 0 for exact label masks; the learned perception uses 3, since a mask a pixel
+  /// short of an object's edge would leave that edge's depth (a rim 5 cm up) to be spread under
+  /// the object as its support.
+  int mask_margin_px = 0;
 };
 
 /// Turns a top view into a ParsedScene. Implementations: OraclePerception (label images) and

@@ -133,6 +133,7 @@ LearnedPerception::LearnedPerception(std::shared_ptr<const LearnedModels> models
                                      PerceptionOptions options, bool use_depth)
     : models_(std::move(models)), options_(std::move(options)), use_depth_(use_depth) {
   if (!use_depth_) options_.perspective = false;
+  options_.mask_margin_px = 3;
 }
 
 LabelMaps LearnedPerception::Labels(const cv::Mat& bgr, const cv::Mat& depth,

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <opencv2/imgproc.hpp>
 
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
@@ -255,6 +256,70 @@ TEST(PerceptionAudit, OracleParseAgreesAndTamperedParsesAreCaught) {
   const PerceptionAudit c = AuditPerception(relabelled, cap.views[0], cap.labels);
   EXPECT_EQ(c.wrong_class.size(), 1u);
   EXPECT_TRUE(c.differs());
+}
+
+// A learned mask is rarely exact at the edge. One pixel short of a bowl's rim, the rim's depth
+// (5 cm up) used to be spread under the bowl as its support; one pixel over, the table seen
+// past the rim became part of its 3-D footprint (11% larger in area). With the learned
+// perception's margin the layer keeps the exact mask's support and footprint.
+TEST(Perception, UncertainMaskEdgesKeepSupportAndFootprint) {
+  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_c", "x": 0.264, "y": -0.09, "yaw_deg": 85},
+    "objects": [{"name": "blue_bowl", "asset": "blue_bowl", "x": -0.03, "y": -0.14, "yaw_deg": 0},
+                {"name": "yellow_cup", "asset": "yellow_cup", "x": -0.04, "y": 0.07,
+                 "yaw_deg": 0}]})",
+                                               "s.json", Cat());
+  sim::World world(scene, Cat());
+  world.Settle();
+  const sim::Capture cap =
+      sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
+  const View& view = cap.views[0];
+  planner::LabelMaps maps;
+  maps.instance = view.instance;
+  maps.class_id = view.class_id;
+  maps.affordance = view.affordance;
+  maps.part = view.part;
+  maps.depth = view.depth;
+  planner::PerceptionOptions po;
+  po.dictionary = &Dict();
+  const auto bowl_of = [](const planner::ParsedScene& s) {
+    const planner::Layer* bowl = nullptr;
+    for (const auto& l : s.layers) bowl = l.cls == ObjectClass::kBowl ? &l : bowl;
+    return bowl;
+  };
+  const planner::ParsedScene exact = planner::BuildParsedScene(view.rgb, view.camera, maps, po);
+  const planner::Layer* truth = bowl_of(exact);
+  ASSERT_TRUE(truth && truth->model);
+  const double true_area = cv::contourArea(truth->model->footprint_O);
+  EXPECT_NEAR(truth->origin_W.z(), 0.0, 0.002);
+  po.mask_margin_px = 3;
+  const uint16_t id = static_cast<uint16_t>(truth->id);
+  const cv::Mat bowl = view.instance == id;
+  for (const int grow : {-1, 1}) {
+    // The bowl's mask one pixel short of its edge (those pixels go to nobody) or one pixel
+    // over (onto the table).
+    cv::Mat changed;
+    if (grow < 0) {
+      cv::erode(bowl, changed, cv::Mat());
+    } else {
+      cv::dilate(bowl, changed, cv::Mat());
+      changed &= view.instance == 0;
+      changed |= bowl;
+    }
+    planner::LabelMaps m = maps;
+    m.instance = view.instance.clone();
+    m.instance.setTo(0, bowl & ~changed);
+    m.instance.setTo(id, changed);
+    m.class_id = view.class_id.clone();
+    m.class_id.setTo(0, bowl & ~changed);
+    m.class_id.setTo(static_cast<int>(ObjectClass::kBowl), changed);
+    const planner::ParsedScene parsed = planner::BuildParsedScene(view.rgb, view.camera, m, po);
+    const planner::Layer* b = bowl_of(parsed);
+    ASSERT_TRUE(b && b->model) << grow;
+    EXPECT_NEAR(b->origin_W.z(), 0.0, 0.002) << grow;
+    EXPECT_NEAR(b->model->height, truth->model->height, 0.003) << grow;
+    EXPECT_NEAR(cv::contourArea(b->model->footprint_O) / true_area, 1.0, 0.035) << grow;
+  }
 }
 
 }  // namespace
