@@ -252,11 +252,12 @@ int main(int argc, char** argv) {
                        "allow --out to be the committed models/posedict (overwrites it)");
 
   simip::app::TrainArgs train;
-  auto* c_train = app.add_subcommand("train", "train the detector or the segmenter");
+  auto* c_train =
+      app.add_subcommand("train", "train the detector, the segmenter or the box segmenter");
   AddCommon(c_train, train.common, "", kOut | kSeed | kQuiet);
-  c_train->add_option("NETWORK", train.network, "detector | segmenter")
+  c_train->add_option("NETWORK", train.network, "detector | segmenter | box-segmenter")
       ->required()
-      ->check(CLI::IsMember({"detector", "segmenter"}));
+      ->check(CLI::IsMember({"detector", "segmenter", "box-segmenter"}));
   c_train->add_option("--data", train.data, "dataset folders (simip generate)")->required();
   c_train->add_option("--split", train.split, "split to train on")->capture_default_str();
   c_train->add_option("--epochs", train.epochs, "epochs")->check(CLI::Range(1, 10000));
@@ -267,7 +268,8 @@ int main(int argc, char** argv) {
   auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");
   AddCommon(c_eval, eval.common, "out/eval", kOut | kQuiet);
   c_eval->add_option("--data", eval.data, "dataset folder")->required();
-  c_eval->add_option("--models", eval.models, "folder with detector.pt and segmenter.pt");
+  c_eval->add_option("--models", eval.models,
+                     "folder with detector.pt, segmenter.pt and box_segmenter.pt");
   c_eval->add_option("--split", eval.split, "split")->capture_default_str();
   c_eval->add_option("--perception", eval.perception, "learned | learned-rgbd")
       ->capture_default_str();

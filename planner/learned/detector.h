@@ -53,11 +53,13 @@ struct CropMasks {
 cv::Rect CropAround(const cv::Rect2f& bbox);
 
 /// U-Net on bbox crops (96×96, class given as 7 one-hot input planes) with two heads:
-/// object/background and 4 affordance channels (multi-label).
+/// object/background and 4 affordance channels (multi-label). The box segmenter is the same
+/// network trained on box crops only, at 192×192 (`simip train box-segmenter`).
 class Segmenter {
  public:
-  /// Throws InputError (`<path>: …`) for a missing, empty, truncated or mismatched file.
-  explicit Segmenter(const std::string& weights_path);
+  /// Throws InputError (`<path>: …`) for a missing, empty, truncated or mismatched file (a
+  /// box segmenter's file where an object segmenter's is expected, or the reverse).
+  explicit Segmenter(const std::string& weights_path, bool box = false);
   ~Segmenter();
   Segmenter(const Segmenter&) = delete;
   Segmenter& operator=(const Segmenter&) = delete;

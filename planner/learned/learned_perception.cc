@@ -57,16 +57,34 @@ int LabelCompartments(const cv::Mat& instance, const cv::Mat& affordance, int bo
 LearnedModels::LearnedModels(const std::string& dir, int threads) {
   SetTorchThreads(threads);
   if (!std::filesystem::is_directory(dir)) {
-    throw InputError(dir, 0, "", "models folder missing (expected detector.pt and segmenter.pt)");
+    throw InputError(dir, 0, "",
+                     "models folder missing (expected detector.pt, segmenter.pt and "
+                     "box_segmenter.pt)");
   }
   detector_ = std::make_shared<const Detector>(dir + "/detector.pt");
   segmenter_ = std::make_shared<const Segmenter>(dir + "/segmenter.pt");
+  box_segmenter_ = std::make_shared<const Segmenter>(dir + "/box_segmenter.pt", true);
 }
 
 LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep_score) const {
   LearnedOutput o;
   o.detections = detector_->Detect(bgr, min_score, 100);
-  const auto crops = segmenter_->Segment(bgr, o.detections);
+  // Objects through the object segmenter, the box through the box segmenter (its walls are too
+  // thin for a 96 px crop).
+  std::vector<Detection> objects, boxes;
+  std::vector<size_t> object_at, box_at;
+  for (size_t i = 0; i < o.detections.size(); ++i) {
+    const bool is_box = o.detections[i].cls == ObjectClass::kBox;
+    (is_box ? boxes : objects).push_back(o.detections[i]);
+    (is_box ? box_at : object_at).push_back(i);
+  }
+  std::vector<CropMasks> crops(o.detections.size());
+  {
+    auto seg = segmenter_->Segment(bgr, objects);
+    for (size_t k = 0; k < seg.size(); ++k) crops[object_at[k]] = std::move(seg[k]);
+    auto box_seg = box_segmenter_->Segment(bgr, boxes);
+    for (size_t k = 0; k < box_seg.size(); ++k) crops[box_at[k]] = std::move(box_seg[k]);
+  }
   const cv::Rect full(0, 0, bgr.cols, bgr.rows);
   o.masks.resize(o.detections.size());
   o.mask_rects.resize(o.detections.size());

@@ -27,7 +27,8 @@ struct LearnedOutput {
   int compartments = 0;
 };
 
-/// Detector and segmenter weights of a models folder (`detector.pt`, `segmenter.pt`).
+/// Detector and segmenter weights of a models folder (`detector.pt`, `segmenter.pt`,
+/// `box_segmenter.pt`).
 class LearnedModels {
  public:
   /// Throws InputError naming the file for missing or bad weights. Sets torch's intra-op
@@ -43,6 +44,7 @@ class LearnedModels {
  private:
   std::shared_ptr<const Detector> detector_;
   std::shared_ptr<const Segmenter> segmenter_;
+  std::shared_ptr<const Segmenter> box_segmenter_;
 };
 
 /// The paper's perception: RGB only (channels() = 0), or RGB and depth (`learned-rgbd`). The

@@ -118,7 +118,11 @@ void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::
 
 namespace {
 
-const char* KindName(NetKind k) { return k == NetKind::kDetector ? "detector" : "segmenter"; }
+const char* KindName(NetKind k) {
+  return k == NetKind::kDetector    ? "detector"
+         : k == NetKind::kSegmenter ? "segmenter"
+                                    : "box segmenter";
+}
 
 torch::serialize::InputArchive OpenArchive(const std::string& path) {
   std::error_code ec;
@@ -157,9 +161,10 @@ int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, N
     throw InputError(path, 0, "",
                      std::string("mismatched weights: expected a ") + KindName(kind) +
                          ", the file holds " +
-                         (k == static_cast<int64_t>(NetKind::kDetector)    ? "a detector"
-                          : k == static_cast<int64_t>(NetKind::kSegmenter) ? "a segmenter"
-                                                                           : "something else"));
+                         (k == static_cast<int64_t>(NetKind::kDetector)       ? "a detector"
+                          : k == static_cast<int64_t>(NetKind::kSegmenter)    ? "a segmenter"
+                          : k == static_cast<int64_t>(NetKind::kBoxSegmenter) ? "a box segmenter"
+                                                                              : "something else"));
   }
   const int64_t w = meta[3].item<int64_t>();
   if (w < 4 || w > 128) throw InputError(path, 0, "", "bad network width in header");
@@ -207,22 +212,25 @@ torch::Tensor DetectorInput(const cv::Mat& bgr) {
   return t.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0).sub_(0.5);
 }
 
-cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation) {
+cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation, int size) {
   cv::Mat canvas = cv::Mat::zeros(crop.size(), img.type());
   const cv::Rect inter = crop & cv::Rect(0, 0, img.cols, img.rows);
   if (inter.area() > 0) img(inter).copyTo(canvas(inter - crop.tl()));
   cv::Mat out;
-  cv::resize(canvas, out, cv::Size(kSegSize, kSegSize), 0, 0, interpolation);
+  cv::resize(canvas, out, cv::Size(size, size), 0, 0, interpolation);
   return out;
 }
 
-torch::Tensor SegmenterInput(const cv::Mat& crop_bgr128, ObjectClass cls) {
-  auto rgb = torch::from_blob(crop_bgr128.data, {kSegSize, kSegSize, 3}, torch::kUInt8)
+torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls) {
+  CV_Assert(crop_bgr.type() == CV_8UC3 && crop_bgr.rows == crop_bgr.cols &&
+            crop_bgr.isContinuous());
+  const int64_t S = crop_bgr.rows;
+  auto rgb = torch::from_blob(crop_bgr.data, {S, S, 3}, torch::kUInt8)
                  .permute({2, 0, 1})
                  .to(torch::kFloat32)
                  .div_(255.0)
                  .sub_(0.5);
-  auto planes = torch::zeros({kDetClasses, kSegSize, kSegSize});
+  auto planes = torch::zeros({kDetClasses, S, S});
   const int c = static_cast<int>(cls) - 1;
   if (c >= 0 && c < kDetClasses) planes[c].fill_(1.0f);
   return torch::cat({rgb, planes}, 0);
@@ -295,12 +303,15 @@ std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int
 
 struct Segmenter::Impl {
   SegmenterNet net{nullptr};
+  int size = kSegSize;
 };
 
-Segmenter::Segmenter(const std::string& path) : impl_(std::make_unique<Impl>()) {
-  const int w = ReadWeightsWidth(path, NetKind::kSegmenter);
+Segmenter::Segmenter(const std::string& path, bool box) : impl_(std::make_unique<Impl>()) {
+  const NetKind kind = box ? NetKind::kBoxSegmenter : NetKind::kSegmenter;
+  const int w = ReadWeightsWidth(path, kind);
   impl_->net = SegmenterNet(w);
-  LoadWeights(*impl_->net, NetKind::kSegmenter, path);
+  impl_->size = box ? kBoxSegSize : kSegSize;
+  LoadWeights(*impl_->net, kind, path);
   impl_->net->eval();
 }
 
@@ -315,12 +326,13 @@ std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
   std::vector<torch::Tensor> inputs;
   for (size_t i = 0; i < dets.size(); ++i) {
     out[i].crop = CropAround(dets[i].bbox);
-    inputs.push_back(SegmenterInput(CropResize(bgr, out[i].crop, cv::INTER_AREA), dets[i].cls));
+    inputs.push_back(
+        SegmenterInput(CropResize(bgr, out[i].crop, cv::INTER_AREA, impl_->size), dets[i].cls));
   }
   const auto logits = impl_->net->forward(torch::stack(inputs)).contiguous();
   for (size_t i = 0; i < dets.size(); ++i) {
     for (int ch = 0; ch < kSegOut; ++ch) {
-      cv::Mat small(kSegSize, kSegSize, CV_32FC1,
+      cv::Mat small(impl_->size, impl_->size, CV_32FC1,
                     logits[static_cast<int64_t>(i)][ch].data_ptr<float>());
       cv::Mat big;
       cv::resize(small, big, out[i].crop.size(), 0, 0, cv::INTER_LINEAR);

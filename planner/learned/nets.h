@@ -17,10 +17,13 @@ constexpr int kDetClasses = 7;  // ObjectClass 1…7
 // Output channels: heatmap 7, size 2×7, offset 2×7, pose 7.
 constexpr int kDetHm = 0, kDetWh = 7, kDetOff = 21, kDetPose = 35, kDetOut = 42;
 constexpr int kSegSize = 96;
+/// The box segmenter's crop: the box is ≈460 px wide at 1024×768 and its walls ≈10 px, which
+/// a 96 px crop shrinks to 2 px; at 192 they keep 4.
+constexpr int kBoxSegSize = 192;
 constexpr int kSegIn = 3 + kDetClasses;
 constexpr int kSegOut = 5;  // object, grasp, place-on, obstruct, hole
 
-enum class NetKind : int64_t { kDetector = 1, kSegmenter = 2 };
+enum class NetKind : int64_t { kDetector = 1, kSegmenter = 2, kBoxSegmenter = 3 };
 constexpr int64_t kWeightsMagic = 0x5131D1;
 constexpr int64_t kWeightsVersion = 1;
 
@@ -46,7 +49,7 @@ TORCH_MODULE(DetectorNet);
 /// U-Net, encoder w-2w-4w-8w-8w, decoder with skips, heads object (1) and affordance (4).
 struct SegmenterNetImpl : torch::nn::Module {
   explicit SegmenterNetImpl(int width = 16);
-  torch::Tensor forward(const torch::Tensor& x);  // [B,10,96,96] → [B,5,96,96]
+  torch::Tensor forward(const torch::Tensor& x);  // [B,10,S,S] → [B,5,S,S], S % 16 == 0
   int width;
   torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr}, b{nullptr};
   torch::nn::Sequential d4{nullptr}, d3{nullptr}, d2{nullptr}, d1{nullptr};
@@ -65,9 +68,9 @@ void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& pat
 
 /// Detector input: BGR image resized to 256×192, CHW float in [-0.5, 0.5].
 torch::Tensor DetectorInput(const cv::Mat& bgr);
-/// Segmenter RGB crop: `crop` of the BGR image (zero outside), resized to 96×96.
-cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation);
-/// Segmenter input planes of one crop: [10,96,96] float.
-torch::Tensor SegmenterInput(const cv::Mat& crop_bgr128, ObjectClass cls);
+/// Segmenter RGB crop: `crop` of the BGR image (zero outside), resized to size×size.
+cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation, int size = kSegSize);
+/// Segmenter input planes of one square crop: [10,S,S] float.
+torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls);
 
 }  // namespace simip::planner::learned

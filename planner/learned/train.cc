@@ -30,8 +30,8 @@ struct DetSample {
 };
 
 struct SegSample {
-  cv::Mat rgb;     // 128×128 CV_8UC3
-  cv::Mat target;  // 128×128 CV_8UC1: bit 0 object, bits 1…4 grasp, place-on, obstruct, hole
+  cv::Mat rgb;     // S×S CV_8UC3
+  cv::Mat target;  // S×S CV_8UC1: bit 0 object, bits 1…4 grasp, place-on, obstruct, hole
   int cls;         // ObjectClass
 };
 
@@ -71,11 +71,14 @@ std::vector<DetSample> LoadDetSamples(const std::vector<DatasetImage>& images) {
   return out;
 }
 
-cv::Mat BinaryCrop(const cv::Mat& mask255, cv::Rect crop) {
-  return CropResize(mask255, crop, cv::INTER_AREA) >= 128;
+cv::Mat BinaryCrop(const cv::Mat& mask255, cv::Rect crop, int size) {
+  return CropResize(mask255, crop, cv::INTER_AREA, size) >= 128;
 }
 
-std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images, uint64_t seed) {
+// Crops of every object (the object segmenter) or of the box only (`box`, at kBoxSegSize).
+std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images, uint64_t seed,
+                                      bool box) {
+  const int size = box ? kBoxSegSize : kSegSize;
   std::vector<SegSample> out;
   for (size_t n = 0; n < images.size(); ++n) {
     const auto& im = images[n];
@@ -85,24 +88,24 @@ std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images, u
     std::mt19937_64 rng = EpochRng(seed ^ 0xc0ffee, static_cast<int>(n));
     std::uniform_real_distribution<float> shift(-0.06f, 0.06f), scale(0.92f, 1.08f);
     for (const auto& ob : im.objects) {
-      if (ob.bbox.area() < 16) continue;
+      if (ob.bbox.area() < 16 || (box && ob.cls != ObjectClass::kBox)) continue;
       const float w = ob.bbox.width * scale(rng), h = ob.bbox.height * scale(rng);
       const float cx = ob.bbox.x + ob.bbox.width / 2.0f + shift(rng) * ob.bbox.width;
       const float cy = ob.bbox.y + ob.bbox.height / 2.0f + shift(rng) * ob.bbox.height;
       const cv::Rect crop = CropAround(cv::Rect2f(cx - w / 2, cy - h / 2, w, h));
       SegSample s;
       s.cls = static_cast<int>(ob.cls);
-      s.rgb = CropResize(bgr, crop, cv::INTER_AREA);
+      s.rgb = CropResize(bgr, crop, cv::INTER_AREA, size);
       const cv::Rect r = crop & cv::Rect(0, 0, inst.cols, inst.rows);
       cv::Mat obj = cv::Mat::zeros(inst.size(), CV_8UC1);
       obj(r).setTo(255, inst(r) == ob.object_id);
-      s.target = cv::Mat::zeros(kSegSize, kSegSize, CV_8UC1);
-      s.target.setTo(1, BinaryCrop(obj, crop));
+      s.target = cv::Mat::zeros(size, size, CV_8UC1);
+      s.target.setTo(1, BinaryCrop(obj, crop, size));
       for (int bit = 0; bit < 4; ++bit) {
         cv::Mat m = cv::Mat::zeros(inst.size(), CV_8UC1);
         cv::Mat has = (aff(r) & (1 << bit)) != 0;
         m(r).setTo(255, has & obj(r));
-        cv::Mat t = BinaryCrop(m, crop);
+        cv::Mat t = BinaryCrop(m, crop, size);
         cv::bitwise_or(s.target, cv::Scalar(2 << bit), s.target, t);
       }
       out.push_back(std::move(s));
@@ -133,14 +136,18 @@ void DrawGaussian(float* hm, float cx, float cy, float sx, float sy) {
 
 TrainResult Train(const TrainOptions& o) {
   const auto t0 = Clock::now();
-  if (o.kind != "detector" && o.kind != "segmenter") {
-    throw InputError("train", 0, "", "unknown network '" + o.kind + "' (detector, segmenter)");
+  if (o.kind != "detector" && o.kind != "segmenter" && o.kind != "box-segmenter") {
+    throw InputError("train", 0, "",
+                     "unknown network '" + o.kind + "' (detector, segmenter, box-segmenter)");
   }
   if (o.data_dirs.empty()) throw InputError("--data", 0, "", "at least one dataset is required");
   if (o.out.empty()) throw InputError("--out", 0, "", "a weights file is required");
   if (o.epochs < 1) throw InputError("--epochs", 0, "", "must be ≥ 1");
   const bool det = o.kind == "detector";
-  const NetKind kind = det ? NetKind::kDetector : NetKind::kSegmenter;
+  const bool box = o.kind == "box-segmenter";
+  const NetKind kind = det   ? NetKind::kDetector
+                       : box ? NetKind::kBoxSegmenter
+                             : NetKind::kSegmenter;
   at::set_num_threads(std::max(1, o.threads));
   cv::setNumThreads(1);
   torch::manual_seed(o.seed);
@@ -199,7 +206,7 @@ TrainResult Train(const TrainOptions& o) {
   if (det) {
     dsamples = LoadDetSamples(images);
   } else {
-    ssamples = LoadSegSamples(images, o.seed);
+    ssamples = LoadSegSamples(images, o.seed, box);
   }
   const size_t n = det ? dsamples.size() : ssamples.size();
   result.samples = static_cast<int64_t>(n);
@@ -291,7 +298,7 @@ TrainResult Train(const TrainOptions& o) {
         for (size_t b = 0; b < batch.size(); ++b) {
           const SegSample& s = ssamples[batch[b]];
           auto xin = SegmenterInput(s.rgb, static_cast<ObjectClass>(s.cls));
-          auto t = torch::from_blob(s.target.data, {kSegSize, kSegSize}, torch::kUInt8)
+          auto t = torch::from_blob(s.target.data, {s.target.rows, s.target.cols}, torch::kUInt8)
                        .to(torch::kInt32);
           std::vector<torch::Tensor> planes;
           for (int bit = 0; bit < kSegOut; ++bit)

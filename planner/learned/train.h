@@ -8,7 +8,7 @@
 namespace simip::planner::learned {
 
 struct TrainOptions {
-  std::string kind;  ///< "detector" or "segmenter"
+  std::string kind;  ///< "detector", "segmenter" or "box-segmenter"
   std::vector<std::string> data_dirs;
   std::string split = "train";
   std::string out;  ///< weights file; the checkpoint is `out + ".ckpt"`

@@ -120,6 +120,21 @@ TEST_F(BadWeights, MissingEmptyGarbageTruncatedAndMismatchedAreInputErrors) {
             std::string::npos);
   EXPECT_NE(Expect([&] { Segmenter s(kModels + "/detector.pt"); }).find("mismatched"),
             std::string::npos);
+  // The box segmenter's file is not the object segmenter's, nor the reverse.
+  EXPECT_NE(Expect([&] { Segmenter s(kModels + "/box_segmenter.pt"); }).find("a box segmenter"),
+            std::string::npos);
+  EXPECT_NE(Expect([&] {
+              Segmenter s(kModels + "/segmenter.pt", true);
+            }).find("expected a box segmenter"),
+            std::string::npos);
+  // A models folder without the box segmenter names the missing file.
+  std::filesystem::create_directories(dir_ / "partial");
+  std::filesystem::copy_file(kModels + "/detector.pt", dir_ / "partial" / "detector.pt");
+  std::filesystem::copy_file(kModels + "/segmenter.pt", dir_ / "partial" / "segmenter.pt");
+  EXPECT_NE(Expect([&] {
+              LearnedModels m((dir_ / "partial").string());
+            }).find("box_segmenter.pt: weights file missing"),
+            std::string::npos);
   EXPECT_NE(Expect([&] {
               LearnedModels m((dir_ / "no_such_dir").string());
             }).find("models folder missing"),
