@@ -67,6 +67,22 @@ void BM_InversePerspective(benchmark::State& state) {
 }
 BENCHMARK(BM_InversePerspective)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The per-frame cost with the camera-only work done once (what `simip render` and dataset
+// generation pay per capture on a fixed rig): four 1024×768 views warped and fused.
+void BM_IpmMap(benchmark::State& state) {
+  const auto& cat = AssetCatalogue::Default();
+  Renderer r(cat);
+  const CameraRig rig = CameraRig::Default();
+  const Capture c = CaptureState(Settled(kSeed), cat, r, rig, true);
+  const std::vector<View> sides(c.views.begin() + 1, c.views.end());
+  std::vector<Camera> cams;
+  for (const View& v : sides) cams.push_back(v.camera);
+  const IpmMapper mapper(cams, rig.top);
+  for (auto _ : state) benchmark::DoNotOptimize(mapper.Map(sides));
+  state.SetLabel("seed " + std::to_string(kSeed));
+}
+BENCHMARK(BM_IpmMap)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_DropAndSettle(benchmark::State& state) {
   const auto& cat = AssetCatalogue::Default();
   uint64_t seed = kSeed;

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace simip::sim {
 namespace {
@@ -29,71 +30,157 @@ cv::Matx33d TableHomography(const Camera& from, const Camera& to) {
 }
 
 IpmView InversePerspectiveTopView(const std::vector<View>& sides, const Camera& top) {
-  const cv::Size size(top.width, top.height);
-  cv::Mat acc(size, CV_32FC3, cv::Scalar::all(0));
-  cv::Mat wsum(size, CV_32FC1, cv::Scalar(0));
-  cv::Mat best(size, CV_32FC1, cv::Scalar(0));
-  IpmView out;
-  out.instance = cv::Mat::zeros(size, CV_16UC1);
-  out.views = cv::Mat::zeros(size, CV_8UC1);
-  const Eigen::Matrix3d top_to_plane = PlaneToPixel(top).inverse();
-  for (const View& v : sides) {
-    // For each output (top) pixel: the side pixel seeing the same table point, sampled
-    // bilinearly (colour) and nearest (instance).
-    const cv::Matx33d H = TableHomography(top, v.camera);
-    const Eigen::Vector3d C = v.camera.X_WC.translation();
+  std::vector<Camera> cams;
+  for (const View& v : sides) cams.push_back(v.camera);
+  return IpmMapper(cams, top).Map(sides);
+}
+
+IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
+    : size_(top.width, top.height) {
+  const Eigen::Matrix3d T = PlaneToPixel(top).inverse();
+  cv::Mat best_w(size_, CV_32FC1, cv::Scalar(0));
+  cv::Mat wsum(size_, CV_32FC1, cv::Scalar(0));
+  best_ = cv::Mat::zeros(size_, CV_8UC1);
+  views_ = cv::Mat::zeros(size_, CV_8UC1);
+  std::vector<cv::Mat> mapx(sides.size()), mapy(sides.size());
+  views_map_.resize(sides.size());
+  for (size_t k = 0; k < sides.size(); ++k) {
+    const Camera& cam = sides[k];
+    PerView& pv = views_map_[k];
+    mapx[k] = cv::Mat(size_, CV_32FC1, cv::Scalar(-1));
+    mapy[k] = cv::Mat(size_, CV_32FC1, cv::Scalar(-1));
+    pv.weight = cv::Mat::zeros(size_, CV_32FC1);
+    pv.nearest = cv::Mat(size_, CV_32SC1, cv::Scalar(-1));
+    const Eigen::Vector3d C = cam.X_WC.translation();
     if (C.z() <= 0) continue;
-    const Eigen::Matrix3d& T = top_to_plane;
-    const int sw = v.rgb.cols, sh = v.rgb.rows;
-    for (int y = 0; y < size.height; ++y) {
-      cv::Vec3f* a = acc.ptr<cv::Vec3f>(y);
+    const cv::Matx33d H = TableHomography(top, cam);
+    const int sw = cam.width, sh = cam.height;
+    int x0 = size_.width, y0 = size_.height, x1 = -1, y1 = -1;
+    for (int y = 0; y < size_.height; ++y) {
+      float* mx = mapx[k].ptr<float>(y);
+      float* my = mapy[k].ptr<float>(y);
+      float* w = pv.weight.ptr<float>(y);
+      int32_t* nn = pv.nearest.ptr<int32_t>(y);
+      float* bw = best_w.ptr<float>(y);
       float* ws = wsum.ptr<float>(y);
-      float* bw = best.ptr<float>(y);
-      uint8_t* n = out.views.ptr<uint8_t>(y);
-      uint16_t* id = out.instance.ptr<uint16_t>(y);
-      for (int x = 0; x < size.width; ++x) {
+      uint8_t* b = best_.ptr<uint8_t>(y);
+      uint8_t* n = views_.ptr<uint8_t>(y);
+      for (int x = 0; x < size_.width; ++x) {
         const double hz = H(2, 0) * x + H(2, 1) * y + H(2, 2);
         if (hz <= 0) continue;
-        const double ihz = 1.0 / hz;
-        const double u = (H(0, 0) * x + H(0, 1) * y + H(0, 2)) * ihz;
-        const double w_ = (H(1, 0) * x + H(1, 1) * y + H(1, 2)) * ihz;
-        if (!(u >= 0 && w_ >= 0 && u <= sw - 1 && w_ <= sh - 1)) continue;
-        // cos θ / d² of the camera seeing the table point under this pixel.
+        const double u = (H(0, 0) * x + H(0, 1) * y + H(0, 2)) / hz;
+        const double v = (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / hz;
+        if (!(u >= 0 && v >= 0 && u <= sw - 1 && v <= sh - 1)) continue;
         const double ipz = 1.0 / (T(2, 0) * x + T(2, 1) * y + T(2, 2));
         const double dx = C.x() - (T(0, 0) * x + T(0, 1) * y + T(0, 2)) * ipz;
         const double dy = C.y() - (T(1, 0) * x + T(1, 1) * y + T(1, 2)) * ipz;
         const float d2 = static_cast<float>(dx * dx + dy * dy + C.z() * C.z());
         const float inv_d = 1.0f / std::sqrt(d2);
-        const float w = static_cast<float>(C.z()) * inv_d * inv_d * inv_d;
-        const int u0 = std::min(static_cast<int>(u), sw - 2),
-                  v0 = std::min(static_cast<int>(w_), sh - 2);
-        const float fu = static_cast<float>(u - u0), fv = static_cast<float>(w_ - v0);
-        const cv::Vec3b* r0 = v.rgb.ptr<cv::Vec3b>(v0) + u0;
-        const cv::Vec3b* r1 = v.rgb.ptr<cv::Vec3b>(v0 + 1) + u0;
-        const cv::Vec3f c = (1 - fv) * ((1 - fu) * cv::Vec3f(r0[0]) + fu * cv::Vec3f(r0[1])) +
-                            fv * ((1 - fu) * cv::Vec3f(r1[0]) + fu * cv::Vec3f(r1[1]));
-        a[x] += w * c;
-        ws[x] += w;
+        const float wt = static_cast<float>(C.z()) * inv_d * inv_d * inv_d;
+        mx[x] = static_cast<float>(u);
+        my[x] = static_cast<float>(v);
+        w[x] = wt;
+        ws[x] += wt;
+        nn[x] = static_cast<int32_t>(std::lround(v)) * sw + static_cast<int32_t>(std::lround(u));
         ++n[x];
-        if (w > bw[x]) {
-          bw[x] = w;
-          if (!v.instance.empty()) {
-            id[x] = v.instance.at<uint16_t>(static_cast<int>(std::lround(w_)),
-                                            static_cast<int>(std::lround(u)));
-          }
+        if (wt > bw[x]) {
+          bw[x] = wt;
+          b[x] = static_cast<uint8_t>(k + 1);
         }
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
       }
     }
+    pv.roi = x1 >= 0 ? cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) : cv::Rect();
   }
-  out.rgb.create(size, CV_8UC3);
-  for (int y = 0; y < size.height; ++y) {
-    const cv::Vec3f* a = acc.ptr<cv::Vec3f>(y);
-    const float* ws = wsum.ptr<float>(y);
-    cv::Vec3b* o = out.rgb.ptr<cv::Vec3b>(y);
-    for (int x = 0; x < size.width; ++x) {
-      const cv::Vec3f c = ws[x] > 0 ? a[x] / ws[x] : cv::Vec3f(0, 0, 0);
-      o[x] = cv::Vec3b(cv::saturate_cast<uint8_t>(c[0]), cv::saturate_cast<uint8_t>(c[1]),
-                       cv::saturate_cast<uint8_t>(c[2]));
+  // Normalised weights, then in 1/256 with the rounding remainder given to the best view so
+  // they sum to exactly 256.
+  std::vector<cv::Mat> q(sides.size());
+  for (size_t k = 0; k < sides.size(); ++k) {
+    PerView& pv = views_map_[k];
+    cv::divide(pv.weight, cv::max(wsum, 1e-30f), pv.weight);
+    pv.weight.convertTo(q[k], CV_16UC1, 256.0);
+  }
+  for (int y = 0; y < size_.height; ++y) {
+    const uint8_t* b = best_.ptr<uint8_t>(y);
+    for (int x = 0; x < size_.width; ++x) {
+      if (!b[x]) continue;
+      int sum = 0;
+      for (const cv::Mat& m : q) sum += m.at<uint16_t>(y, x);
+      q[static_cast<size_t>(b[x] - 1)].at<uint16_t>(y, x) =
+          static_cast<uint16_t>(q[static_cast<size_t>(b[x] - 1)].at<uint16_t>(y, x) + 256 - sum);
+    }
+  }
+  for (size_t k = 0; k < sides.size(); ++k) {
+    PerView& pv = views_map_[k];
+    if (pv.roi.area() == 0) continue;
+    cv::convertMaps(mapx[k](pv.roi), mapy[k](pv.roi), pv.map1, pv.map2, CV_16SC2);
+    pv.weight3.create(pv.roi.height, 3 * pv.roi.width, CV_16UC1);
+    for (int y = 0; y < pv.roi.height; ++y) {
+      const uint16_t* w = q[k].ptr<uint16_t>(y + pv.roi.y) + pv.roi.x;
+      uint16_t* w3 = pv.weight3.ptr<uint16_t>(y);
+      for (int x = 0; x < pv.roi.width; ++x) w3[3 * x] = w3[3 * x + 1] = w3[3 * x + 2] = w[x];
+    }
+  }
+}
+
+cv::Mat IpmMapper::CoveragePicture() const {
+  static const cv::Vec3f kColours[] = {{40, 40, 230}, {40, 200, 40}, {230, 90, 30}, {30, 220, 230}};
+  cv::Mat sum(size_, CV_32FC3, cv::Scalar::all(0));
+  for (size_t k = 0; k < views_map_.size(); ++k) {
+    const cv::Mat seen = views_map_[k].weight > 0;
+    cv::add(sum, cv::Scalar(kColours[k % 4][0], kColours[k % 4][1], kColours[k % 4][2]), sum, seen);
+  }
+  cv::Mat n;
+  views_.convertTo(n, CV_32FC1);
+  cv::Mat n3;
+  cv::merge(std::vector<cv::Mat>{n, n, n}, n3);
+  cv::Mat out;
+  cv::divide(sum, cv::max(n3, 1.0f), sum);
+  sum.convertTo(out, CV_8UC3);
+  return out;
+}
+
+IpmView IpmMapper::Map(const std::vector<View>& sides) const {
+  CV_Assert(sides.size() == views_map_.size());
+  IpmView out;
+  // Channel sums in 1/256: at most 256 · 255 per channel, so 16 bits hold them.
+  cv::Mat acc(size_.height, 3 * size_.width, CV_16UC1, cv::Scalar(0));
+  out.instance = cv::Mat::zeros(size_, CV_16UC1);
+  out.views = views_.clone();
+  cv::Mat warped;
+  for (size_t k = 0; k < sides.size(); ++k) {
+    const PerView& pv = views_map_[k];
+    if (pv.roi.area() == 0) continue;
+    const View& v = sides[k];
+    CV_Assert(v.rgb.type() == CV_8UC3);
+    cv::remap(v.rgb, warped, pv.map1, pv.map2, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    const int n = 3 * pv.roi.width;
+    for (int y = 0; y < pv.roi.height; ++y) {
+      const uint8_t* src = warped.ptr<uint8_t>(y);
+      const uint16_t* w = pv.weight3.ptr<uint16_t>(y);
+      uint16_t* a = acc.ptr<uint16_t>(y + pv.roi.y) + 3 * pv.roi.x;
+      for (int i = 0; i < n; ++i) a[i] = static_cast<uint16_t>(a[i] + w[i] * src[i]);
+    }
+  }
+  out.rgb.create(size_, CV_8UC3);
+  for (int y = 0; y < size_.height; ++y) {
+    const uint16_t* a = acc.ptr<uint16_t>(y);
+    uint8_t* o = out.rgb.ptr<uint8_t>(y);
+    for (int i = 0; i < 3 * size_.width; ++i) o[i] = static_cast<uint8_t>((a[i] + 128u) >> 8);
+  }
+  for (int y = 0; y < size_.height; ++y) {
+    const uint8_t* b = best_.ptr<uint8_t>(y);
+    uint16_t* id = out.instance.ptr<uint16_t>(y);
+    for (int x = 0; x < size_.width; ++x) {
+      if (!b[x]) continue;
+      const View& v = sides[static_cast<size_t>(b[x] - 1)];
+      if (v.instance.empty()) continue;
+      CV_DbgAssert(v.instance.isContinuous());
+      const int32_t i = views_map_[static_cast<size_t>(b[x] - 1)].nearest.at<int32_t>(y, x);
+      id[x] = reinterpret_cast<const uint16_t*>(v.instance.data)[i];
     }
   }
   return out;

@@ -26,4 +26,36 @@ struct IpmView {
 };
 IpmView InversePerspectiveTopView(const std::vector<View>& sides, const Camera& top);
 
+/// The same mapping with everything that depends only on the cameras precomputed: per side
+/// view its fixed-point sampling map (cv::remap), its blend weight normalised over the views,
+/// and for the labels the view with the largest weight at each pixel. Build once per rig, then
+/// Map() each frame: one remap and one weighted sum per view (weights in 1/256, summing to
+/// exactly 256 where a pixel is seen, so colours are within one grey level of the float blend). InversePerspectiveTopView builds
+/// one on every call.
+class IpmMapper {
+ public:
+  IpmMapper(const std::vector<Camera>& sides, const Camera& top);
+  /// `sides` must be seen by the cameras given to the constructor, in the same order.
+  IpmView Map(const std::vector<View>& sides) const;
+  /// Per pixel, how many side views see it (as IpmView::views).
+  const cv::Mat& views() const { return views_; }
+  /// A picture of the coverage (CV_8UC3 BGR): each side camera in its own colour (1 red,
+  /// 2 green, 3 blue, 4 yellow), pixels seen by several cameras the mean of their colours, black
+  /// where none sees the table.
+  cv::Mat CoveragePicture() const;
+
+ private:
+  struct PerView {
+    cv::Mat map1, map2;  ///< cv::convertMaps fixed-point maps, inside `roi` only
+    cv::Mat nearest;     ///< CV_32SC1 source pixel index (y·width + x), −1 where unseen
+    cv::Mat weight;      ///< CV_32FC1 cos θ / d² over the views' sum (0 where unseen)
+    cv::Mat weight3;     ///< CV_16UC1 roi.height × 3·roi.width: the weight in 1/256, per channel
+    cv::Rect roi;        ///< top-view pixels this view sees
+  };
+  cv::Size size_;
+  std::vector<PerView> views_map_;
+  cv::Mat best_;   ///< CV_8UC1 index + 1 of the best-weighted view (0 = none)
+  cv::Mat views_;  ///< CV_8UC1 count
+};
+
 }  // namespace simip::sim
