@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 namespace simip::sim {
 namespace {
@@ -113,6 +114,20 @@ IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
           static_cast<uint16_t>(q[static_cast<size_t>(b[x] - 1)].at<uint16_t>(y, x) + 256 - sum);
     }
   }
+  // Labels: the best view's nearest source pixel, packed with the view's number.
+  CV_Assert(sides.size() < 255);
+  source_ = cv::Mat::zeros(size_, CV_32SC1);
+  for (int y = 0; y < size_.height; ++y) {
+    const uint8_t* b = best_.ptr<uint8_t>(y);
+    int32_t* src = source_.ptr<int32_t>(y);
+    for (int x = 0; x < size_.width; ++x) {
+      if (!b[x]) continue;
+      const int32_t i = views_map_[static_cast<size_t>(b[x] - 1)].nearest.at<int32_t>(y, x);
+      CV_Assert(i >= 0 && i <= kIndexMask);
+      src[x] = (static_cast<int32_t>(b[x]) << kIndexBits) | i;
+    }
+  }
+  for (PerView& pv : views_map_) pv.nearest.release();
   for (size_t k = 0; k < sides.size(); ++k) {
     PerView& pv = views_map_[k];
     if (pv.roi.area() == 0) continue;
@@ -146,43 +161,53 @@ cv::Mat IpmMapper::CoveragePicture() const {
 IpmView IpmMapper::Map(const std::vector<View>& sides) const {
   CV_Assert(sides.size() == views_map_.size());
   IpmView out;
-  // Channel sums in 1/256: at most 256 · 255 per channel, so 16 bits hold them.
-  cv::Mat acc(size_.height, 3 * size_.width, CV_16UC1, cv::Scalar(0));
   out.instance = cv::Mat::zeros(size_, CV_16UC1);
   out.views = views_.clone();
-  cv::Mat warped;
-  for (size_t k = 0; k < sides.size(); ++k) {
-    const PerView& pv = views_map_[k];
-    if (pv.roi.area() == 0) continue;
-    const View& v = sides[k];
-    CV_Assert(v.rgb.type() == CV_8UC3);
-    cv::remap(v.rgb, warped, pv.map1, pv.map2, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    const int n = 3 * pv.roi.width;
-    for (int y = 0; y < pv.roi.height; ++y) {
-      const uint8_t* src = warped.ptr<uint8_t>(y);
-      const uint16_t* w = pv.weight3.ptr<uint16_t>(y);
-      uint16_t* a = acc.ptr<uint16_t>(y + pv.roi.y) + 3 * pv.roi.x;
-      for (int i = 0; i < n; ++i) a[i] = static_cast<uint16_t>(a[i] + w[i] * src[i]);
-    }
-  }
   out.rgb.create(size_, CV_8UC3);
-  for (int y = 0; y < size_.height; ++y) {
-    const uint16_t* a = acc.ptr<uint16_t>(y);
-    uint8_t* o = out.rgb.ptr<uint8_t>(y);
-    for (int i = 0; i < 3 * size_.width; ++i) o[i] = static_cast<uint8_t>((a[i] + 128u) >> 8);
+  for (const View& v : sides) {
+    CV_Assert(v.rgb.type() == CV_8UC3);
+    CV_Assert(v.instance.empty() || (v.instance.type() == CV_16UC1 && v.instance.isContinuous()));
   }
-  for (int y = 0; y < size_.height; ++y) {
-    const uint8_t* b = best_.ptr<uint8_t>(y);
-    uint16_t* id = out.instance.ptr<uint16_t>(y);
-    for (int x = 0; x < size_.width; ++x) {
-      if (!b[x]) continue;
-      const View& v = sides[static_cast<size_t>(b[x] - 1)];
-      if (v.instance.empty()) continue;
-      CV_DbgAssert(v.instance.isContinuous());
-      const int32_t i = views_map_[static_cast<size_t>(b[x] - 1)].nearest.at<int32_t>(y, x);
-      id[x] = reinterpret_cast<const uint16_t*>(v.instance.data)[i];
+  // Output rows [y0, y1): each view's remap and weighted sum over those rows, then the colour
+  // and the labels. Bands touch disjoint pixels, so the result does not depend on the split.
+  const auto band = [&](int y0, int y1) {
+    // Channel sums in 1/256: at most 256 · 255 per channel, so 16 bits hold them.
+    cv::Mat acc(y1 - y0, 3 * size_.width, CV_16UC1, cv::Scalar(0));
+    cv::Mat warped;
+    for (size_t k = 0; k < sides.size(); ++k) {
+      const PerView& pv = views_map_[k];
+      const int r0 = std::max(y0, pv.roi.y), r1 = std::min(y1, pv.roi.y + pv.roi.height);
+      if (pv.roi.area() == 0 || r0 >= r1) continue;
+      const cv::Range rows(r0 - pv.roi.y, r1 - pv.roi.y);
+      cv::remap(sides[k].rgb, warped, pv.map1.rowRange(rows), pv.map2.rowRange(rows),
+                cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+      const int n = 3 * pv.roi.width;
+      for (int y = r0; y < r1; ++y) {
+        const uint8_t* src = warped.ptr<uint8_t>(y - r0);
+        const uint16_t* w = pv.weight3.ptr<uint16_t>(y - pv.roi.y);
+        uint16_t* a = acc.ptr<uint16_t>(y - y0) + 3 * pv.roi.x;
+        for (int i = 0; i < n; ++i) a[i] = static_cast<uint16_t>(a[i] + w[i] * src[i]);
+      }
     }
-  }
+    for (int y = y0; y < y1; ++y) {
+      const uint16_t* a = acc.ptr<uint16_t>(y - y0);
+      uint8_t* o = out.rgb.ptr<uint8_t>(y);
+      for (int i = 0; i < 3 * size_.width; ++i) o[i] = static_cast<uint8_t>((a[i] + 128u) >> 8);
+      const int32_t* src = source_.ptr<int32_t>(y);
+      uint16_t* id = out.instance.ptr<uint16_t>(y);
+      for (int x = 0; x < size_.width; ++x) {
+        if (!src[x]) continue;
+        const cv::Mat& inst = sides[static_cast<size_t>((src[x] >> kIndexBits) - 1)].instance;
+        if (!inst.empty())
+          id[x] = reinterpret_cast<const uint16_t*>(inst.data)[src[x] & kIndexMask];
+      }
+    }
+  };
+  // Two bands on two threads: the remaps are most of the time.
+  const int mid = size_.height / 2;
+  std::thread other(band, mid, size_.height);
+  band(0, mid);
+  other.join();
   return out;
 }
 

@@ -30,7 +30,8 @@ IpmView InversePerspectiveTopView(const std::vector<View>& sides, const Camera& 
 /// view its fixed-point sampling map (cv::remap), its blend weight normalised over the views,
 /// and for the labels the view with the largest weight at each pixel. Build once per rig, then
 /// Map() each frame: one remap and one weighted sum per view (weights in 1/256, summing to
-/// exactly 256 where a pixel is seen, so colours are within one grey level of the float blend). InversePerspectiveTopView builds
+/// exactly 256 where a pixel is seen, so colours are within one grey level of the float blend),
+/// on two threads, each filling half of the rows. InversePerspectiveTopView builds
 /// one on every call.
 class IpmMapper {
  public:
@@ -47,14 +48,18 @@ class IpmMapper {
  private:
   struct PerView {
     cv::Mat map1, map2;  ///< cv::convertMaps fixed-point maps, inside `roi` only
-    cv::Mat nearest;     ///< CV_32SC1 source pixel index (y·width + x), −1 where unseen
+    cv::Mat nearest;     ///< CV_32SC1 source pixel index (y·width + x), −1; constructor only
     cv::Mat weight;      ///< CV_32FC1 cos θ / d² over the views' sum (0 where unseen)
     cv::Mat weight3;     ///< CV_16UC1 roi.height × 3·roi.width: the weight in 1/256, per channel
     cv::Rect roi;        ///< top-view pixels this view sees
   };
   cv::Size size_;
   std::vector<PerView> views_map_;
-  cv::Mat best_;   ///< CV_8UC1 index + 1 of the best-weighted view (0 = none)
+  cv::Mat best_;  ///< CV_8UC1 index + 1 of the best-weighted view (0 = none)
+  /// CV_32SC1 (best view + 1) << kIndexBits | its nearest source pixel (y·width + x); 0 = none.
+  cv::Mat source_;
+  static constexpr int kIndexBits = 23;
+  static constexpr int32_t kIndexMask = (1 << kIndexBits) - 1;
   cv::Mat views_;  ///< CV_8UC1 count
 };
 
