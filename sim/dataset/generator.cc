@@ -18,6 +18,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <opencv2/core/version.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -31,6 +32,7 @@
 #include "sim/dataset/coco.h"
 #include "sim/physics/executor.h"
 #include "sim/render/capture.h"
+#include "sim/render/ipm.h"
 
 namespace simip::sim {
 namespace fs = std::filesystem;
@@ -277,6 +279,42 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
       }
       a["affordance"] = aff;
       annotations.push_back(a);
+    }
+  }
+  if (job.views.size() > 1) {
+    // The IPM pair: the top view made from the side views (as seen, noise included) beside the
+    // true top view and its labels.
+    const std::vector<View> sides(job.views.begin() + 1, job.views.end());
+    std::vector<Camera> cams;
+    for (const View& v : sides) cams.push_back(v.camera);
+    // The maps depend on the cameras only: kept per writer thread while the rig stays (it
+    // changes per capture only with --randomize camera).
+    thread_local std::vector<Camera> cached_cams;
+    thread_local std::unique_ptr<IpmMapper> cached;
+    cams.push_back(job.views[0].camera);
+    const auto same = [](const Camera& a, const Camera& b) {
+      return a.width == b.width && a.height == b.height && a.K == b.K &&
+             a.X_WC.matrix() == b.X_WC.matrix();
+    };
+    bool hit = cached && cached_cams.size() == cams.size();
+    for (size_t k = 0; hit && k < cams.size(); ++k) hit = same(cams[k], cached_cams[k]);
+    if (!hit) {
+      cached = std::make_unique<IpmMapper>(std::vector<Camera>(cams.begin(), cams.end() - 1),
+                                           job.views[0].camera);
+      cached_cams = cams;
+    }
+    const IpmView ipm = cached->Map(sides);
+    const std::string stem = rel_dir + id + "_ipm";
+    const std::pair<const char*, const cv::Mat*> pngs[] = {{"rgb", &ipm.rgb},
+                                                           {"views", &ipm.views}};
+    for (const auto& [kind, mat] : pngs) {
+      const std::string rel = stem + "_" + kind + ".png";
+      const std::string bytes = EncodePng(*mat, spec.png_compression);
+      WriteFileAtomic(out + "/" + rel, bytes);
+      Sha256 h;
+      h.Update(bytes);
+      files.push_back({{"path", rel}, {"sha256", h.HexDigest()}, {"bytes", bytes.size()}});
+      images[0][std::string("ipm_") + kind + "_file"] = rel;
     }
   }
   Json frag;

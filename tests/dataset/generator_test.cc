@@ -10,6 +10,7 @@
 #include <set>
 
 #include "core/errors.h"
+#include "core/io.h"
 #include "sim/dataset/coco.h"
 
 namespace simip::sim {
@@ -132,6 +133,45 @@ TEST(Generate, CocoFileAgreesWithTheLabelImages) {
   }
   EXPECT_GT(annotations, 20);
   EXPECT_GT(occluded, 0);  // side views and the box walls occlude something
+}
+
+// With all cameras every top view has its IPM pair: the top view made from the four side views
+// (ipm_rgb_file) and their coverage (ipm_views_file), listed in the manifest; on the bare table
+// the IPM colour is the top view's.
+TEST(Generate, AllCamerasWriteIpmPairs) {
+  const std::string out = TempDir("ipm");
+  GenerateOptions o = Small(out, 2);
+  o.spec.all_cameras = true;
+  o.spec.episode_length = 2;
+  GenerateDataset(o);
+  const Json coco = ReadJson(out + "/annotations.json");
+  int pairs = 0;
+  for (const auto& im : coco["images"]) {
+    if (im["camera"] != "top") {
+      EXPECT_FALSE(im.contains("ipm_rgb_file"));
+      continue;
+    }
+    ASSERT_TRUE(im.contains("ipm_rgb_file"));
+    ++pairs;
+    const cv::Mat ipm = cv::imread(out + "/" + im["ipm_rgb_file"].get<std::string>());
+    const cv::Mat top = cv::imread(out + "/" + im["file_name"].get<std::string>());
+    const cv::Mat views =
+        cv::imread(out + "/" + im["ipm_views_file"].get<std::string>(), cv::IMREAD_UNCHANGED);
+    const cv::Mat inst =
+        cv::imread(out + "/" + im["instance_file"].get<std::string>(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(ipm.size(), top.size());
+    ASSERT_EQ(views.type(), CV_8UC1);
+    cv::Mat table = (inst == 0) & (views >= 2);
+    cv::erode(table, table, cv::Mat(), cv::Point(-1, -1), 12);
+    ASSERT_GT(cv::countNonZero(table), 1000);
+    cv::Mat diff;
+    cv::absdiff(ipm, top, diff);
+    const cv::Scalar m = cv::mean(diff, table);
+    EXPECT_LT(m[0] + m[1] + m[2], 9.0) << im["file_name"];
+  }
+  EXPECT_EQ(pairs, 2);
+  const std::string manifest = ReadFile(out + "/manifest.json");
+  EXPECT_NE(manifest.find("_ipm_rgb.png"), std::string::npos);
 }
 
 TEST(Generate, ShardedAndMultiProcessEqualSingle) {
