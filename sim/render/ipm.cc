@@ -142,20 +142,26 @@ IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
 }
 
 cv::Mat IpmMapper::CoveragePicture() const {
-  static const cv::Vec3f kColours[] = {{40, 40, 230}, {40, 200, 40}, {230, 90, 30}, {30, 220, 230}};
-  cv::Mat sum(size_, CV_32FC3, cv::Scalar::all(0));
-  for (size_t k = 0; k < views_map_.size(); ++k) {
-    const cv::Mat seen = views_map_[k].weight > 0;
-    cv::add(sum, cv::Scalar(kColours[k % 4][0], kColours[k % 4][1], kColours[k % 4][2]), sum, seen);
+  static const cv::Vec3b kColours[] = {{40, 40, 230}, {40, 200, 40}, {230, 90, 30}, {30, 220, 230}};
+  cv::Mat out = cv::Mat::zeros(size_, CV_8UC3);
+  for (int y = 0; y < size_.height; ++y) {
+    const uint8_t* b = best_.ptr<uint8_t>(y);
+    const uint8_t* n = views_.ptr<uint8_t>(y);
+    cv::Vec3b* o = out.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < size_.width; ++x) {
+      if (!b[x]) continue;
+      const double scale = CoverageBrightness(n[x], static_cast<int>(views_map_.size()));
+      const cv::Vec3b& c = kColours[(b[x] - 1) % 4];
+      for (int ch = 0; ch < 3; ++ch) o[x][ch] = static_cast<uint8_t>(std::lround(c[ch] * scale));
+    }
   }
-  cv::Mat n;
-  views_.convertTo(n, CV_32FC1);
-  cv::Mat n3;
-  cv::merge(std::vector<cv::Mat>{n, n, n}, n3);
-  cv::Mat out;
-  cv::divide(sum, cv::max(n3, 1.0f), sum);
-  sum.convertTo(out, CV_8UC3);
   return out;
+}
+
+double IpmMapper::CoverageBrightness(int seen_by, int cameras) {
+  if (seen_by <= 0) return 0.0;
+  if (cameras <= 1) return 1.0;
+  return 0.4 + 0.6 * (seen_by - 1) / (cameras - 1);
 }
 
 IpmView IpmMapper::Map(const std::vector<View>& sides) const {

@@ -40,10 +40,12 @@ class IpmMapper {
   IpmView Map(const std::vector<View>& sides) const;
   /// Per pixel, how many side views see it (as IpmView::views).
   const cv::Mat& views() const { return views_; }
-  /// A picture of the coverage (CV_8UC3 BGR): each side camera in its own colour (1 red,
-  /// 2 green, 3 blue, 4 yellow), pixels seen by several cameras the mean of their colours, black
-  /// where none sees the table.
+  /// A picture of the coverage (CV_8UC3 BGR): the colour of the side camera that sees the pixel
+  /// most squarely — whose labels `instance` takes there — (1 red, 2 green, 3 blue, 4 yellow),
+  /// brighter the more cameras see it (CoverageBrightness), black where none does.
   cv::Mat CoveragePicture() const;
+  /// 0 for no camera, 0.4 for one, up to 1 when all `cameras` see the pixel.
+  static double CoverageBrightness(int seen_by, int cameras);
 
  private:
   struct PerView {

@@ -163,32 +163,43 @@ TEST(Ipm, TablePointMapsToTheTopCamerasPixel) {
 }
 
 // views.png is a picture: with one camera, what it sees is its colour and the rest black; with
-// two, where both see the table the colour is the mean of theirs.
+// two, where both see the table the pixel has one of their colours, brighter than where one
+// does.
 TEST(Ipm, CoveragePictureColoursEachCamera) {
   const CameraRig rig = CameraRig::Default(0.25);
-  const cv::Vec3b red(40, 40, 230), green(40, 200, 40), both(40, 120, 135);
+  const cv::Vec3b red(40, 40, 230), green(40, 200, 40);
+  const auto scaled = [](cv::Vec3b c, double s) {
+    for (int ch = 0; ch < 3; ++ch) c[ch] = static_cast<uint8_t>(std::lround(c[ch] * s));
+    return c;
+  };
   const IpmMapper one({rig.side[0]}, rig.top);
   const cv::Mat a = one.CoveragePicture();
   ASSERT_EQ(a.type(), CV_8UC3);
   const IpmMapper two({rig.side[0], rig.side[1]}, rig.top);
   const cv::Mat b = two.CoveragePicture();
-  int seen = 0, overlap = 0;
+  int seen = 0, overlap = 0, red_best = 0, green_best = 0;
   for (int y = 0; y < a.rows; ++y) {
     for (int x = 0; x < a.cols; ++x) {
       const int n1 = one.views().at<uint8_t>(y, x), n2 = two.views().at<uint8_t>(y, x);
       EXPECT_EQ(a.at<cv::Vec3b>(y, x), n1 ? red : cv::Vec3b(0, 0, 0));
       seen += n1;
+      const cv::Vec3b c = b.at<cv::Vec3b>(y, x);
       if (n2 == 2) {
         ++overlap;
-        EXPECT_EQ(b.at<cv::Vec3b>(y, x), both);
-      }
-      if (n2 == 1 && !n1) {
-        EXPECT_EQ(b.at<cv::Vec3b>(y, x), green);
+        red_best += c == red;
+        green_best += c == green;
+        EXPECT_TRUE(c == red || c == green) << c;
+      } else if (n2 == 1) {
+        EXPECT_TRUE(c == scaled(red, 0.4) || c == scaled(green, 0.4)) << c;
+      } else {
+        EXPECT_EQ(c, cv::Vec3b(0, 0, 0));
       }
     }
   }
   EXPECT_GT(seen, a.rows * a.cols / 4);
   EXPECT_GT(overlap, 0);
+  EXPECT_GT(red_best, 0);
+  EXPECT_GT(green_best, 0);
 }
 
 }  // namespace
