@@ -56,12 +56,17 @@ void BM_RenderAllFive(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderAllFive)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_InversePerspective(benchmark::State& state) {
+// The four side views of the settled seed-kSeed scene from the default rig.
+std::vector<View> SideViews() {
   const auto& cat = AssetCatalogue::Default();
   Renderer r(cat);
+  const Capture c = CaptureState(Settled(kSeed), cat, r, CameraRig::Default(), true);
+  return std::vector<View>(c.views.begin() + 1, c.views.end());
+}
+
+void BM_InversePerspective(benchmark::State& state) {
   const CameraRig rig = CameraRig::Default();
-  const Capture c = CaptureState(Settled(kSeed), cat, r, rig, true);
-  const std::vector<View> sides(c.views.begin() + 1, c.views.end());
+  const std::vector<View> sides = SideViews();
   for (auto _ : state) benchmark::DoNotOptimize(InversePerspectiveTopView(sides, rig.top));
   state.SetLabel("seed " + std::to_string(kSeed));
 }
@@ -70,14 +75,8 @@ BENCHMARK(BM_InversePerspective)->Unit(benchmark::kMillisecond)->UseRealTime();
 // The per-frame cost with the camera-only work done once (what `simip render` and dataset
 // generation pay per capture on a fixed rig): four 1024×768 views warped and fused.
 void BM_IpmMap(benchmark::State& state) {
-  const auto& cat = AssetCatalogue::Default();
-  Renderer r(cat);
-  const CameraRig rig = CameraRig::Default();
-  const Capture c = CaptureState(Settled(kSeed), cat, r, rig, true);
-  const std::vector<View> sides(c.views.begin() + 1, c.views.end());
-  std::vector<Camera> cams;
-  for (const View& v : sides) cams.push_back(v.camera);
-  const IpmMapper mapper(cams, rig.top);
+  const std::vector<View> sides = SideViews();
+  const IpmMapper mapper(CamerasOf(sides), CameraRig::Default().top);
   for (auto _ : state) benchmark::DoNotOptimize(mapper.Map(sides));
   state.SetLabel("seed " + std::to_string(kSeed));
 }

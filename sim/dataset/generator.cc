@@ -185,6 +185,35 @@ const char* AffordanceName(int bit) {
 
 Json BboxJson(const std::array<int, 4>& b) { return Json::array({b[0], b[1], b[2], b[3]}); }
 
+/// Encodes `mat` to `out/rel` atomically and lists it (path, sha256, bytes) in `files`.
+void WritePngListed(const std::string& out, const std::string& rel, const cv::Mat& mat,
+                    int compression, Json& files) {
+  const std::string bytes = EncodePng(mat, compression);
+  WriteFileAtomic(out + "/" + rel, bytes);
+  Sha256 h;
+  h.Update(bytes);
+  files.push_back({{"path", rel}, {"sha256", h.HexDigest()}, {"bytes", bytes.size()}});
+}
+
+/// The IPM maps for these side cameras and top camera, kept per writer thread while the rig
+/// stays (it changes per capture only with --randomize camera).
+const IpmMapper& CachedIpmMapper(const std::vector<Camera>& sides, const Camera& top) {
+  thread_local std::vector<Camera> cams;
+  thread_local std::unique_ptr<IpmMapper> mapper;
+  std::vector<Camera> want = sides;
+  want.push_back(top);
+  const auto same = [](const Camera& a, const Camera& b) {
+    return a.width == b.width && a.height == b.height && a.K == b.K &&
+           a.X_WC.matrix() == b.X_WC.matrix();
+  };
+  const bool hit = mapper && std::equal(want.begin(), want.end(), cams.begin(), cams.end(), same);
+  if (!hit) {
+    mapper = std::make_unique<IpmMapper>(sides, top);
+    cams = std::move(want);
+  }
+  return *mapper;
+}
+
 /// Encodes the images, writes them atomically, then the fragment (the capture's COCO images
 /// and annotations and its files' hashes).
 void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob& job) {
@@ -233,11 +262,7 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
     image["camera"] = v.camera.name;
     for (const auto& [kind, mat] : pngs) {
       const std::string rel = stem + "_" + kind + ".png";
-      const std::string bytes = EncodePng(*mat, spec.png_compression);
-      WriteFileAtomic(out + "/" + rel, bytes);
-      Sha256 h;
-      h.Update(bytes);
-      files.push_back({{"path", rel}, {"sha256", h.HexDigest()}, {"bytes", bytes.size()}});
+      WritePngListed(out, rel, *mat, spec.png_compression, files);
       if (std::string(kind) != "rgb") image[std::string(kind) + "_file"] = rel;
     }
     image["depth_unit_m"] = 0.001;
@@ -285,35 +310,13 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
     // The IPM pair: the top view made from the side views (as seen, noise included) beside the
     // true top view and its labels.
     const std::vector<View> sides(job.views.begin() + 1, job.views.end());
-    std::vector<Camera> cams;
-    for (const View& v : sides) cams.push_back(v.camera);
-    // The maps depend on the cameras only: kept per writer thread while the rig stays (it
-    // changes per capture only with --randomize camera).
-    thread_local std::vector<Camera> cached_cams;
-    thread_local std::unique_ptr<IpmMapper> cached;
-    cams.push_back(job.views[0].camera);
-    const auto same = [](const Camera& a, const Camera& b) {
-      return a.width == b.width && a.height == b.height && a.K == b.K &&
-             a.X_WC.matrix() == b.X_WC.matrix();
-    };
-    bool hit = cached && cached_cams.size() == cams.size();
-    for (size_t k = 0; hit && k < cams.size(); ++k) hit = same(cams[k], cached_cams[k]);
-    if (!hit) {
-      cached = std::make_unique<IpmMapper>(std::vector<Camera>(cams.begin(), cams.end() - 1),
-                                           job.views[0].camera);
-      cached_cams = cams;
-    }
-    const IpmView ipm = cached->Map(sides);
+    const IpmView ipm = CachedIpmMapper(CamerasOf(sides), job.views[0].camera).Map(sides);
     const std::string stem = rel_dir + id + "_ipm";
     const std::pair<const char*, const cv::Mat*> pngs[] = {{"rgb", &ipm.rgb},
                                                            {"views", &ipm.views}};
     for (const auto& [kind, mat] : pngs) {
       const std::string rel = stem + "_" + kind + ".png";
-      const std::string bytes = EncodePng(*mat, spec.png_compression);
-      WriteFileAtomic(out + "/" + rel, bytes);
-      Sha256 h;
-      h.Update(bytes);
-      files.push_back({{"path", rel}, {"sha256", h.HexDigest()}, {"bytes", bytes.size()}});
+      WritePngListed(out, rel, *mat, spec.png_compression, files);
       images[0][std::string("ipm_") + kind + "_file"] = rel;
     }
   }

@@ -168,15 +168,12 @@ void WriteView(const std::string& dir, const View& view) {
 void WriteIpm(const std::string& dir, const Capture& capture) {
   if (capture.views.size() < 2) throw std::invalid_argument("IPM needs the side views");
   const std::vector<View> sides(capture.views.begin() + 1, capture.views.end());
-  std::vector<Camera> cams;
-  for (const View& v : sides) cams.push_back(v.camera);
-  const IpmMapper mapper(cams, capture.views[0].camera);
+  const IpmMapper mapper(CamerasOf(sides), capture.views[0].camera);
   const IpmView ipm = mapper.Map(sides);
   MakeDirs(dir + "/ipm");
   WritePngAtomic(dir + "/ipm/rgb.png", ipm.rgb);
   WritePngAtomic(dir + "/ipm/instance.png", ipm.instance);
-  // A picture, not a count image that looks black: each side camera's coverage in its own
-  // colour (red, green, blue, yellow for side 1…4), overlaps mixed, black where none sees.
+  // A picture, not a count image that looks black (IpmMapper::CoveragePicture).
   WritePngAtomic(dir + "/ipm/views.png", mapper.CoveragePicture());
 }
 

@@ -30,10 +30,14 @@ cv::Matx33d TableHomography(const Camera& from, const Camera& to) {
   return out;
 }
 
-IpmView InversePerspectiveTopView(const std::vector<View>& sides, const Camera& top) {
+std::vector<Camera> CamerasOf(const std::vector<View>& views) {
   std::vector<Camera> cams;
-  for (const View& v : sides) cams.push_back(v.camera);
-  return IpmMapper(cams, top).Map(sides);
+  for (const View& v : views) cams.push_back(v.camera);
+  return cams;
+}
+
+IpmView InversePerspectiveTopView(const std::vector<View>& sides, const Camera& top) {
+  return IpmMapper(CamerasOf(sides), top).Map(sides);
 }
 
 IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
@@ -43,15 +47,18 @@ IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
   cv::Mat wsum(size_, CV_32FC1, cv::Scalar(0));
   best_ = cv::Mat::zeros(size_, CV_8UC1);
   views_ = cv::Mat::zeros(size_, CV_8UC1);
-  std::vector<cv::Mat> mapx(sides.size()), mapy(sides.size());
+  // Per view, only needed here: sampling maps, cos θ / d² weights, nearest source pixel
+  // (y·width + x, −1 where unseen).
+  std::vector<cv::Mat> mapx(sides.size()), mapy(sides.size()), weight(sides.size()),
+      nearest(sides.size());
   views_map_.resize(sides.size());
   for (size_t k = 0; k < sides.size(); ++k) {
     const Camera& cam = sides[k];
     PerView& pv = views_map_[k];
     mapx[k] = cv::Mat(size_, CV_32FC1, cv::Scalar(-1));
     mapy[k] = cv::Mat(size_, CV_32FC1, cv::Scalar(-1));
-    pv.weight = cv::Mat::zeros(size_, CV_32FC1);
-    pv.nearest = cv::Mat(size_, CV_32SC1, cv::Scalar(-1));
+    weight[k] = cv::Mat::zeros(size_, CV_32FC1);
+    nearest[k] = cv::Mat(size_, CV_32SC1, cv::Scalar(-1));
     const Eigen::Vector3d C = cam.X_WC.translation();
     if (C.z() <= 0) continue;
     const cv::Matx33d H = TableHomography(top, cam);
@@ -60,8 +67,8 @@ IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
     for (int y = 0; y < size_.height; ++y) {
       float* mx = mapx[k].ptr<float>(y);
       float* my = mapy[k].ptr<float>(y);
-      float* w = pv.weight.ptr<float>(y);
-      int32_t* nn = pv.nearest.ptr<int32_t>(y);
+      float* w = weight[k].ptr<float>(y);
+      int32_t* nn = nearest[k].ptr<int32_t>(y);
       float* bw = best_w.ptr<float>(y);
       float* ws = wsum.ptr<float>(y);
       uint8_t* b = best_.ptr<uint8_t>(y);
@@ -100,9 +107,8 @@ IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
   // they sum to exactly 256.
   std::vector<cv::Mat> q(sides.size());
   for (size_t k = 0; k < sides.size(); ++k) {
-    PerView& pv = views_map_[k];
-    cv::divide(pv.weight, cv::max(wsum, 1e-30f), pv.weight);
-    pv.weight.convertTo(q[k], CV_16UC1, 256.0);
+    cv::divide(weight[k], cv::max(wsum, 1e-30f), weight[k]);
+    weight[k].convertTo(q[k], CV_16UC1, 256.0);
   }
   for (int y = 0; y < size_.height; ++y) {
     const uint8_t* b = best_.ptr<uint8_t>(y);
@@ -122,12 +128,11 @@ IpmMapper::IpmMapper(const std::vector<Camera>& sides, const Camera& top)
     int32_t* src = source_.ptr<int32_t>(y);
     for (int x = 0; x < size_.width; ++x) {
       if (!b[x]) continue;
-      const int32_t i = views_map_[static_cast<size_t>(b[x] - 1)].nearest.at<int32_t>(y, x);
+      const int32_t i = nearest[static_cast<size_t>(b[x] - 1)].at<int32_t>(y, x);
       CV_Assert(i >= 0 && i <= kIndexMask);
       src[x] = (static_cast<int32_t>(b[x]) << kIndexBits) | i;
     }
   }
-  for (PerView& pv : views_map_) pv.nearest.release();
   for (size_t k = 0; k < sides.size(); ++k) {
     PerView& pv = views_map_[k];
     if (pv.roi.area() == 0) continue;

@@ -26,6 +26,9 @@ struct IpmView {
 };
 IpmView InversePerspectiveTopView(const std::vector<View>& sides, const Camera& top);
 
+/// The cameras of `views`, in order (what IpmMapper is built from).
+std::vector<Camera> CamerasOf(const std::vector<View>& views);
+
 /// The same mapping with everything that depends only on the cameras precomputed: per side
 /// view its fixed-point sampling map (cv::remap), its blend weight normalised over the views,
 /// and for the labels the view with the largest weight at each pixel. Build once per rig, then
@@ -50,8 +53,6 @@ class IpmMapper {
  private:
   struct PerView {
     cv::Mat map1, map2;  ///< cv::convertMaps fixed-point maps, inside `roi` only
-    cv::Mat nearest;     ///< CV_32SC1 source pixel index (y·width + x), −1; constructor only
-    cv::Mat weight;      ///< CV_32FC1 cos θ / d² over the views' sum (0 where unseen)
     cv::Mat weight3;     ///< CV_16UC1 roi.height × 3·roi.width: the weight in 1/256, per channel
     cv::Rect roi;        ///< top-view pixels this view sees
   };
