@@ -345,14 +345,15 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
       }
     }
   }
-  cv::Mat removed_dilated;
-  cv::dilate(removed, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1 + options.mask_margin_px);
   // What is filled under the objects: their masks, grown by the margin when masks are uncertain
-  // (a learned mask one pixel short of a bowl's rim leaves rim depth for the fill to spread).
+  // (a learned mask one pixel short of a bowl's rim leaves rim depth for the fill to spread);
+  // the inpainted RGB one pixel more.
   cv::Mat removed_fill = removed;
   if (options.mask_margin_px > 0) {
     cv::dilate(removed, removed_fill, cv::Mat(), cv::Point(-1, -1), options.mask_margin_px);
   }
+  cv::Mat removed_dilated;
+  cv::dilate(removed_fill, removed_dilated, cv::Mat(), cv::Point(-1, -1), 1);
   const bool have_empty =
       !options.empty_background.empty() && options.empty_background.size() == rgb.size();
   // Inpainting rather than an empty-table render by default: it needs no extra data and works
