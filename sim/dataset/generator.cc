@@ -310,7 +310,8 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
     // The IPM pair: the top view made from the side views (as seen, noise included) beside the
     // true top view and its labels.
     const std::vector<View> sides(job.views.begin() + 1, job.views.end());
-    const IpmView ipm = CachedIpmMapper(CamerasOf(sides), job.views[0].camera).Map(sides);
+    const IpmMapper& mapper = CachedIpmMapper(CamerasOf(sides), job.views[0].camera);
+    const IpmView ipm = mapper.Map(sides);
     const std::string stem = rel_dir + id + "_ipm";
     const std::pair<const char*, const cv::Mat*> pngs[] = {{"rgb", &ipm.rgb},
                                                            {"views", &ipm.views}};
@@ -319,6 +320,15 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
       WritePngListed(out, rel, *mat, spec.png_compression, files);
       images[0][std::string("ipm_") + kind + "_file"] = rel;
     }
+    // Each side view on the table plane alone: the stacked input of the learned correction.
+    const std::vector<cv::Mat> warped = mapper.Warp(sides);
+    Json side_files = Json::array();
+    for (size_t k = 0; k < warped.size(); ++k) {
+      const std::string rel = stem + "_side" + std::to_string(k) + ".png";
+      WritePngListed(out, rel, warped[k], spec.png_compression, files);
+      side_files.push_back(rel);
+    }
+    images[0]["ipm_side_files"] = side_files;
   }
   Json frag;
   frag["capture"] = job.capture;

@@ -222,4 +222,25 @@ IpmView IpmMapper::Map(const std::vector<View>& sides) const {
   return out;
 }
 
+std::vector<cv::Mat> IpmMapper::Warp(const std::vector<View>& sides) const {
+  CV_Assert(sides.size() == views_map_.size());
+  std::vector<cv::Mat> out(sides.size());
+  for (size_t k = 0; k < sides.size(); ++k) {
+    const PerView& pv = views_map_[k];
+    out[k] = cv::Mat::zeros(size_, CV_8UC3);
+    if (pv.roi.area() == 0) continue;
+    cv::Mat warped;
+    cv::remap(sides[k].rgb, warped, pv.map1, pv.map2, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    // Black where the view's weight is zero (inside its box but not seen).
+    for (int y = 0; y < pv.roi.height; ++y) {
+      const uint16_t* w = pv.weight3.ptr<uint16_t>(y);
+      uint8_t* px = warped.ptr<uint8_t>(y);
+      for (int i = 0; i < 3 * pv.roi.width; ++i)
+        if (!w[i]) px[i] = 0;
+    }
+    warped.copyTo(out[k](pv.roi));
+  }
+  return out;
+}
+
 }  // namespace simip::sim

@@ -41,6 +41,9 @@ class IpmMapper {
   IpmMapper(const std::vector<Camera>& sides, const Camera& top);
   /// `sides` must be seen by the cameras given to the constructor, in the same order.
   IpmView Map(const std::vector<View>& sides) const;
+  /// Each side view mapped onto the table plane alone (CV_8UC3, top-view sized, black where that
+  /// view does not see the plane): the stacked input of the learned IPM correction.
+  std::vector<cv::Mat> Warp(const std::vector<View>& sides) const;
   /// Per pixel, how many side views see it (as IpmView::views).
   const cv::Mat& views() const { return views_; }
   /// A picture of the coverage (CV_8UC3 BGR): the colour of the side camera that sees the pixel

@@ -168,6 +168,28 @@ TEST(Generate, AllCamerasWriteIpmPairs) {
     cv::absdiff(ipm, top, diff);
     const cv::Scalar m = cv::mean(diff, table);
     EXPECT_LT(m[0] + m[1] + m[2], 9.0) << im["file_name"];
+    // The four warped side views: each alone is the table's colour where it sees the table,
+    // black where it does not; together they cover what `views` counts.
+    ASSERT_EQ(im["ipm_side_files"].size(), 4u);
+    cv::Mat seen_sum = cv::Mat::zeros(top.size(), CV_8UC1);
+    for (const auto& f : im["ipm_side_files"]) {
+      const cv::Mat side = cv::imread(out + "/" + f.get<std::string>());
+      ASSERT_EQ(side.size(), top.size());
+      cv::Mat gray, seen;
+      cv::cvtColor(side, gray, cv::COLOR_BGR2GRAY);
+      seen = gray > 0;
+      seen_sum += seen / 255;
+      // Objects smear over some table pixels of one view; most must be the table's colour.
+      cv::Mat both = table & seen, close;
+      cv::absdiff(side, top, diff);
+      cv::cvtColor(diff, close, cv::COLOR_BGR2GRAY);
+      close = (close < 10) & both;
+      ASSERT_GT(cv::countNonZero(both), 1000) << f;
+      EXPECT_GT(cv::countNonZero(close), 0.9 * cv::countNonZero(both)) << f;
+    }
+    cv::Mat count_diff;
+    cv::absdiff(seen_sum, views, count_diff);
+    EXPECT_LT(cv::countNonZero(count_diff), top.total() / 100) << im["file_name"];
   }
   EXPECT_EQ(pairs, 2);
   const std::string manifest = ReadFile(out + "/manifest.json");
