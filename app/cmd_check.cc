@@ -129,10 +129,10 @@ int RunCheck(const CheckArgs& args) {
     throw InputError("--method", 0, "", "unknown method '" + args.method + "'");
   }
   if (args.perception != "oracle" && args.perception != "learned" &&
-      args.perception != "learned-rgbd") {
-    throw InputError(
-        "--perception", 0, "",
-        "unknown perception '" + args.perception + "' (oracle, learned, learned-rgbd)");
+      args.perception != "learned-rgbd" && args.perception != "learned-flat") {
+    throw InputError("--perception", 0, "",
+                     "unknown perception '" + args.perception +
+                         "' (oracle, learned, learned-rgbd, learned-flat)");
   }
   const auto& catalogue = Catalogue(args.common);
   std::vector<Scenario> all;

@@ -96,6 +96,7 @@ int RunTrain(const TrainArgs& args) {
   o.seed = args.common.seed;
   o.threads = args.threads;
   o.batch = args.batch;
+  o.init = args.init;
   RateProgress progress("train " + args.network, args.common.quiet);
   o.progress = [&](int64_t done, int64_t total, double loss) {
     char b[48];

@@ -14,6 +14,7 @@
 #include "loop/closed_loop.h"
 #include "loop/expect.h"
 #include "loop/external_planner.h"
+#include "loop/planner_view.h"
 #include "loop/posedict_builder.h"
 #include "planner/perception.h"
 #include "planner/perception_factory.h"
@@ -38,9 +39,10 @@ planner::PoseDictionary LoadDictionary(const std::string& dir_arg) {
 }
 
 void CheckPerception(const std::string& p) {
-  if (p != "oracle" && p != "learned" && p != "learned-rgbd") {
-    throw InputError("--perception", 0, "",
-                     "unknown perception '" + p + "' (oracle, learned, learned-rgbd)");
+  if (p != "oracle" && p != "learned" && p != "learned-rgbd" && p != "learned-flat") {
+    throw InputError(
+        "--perception", 0, "",
+        "unknown perception '" + p + "' (oracle, learned, learned-rgbd, learned-flat)");
   }
 }
 
@@ -98,6 +100,8 @@ int RunPlan(const PlanArgs& args) {
   if (!args.rgb.empty()) {
     if (!args.scene.empty() || args.random_scene)
       throw InputError("--rgb", 0, "", "give a scene or --rgb IMAGE.png, not both");
+    if (args.view != "top")
+      throw InputError("--view", 0, "", "a picture is the top view: --view needs a scene");
     if (args.camera.empty())
       throw InputError("--camera", 0, "", "--rgb needs --camera CAMERA.json");
     if (perception->channels() != 0) {
@@ -136,7 +140,9 @@ int RunPlan(const PlanArgs& args) {
     sim::Renderer renderer(catalogue);
     const sim::Capture cap =
         sim::CaptureState(world.State(), catalogue, renderer, CameraRig::Default(), false);
-    view = cap.views[0];
+    const loop::PlannerView seen(args.view, args.perception,
+                                 args.models.empty() ? DefaultModelsDir() : args.models, 1.0);
+    view = seen.Make(cap.views[0], world.State(), catalogue, renderer);
     identity = loop::IdentityFromLabels(cap.labels);
   }
   planner::PlannerOptions opt;
@@ -171,6 +177,7 @@ int RunRun(const RunArgs& args) {
   lo.seed = args.common.seed;
   lo.timing = !args.no_timing;
   lo.perception = args.perception;
+  lo.view = args.view;
   lo.models_dir = DefaultModelsDir();
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   if (!args.plan_file.empty()) {
@@ -249,7 +256,10 @@ int RunBenchCommand(const BenchArgs& args) {
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   o.scene_set = args.scene_set;
   o.perception = args.perception;
+  o.view = args.view;
   o.models_dir = DefaultModelsDir();
+  loop::PlannerView(o.view, o.planner_cmd.empty() ? o.perception : "external", o.models_dir,
+                    o.scale);  // fail early, not in every worker
   o.folds = args.folds;
   o.random_repeats = args.random_repeats > 0 ? args.random_repeats : (args.folds > 1 ? 4 : 1);
   std::tie(o.noise_pos_mm, o.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);

@@ -52,6 +52,7 @@ struct PlanArgs {
   std::string search = "dfs";
   std::string completion = "on";
   std::string perception = "oracle";
+  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   std::string posedict;
   bool no_timing = false;
   std::string models;  ///< learned weights folder (default DefaultModelsDir())
@@ -68,6 +69,7 @@ struct RunArgs {
   bool replan = false;
   std::string completion = "on";
   std::string perception = "oracle";
+  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
@@ -114,6 +116,7 @@ struct BenchArgs {
   std::string posedict;
   bool no_timing = false;
   std::string perception = "oracle";
+  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   std::string scene_set = "random";
   int folds = 1;
   int random_repeats = -1;  ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
@@ -176,8 +179,9 @@ std::string DefaultModelsDir();
 
 struct TrainArgs {
   CommonOptions common;
-  std::string network;            ///< detector | segmenter
+  std::string network;            ///< detector | segmenter | box-segmenter | ipm
   std::vector<std::string> data;  ///< dataset folders (comma-separated or repeated)
+  std::string init;               ///< ipm: start from these weights
   std::string split = "train";
   int epochs = 10;
   int threads = 1;
@@ -189,6 +193,7 @@ int RunTrain(const TrainArgs& args);
 
 struct EvalArgs {
   CommonOptions common;
+  std::string what = "perception";  ///< perception | ipm
   std::string data;
   std::string models;
   std::string split = "test";
@@ -197,5 +202,7 @@ struct EvalArgs {
 };
 /// `simip eval`: the paper's Table II metrics (metrics.json) and COCO results (detections.json).
 int RunEval(const EvalArgs& args);
+/// `simip eval ipm`: PSNR and SSIM of plain and corrected IPM views (ipm_metrics.json).
+int RunEvalIpm(const EvalArgs& args);
 
 }  // namespace simip::app

@@ -77,7 +77,13 @@ int main(int argc, char** argv) {
   c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
       ->capture_default_str();
   c_plan->add_option("--completion", plan.completion, "on | off")->capture_default_str();
-  c_plan->add_option("--perception", plan.perception, "oracle | learned | learned-rgbd")
+  c_plan
+      ->add_option("--perception", plan.perception,
+                   "oracle | learned | learned-rgbd | learned-flat")
+      ->capture_default_str();
+  c_plan
+      ->add_option("--view", plan.view,
+                   "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
   c_plan->add_option("--models", plan.models, "learned weights folder (default models/learned)");
   c_plan->add_option("--rgb", plan.rgb, "plan from this top-view picture alone (no scene)");
@@ -96,7 +102,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
   c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
-  c_run->add_option("--perception", run.perception, "oracle | learned | learned-rgbd")
+  c_run
+      ->add_option("--perception", run.perception, "oracle | learned | learned-rgbd | learned-flat")
+      ->capture_default_str();
+  c_run
+      ->add_option("--view", run.view,
+                   "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
   c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
@@ -129,7 +140,9 @@ int main(int argc, char** argv) {
   check.common.out.clear();
   c_check->add_option("PATH", check.paths, "scenario files or folders (recursive)")->required();
   c_check->add_option("--method", check.method, "method to plan with")->capture_default_str();
-  c_check->add_option("--perception", check.perception, "oracle | learned | learned-rgbd")
+  c_check
+      ->add_option("--perception", check.perception,
+                   "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
   c_check->add_option("--posedict", check.posedict, "pose dictionary directory");
   c_check->add_option("--jobs", check.jobs, "worker processes")->check(CLI::Range(1, 64));
@@ -167,7 +180,13 @@ int main(int argc, char** argv) {
                    "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
   c_bench->add_option("--scale", bench.scale, "resolution scale")->check(CLI::Range(0.125, 2.0));
-  c_bench->add_option("--perception", bench.perception, "oracle | learned | learned-rgbd")
+  c_bench
+      ->add_option("--perception", bench.perception,
+                   "oracle | learned | learned-rgbd | learned-flat")
+      ->capture_default_str();
+  c_bench
+      ->add_option("--view", bench.view,
+                   "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
@@ -252,21 +271,25 @@ int main(int argc, char** argv) {
                        "allow --out to be the committed models/posedict (overwrites it)");
 
   simip::app::TrainArgs train;
-  auto* c_train =
-      app.add_subcommand("train", "train the detector, the segmenter or the box segmenter");
+  auto* c_train = app.add_subcommand(
+      "train", "train the detector, the segmenter, the box segmenter or the IPM correction");
   AddCommon(c_train, train.common, "", kOut | kSeed | kQuiet);
-  c_train->add_option("NETWORK", train.network, "detector | segmenter | box-segmenter")
+  c_train->add_option("NETWORK", train.network, "detector | segmenter | box-segmenter | ipm")
       ->required()
-      ->check(CLI::IsMember({"detector", "segmenter", "box-segmenter"}));
+      ->check(CLI::IsMember({"detector", "segmenter", "box-segmenter", "ipm"}));
   c_train->add_option("--data", train.data, "dataset folders (simip generate)")->required();
   c_train->add_option("--split", train.split, "split to train on")->capture_default_str();
   c_train->add_option("--epochs", train.epochs, "epochs")->check(CLI::Range(1, 10000));
   c_train->add_option("--threads", train.threads, "torch threads")->check(CLI::Range(1, 64));
   c_train->add_option("--batch", train.batch, "batch size")->check(CLI::Range(1, 1024));
+  c_train->add_option("--init", train.init, "ipm: fine-tune from these weights");
 
   simip::app::EvalArgs eval;
   auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");
   AddCommon(c_eval, eval.common, "out/eval", kOut | kQuiet);
+  c_eval->add_option("WHAT", eval.what, "perception (Table II) | ipm (PSNR/SSIM of IPM views)")
+      ->check(CLI::IsMember({"perception", "ipm"}))
+      ->capture_default_str();
   c_eval->add_option("--data", eval.data, "dataset folder")->required();
   c_eval->add_option("--models", eval.models,
                      "folder with detector.pt, segmenter.pt and box_segmenter.pt");
@@ -316,7 +339,8 @@ int main(int argc, char** argv) {
     if (*c_assets) return simip::app::RunAssets(assets);
     if (*c_describe) return simip::app::RunDescribe(describe);
     if (*c_train) return simip::app::RunTrain(train);
-    if (*c_eval) return simip::app::RunEval(eval);
+    if (*c_eval)
+      return eval.what == "ipm" ? simip::app::RunEvalIpm(eval) : simip::app::RunEval(eval);
   } catch (const simip::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
     return 2;

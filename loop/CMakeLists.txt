@@ -6,6 +6,7 @@ add_library(simip_loop
   perception_audit.cc
   external_planner.cc
   metrics.cc
+  planner_view.cc
   posedict_builder.cc
   report.cc
 )

@@ -9,6 +9,7 @@
 #include "core/rng.h"
 #include "loop/bench.h"
 #include "loop/metrics.h"
+#include "loop/planner_view.h"
 #include "planner/perception.h"
 #include "planner/perception_factory.h"
 #include "planner/plan_output.h"
@@ -187,13 +188,17 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   const bool same_ids = perception_ptr && perception_ptr->name() == "oracle";  // layer = body id
   run.perception = perception_ptr ? perception_ptr->name() : "external";
   if (opt.external) run.method = opt.external->name;
+  const PlannerView planner_view(opt.view, opt.external ? "external" : opt.perception,
+                                 opt.models_dir, opt.scale);
+  run.view = opt.view;
   planner::PlannerOptions plan_opt;
   plan_opt.method = opt.method.search;
   plan_opt.seed = opt.seed;
   // The planner's side of the wall: images, the camera model and the declared channels.
   auto make_plan = [&](const sim::Capture& c, uint64_t seed) {
-    const ObserveFn observe = [&c](unsigned channels) {
-      return planner::Observe(c.views[0], channels, IdentityFromLabels(c.labels));
+    const View seen = planner_view.Make(c.views[0], world.State(), catalogue, renderer);
+    const ObserveFn observe = [&c, &seen](unsigned channels) {
+      return planner::Observe(seen, channels, IdentityFromLabels(c.labels));
     };
     if (opt.external) return opt.external->plan(observe, seed);
     return planner::PlanView(observe(perception_ptr->channels()), *perception_ptr, dictionary,
@@ -390,6 +395,7 @@ Json RunToJson(const RunResult& run) {
   j["scene"] = run.scene;
   j["method"] = run.method;
   j["perception"] = run.perception;
+  j["view"] = run.view;
   j["seed"] = run.seed;
   j["plan"] = planner::PlanToJson(run.plan);
   Json steps = Json::array();

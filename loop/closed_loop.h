@@ -60,6 +60,7 @@ struct LoopOptions {
   std::string perception =
       "oracle";              ///< oracle | learned | learned-rgbd (planner/perception_factory.h)
   std::string models_dir;    ///< learned weights (detector.pt, segmenter.pt)
+  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
   double noise_yaw_deg = 0;  ///< σ on the final yaw
   std::shared_ptr<const ExternalPlanner> external;  ///< set: plans come from outside
@@ -110,6 +111,7 @@ struct RunResult {
   int objects_packed = 0, objects_total = 0;  ///< strict judge, final state
   std::vector<ObjectRecord> initial_state, final_state;
   sim::BodyState box;
+  std::string view = "top";  ///< the top view the planner saw (LoopOptions::view)
   std::string perception;
   std::vector<std::string> outside_before, outside_after;
   std::string failure_class;  ///< "" | planning | physics:<reason> | perception | planner_error

@@ -25,6 +25,43 @@ double PsnrDb(const cv::Mat& a, const cv::Mat& b) {
   return 10.0 * std::log10(255.0 * 255.0 / mse);
 }
 
+double PsnrDbMasked(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
+  const int n = cv::countNonZero(mask);
+  if (n == 0) return 99.0;
+  const double mse = cv::norm(a, b, cv::NORM_L2SQR, mask) / (static_cast<double>(n) * a.channels());
+  if (mse <= 1e-12) return 99.0;
+  return 10.0 * std::log10(255.0 * 255.0 / mse);
+}
+
+double Ssim(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
+  CV_Assert(a.size() == b.size() && a.type() == b.type());
+  constexpr double C1 = (0.01 * 255) * (0.01 * 255), C2 = (0.03 * 255) * (0.03 * 255);
+  const auto blur = [](const cv::Mat& m) {
+    cv::Mat out;
+    cv::GaussianBlur(m, out, cv::Size(11, 11), 1.5, 1.5, cv::BORDER_REFLECT);
+    return out;
+  };
+  std::vector<cv::Mat> ca, cb;
+  cv::split(a, ca);
+  cv::split(b, cb);
+  double s = 0;
+  for (size_t c = 0; c < ca.size(); ++c) {
+    cv::Mat x, y;
+    ca[c].convertTo(x, CV_32F);
+    cb[c].convertTo(y, CV_32F);
+    const cv::Mat mx = blur(x), my = blur(y);
+    const cv::Mat mx2 = mx.mul(mx), my2 = my.mul(my), mxy = mx.mul(my);
+    const cv::Mat sx2 = blur(x.mul(x)) - mx2, sy2 = blur(y.mul(y)) - my2;
+    const cv::Mat sxy = blur(x.mul(y)) - mxy;
+    const cv::Mat num = (2 * mxy + C1).mul(2 * sxy + C2);
+    const cv::Mat den = (mx2 + my2 + C1).mul(sx2 + sy2 + C2);
+    cv::Mat map;
+    cv::divide(num, den, map);
+    s += cv::mean(map, mask)[0];
+  }
+  return s / static_cast<double>(ca.size());
+}
+
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   const size_t mid = v.size() / 2;

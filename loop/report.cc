@@ -230,6 +230,9 @@ std::string ResultsMarkdown(const Json& r) {
   md << "Seed " << r["seed"] << ", " << folds << (folds == 1 ? " fold" : " folds") << " of "
      << r["scenes"] << " `" << set << "` scenes, perception `" << r["perception"].get<std::string>()
      << "`"
+     << (r.value("view", std::string("top")) != "top"
+             ? " on the `" + r["view"].get<std::string>() + "` view"
+             : std::string())
      << (r.contains("options_hash")
              ? ", options hash `" + r["options_hash"].get<std::string>() + "`"
              : std::string())

@@ -1,6 +1,7 @@
 add_library(simip_planner
   imagination.cc
   learned/coco_eval.cc
+  model_depth.cc
   observation.cc
   perception.cc
   perception_factory.cc
@@ -21,6 +22,7 @@ if(SIMIP_WITH_TORCH)
   find_package(Torch REQUIRED)
   target_sources(simip_planner PRIVATE
     learned/dataset.cc
+    learned/ipm_correction.cc
     learned/learned_perception.cc
     learned/nets.cc
     learned/train.cc

@@ -133,16 +133,19 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   s.ComposeRoi(roi, {}, nullptr, nullptr, nullptr, &inst, &d);
   const cv::Point c(static_cast<int>(std::lround(centre.x)),
                     static_cast<int>(std::lround(centre.y)));
-  if (l.children.empty() && roi.contains(c) && inst.at<uint16_t>(c - roi.tl()) == l.id) {
-    *depth = d.at<float>(c - roi.tl());
-    return centre;
-  }
   float top = 1e9f;
   for (int y = 0; y < inst.rows; ++y) {
     for (int x = 0; x < inst.cols; ++x) {
       if (inst.at<uint16_t>(y, x) == l.id && d.at<float>(y, x) > 0)
         top = std::min(top, d.at<float>(y, x));
     }
+  }
+  // The bbox centre when it is on the object's top: seen in perspective, a tall object's bbox
+  // centre can be on its side, where a ray straight down only grazes it.
+  if (l.children.empty() && roi.contains(c) && inst.at<uint16_t>(c - roi.tl()) == l.id &&
+      (top > 1e8f || d.at<float>(c - roi.tl()) < top + 0.003f)) {
+    *depth = d.at<float>(c - roi.tl());
+    return centre;
   }
   if (top > 1e8f) return centre;
   // The middle of the highest band (within 3 mm of the top; the pixels farthest from its

@@ -38,6 +38,12 @@ std::vector<DatasetImage> LoadDataset(const std::string& dir, const std::string&
       im.depth = dir + "/" + ji.at("depth_file").get<std::string>();
       im.camera = CameraFromJson(ji.at("camera_model"));
       im.camera.name = "top";
+      if (ji.contains("ipm_rgb_file"))
+        im.ipm_rgb = dir + "/" + ji.at("ipm_rgb_file").get<std::string>();
+      if (ji.contains("ipm_side_files")) {
+        for (const auto& f : ji.at("ipm_side_files"))
+          im.ipm_sides.push_back(dir + "/" + f.get<std::string>());
+      }
       index[im.image_id] = out.size();
       out.push_back(std::move(im));
     }

@@ -23,6 +23,9 @@ struct DatasetImage {
   int image_id = 0;
   std::string split;
   std::string rgb, instance, class_id, affordance, depth;  ///< absolute paths
+  /// With `--cameras all`: the IPM top view and each side view warped alone (else empty).
+  std::string ipm_rgb;
+  std::vector<std::string> ipm_sides;
   Camera camera;
   std::vector<DatasetObject> objects;
 };

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/errors.h"
+#include "planner/model_depth.h"
 
 namespace simip::planner::learned {
 namespace {
@@ -148,9 +149,13 @@ LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep
 }
 
 LearnedPerception::LearnedPerception(std::shared_ptr<const LearnedModels> models,
-                                     PerceptionOptions options, bool use_depth)
+                                     PerceptionOptions options, bool use_depth, bool model_depth)
     : models_(std::move(models)), options_(std::move(options)), use_depth_(use_depth) {
-  if (!use_depth_) options_.perspective = false;
+  // RGB alone: depth from the dictionary's models fitted to the masks (model_depth.h), or flat
+  // layers (the paper's way) without a dictionary or as `learned-flat`.
+  model_depth_ = !use_depth_ && model_depth && options_.dictionary != nullptr;
+  name_ = use_depth_ ? "learned-rgbd" : model_depth ? "learned" : "learned-flat";
+  if (!use_depth_ && !model_depth_) options_.perspective = false;
   options_.mask_margin_px = 3;
 }
 
@@ -204,8 +209,9 @@ LabelMaps LearnedPerception::Labels(const cv::Mat& bgr, const cv::Mat& depth,
 
 ParsedScene LearnedPerception::Parse(const Observation& observation) const {
   const View& view = observation.view;
-  const LabelMaps maps =
+  LabelMaps maps =
       Labels(view.rgb, observation.has(kChannelDepth) ? view.depth : cv::Mat(), nullptr);
+  if (model_depth_) maps.depth = DepthFromModels(maps, view.camera, *options_.dictionary);
   return BuildParsedScene(view.rgb, view.camera, maps, options_);
 }
 

@@ -49,15 +49,19 @@ class LearnedModels {
 
 /// The paper's perception: RGB only (channels() = 0), or RGB and depth (`learned-rgbd`). The
 /// networks' label maps go through the same layer builder as the oracle's. Without depth the
-/// layers are flat (PerceptionOptions::perspective is ignored: the paper's way) and the pose
-/// comes from the detector's pose head. Names: the pose-dictionary asset of the class when it
-/// is the only one, or the one whose mean colour is clearly nearest, else "<class>_<id>".
+/// pose comes from the detector's pose head and the 3-D shape from the pose dictionary's models
+/// fitted to the masks (`learned`; DepthFromModels), or the layers are flat
+/// (`learned-flat`: PerceptionOptions::perspective is ignored, the paper's way). Names: the
+/// pose-dictionary asset of the class when it is the only one, or the one whose mean colour is
+/// clearly nearest, else "<class>_<id>".
 class LearnedPerception : public Perception {
  public:
+  /// `model_depth` (RGB only, with a dictionary): give the layers 3-D models from the
+  /// dictionary's models fitted to the masks (DepthFromModels); off: flat layers.
   LearnedPerception(std::shared_ptr<const LearnedModels> models, PerceptionOptions options,
-                    bool use_depth = false);
+                    bool use_depth = false, bool model_depth = true);
   ParsedScene Parse(const Observation& observation) const override;
-  std::string name() const override { return use_depth_ ? "learned-rgbd" : "learned"; }
+  std::string name() const override { return name_; }
   unsigned channels() const override { return use_depth_ ? kChannelDepth : 0u; }
   /// The label maps and identity Parse() would build on (for evaluation and tests).
   LabelMaps Labels(const cv::Mat& bgr, const cv::Mat& depth, LearnedOutput* out = nullptr) const;
@@ -66,6 +70,8 @@ class LearnedPerception : public Perception {
   std::shared_ptr<const LearnedModels> models_;
   PerceptionOptions options_;
   bool use_depth_;
+  bool model_depth_ = false;
+  std::string name_;  ///< learned | learned-rgbd | learned-flat (as asked for)
 };
 
 }  // namespace simip::planner::learned

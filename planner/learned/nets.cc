@@ -101,6 +101,91 @@ torch::Tensor SegmenterNetImpl::forward(const torch::Tensor& x) {
   return torch::cat({object_head->forward(y), affordance_head->forward(y)}, 1);
 }
 
+IpmNetImpl::IpmNetImpl(int w) : width(w) {
+  e1 = register_module("e1", Stage(kIpmIn, w, 1));
+  e2 = register_module("e2", Stage(w, 2 * w, 1));
+  e3 = register_module("e3", Stage(2 * w, 4 * w, 1));
+  e4 = register_module("e4", Stage(4 * w, 8 * w, 1));
+  b = register_module("b", Stage(8 * w, 8 * w, 1));
+  d4 = register_module("d4", Stage(16 * w, 4 * w, 1));
+  d3 = register_module("d3", Stage(8 * w, 2 * w, 1));
+  d2 = register_module("d2", Stage(4 * w, w, 1));
+  d1 = register_module("d1", Stage(2 * w, w, 1));
+  head = register_module("head", torch::nn::Conv2d(torch::nn::Conv2dOptions(w, 3, 1)));
+  // Start from the blend itself: a zero residual.
+  torch::NoGradGuard g;
+  head->weight.zero_();
+  head->bias.zero_();
+}
+
+torch::Tensor IpmNetImpl::forward(const torch::Tensor& x) {
+  const auto s1 = e1->forward(x);
+  const auto s2 = e2->forward(torch::max_pool2d(s1, {2, 2}));
+  const auto s3 = e3->forward(torch::max_pool2d(s2, {2, 2}));
+  const auto s4 = e4->forward(torch::max_pool2d(s3, {2, 2}));
+  auto y = b->forward(torch::max_pool2d(s4, {2, 2}));
+  y = d4->forward(torch::cat({Up2(y), s4}, 1));
+  y = d3->forward(torch::cat({Up2(y), s3}, 1));
+  y = d2->forward(torch::cat({Up2(y), s2}, 1));
+  y = d1->forward(torch::cat({Up2(y), s1}, 1));
+  return head->forward(y);
+}
+
+double SetEpochLr(torch::optim::Adam& optim, double base_lr, int epoch, int epochs) {
+  const int decay_from = epochs > 1 ? epochs - std::max(1, epochs / 4) : epochs;
+  const double lr = epoch >= decay_from ? base_lr * 0.1 : base_lr;
+  for (auto& g : optim.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+  return lr;
+}
+
+std::vector<size_t> ShuffledOrder(size_t n, std::mt19937_64& rng) {
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  return order;
+}
+
+void SaveCheckpoint(const std::string& path, const torch::Tensor& config, int epochs_done,
+                    torch::nn::Module& net, torch::optim::Optimizer& optim) {
+  torch::serialize::OutputArchive ar, m, op;
+  ar.write("config", config);
+  ar.write("epoch", torch::tensor(static_cast<int64_t>(epochs_done)));
+  net.save(m);
+  ar.write("model", m);
+  optim.save(op);
+  ar.write("optim", op);
+  ar.save_to(path + ".tmp");
+  std::filesystem::rename(path + ".tmp", path);
+}
+
+int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::nn::Module& net,
+                   torch::optim::Optimizer& optim) {
+  torch::serialize::InputArchive ar;
+  torch::Tensor cfg, done;
+  try {
+    ar.load_from(path);
+    ar.read("config", cfg);
+    ar.read("epoch", done);
+  } catch (const c10::Error&) {
+    throw InputError(path, 0, "", "unreadable checkpoint (delete it to start over)");
+  }
+  if (!cfg.equal(config)) {
+    throw InputError(path, 0, "",
+                     "checkpoint of another configuration (network, epochs, seed, threads or "
+                     "batch); delete it to start over");
+  }
+  try {
+    torch::serialize::InputArchive m, op;
+    ar.read("model", m);
+    net.load(m);
+    ar.read("optim", op);
+    optim.load(op);
+  } catch (const c10::Error&) {
+    throw InputError(path, 0, "", "unreadable checkpoint (delete it to start over)");
+  }
+  return static_cast<int>(done.item<int64_t>());
+}
+
 void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
                  const torch::serialize::OutputArchive* extra) {
   torch::serialize::OutputArchive ar;
@@ -119,9 +204,10 @@ void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::
 namespace {
 
 const char* KindName(NetKind k) {
-  return k == NetKind::kDetector    ? "detector"
-         : k == NetKind::kSegmenter ? "segmenter"
-                                    : "box segmenter";
+  return k == NetKind::kDetector       ? "a detector"
+         : k == NetKind::kSegmenter    ? "a segmenter"
+         : k == NetKind::kBoxSegmenter ? "a box segmenter"
+                                       : "an IPM correction";
 }
 
 torch::serialize::InputArchive OpenArchive(const std::string& path) {
@@ -159,12 +245,13 @@ int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, N
   const int64_t k = meta[2].item<int64_t>();
   if (k != static_cast<int64_t>(kind)) {
     throw InputError(path, 0, "",
-                     std::string("mismatched weights: expected a ") + KindName(kind) +
+                     std::string("mismatched weights: expected ") + KindName(kind) +
                          ", the file holds " +
-                         (k == static_cast<int64_t>(NetKind::kDetector)       ? "a detector"
-                          : k == static_cast<int64_t>(NetKind::kSegmenter)    ? "a segmenter"
-                          : k == static_cast<int64_t>(NetKind::kBoxSegmenter) ? "a box segmenter"
-                                                                              : "something else"));
+                         (k == static_cast<int64_t>(NetKind::kDetector)        ? "a detector"
+                          : k == static_cast<int64_t>(NetKind::kSegmenter)     ? "a segmenter"
+                          : k == static_cast<int64_t>(NetKind::kBoxSegmenter)  ? "a box segmenter"
+                          : k == static_cast<int64_t>(NetKind::kIpmCorrection) ? "an IPM correction"
+                                                                               : "something else"));
   }
   const int64_t w = meta[3].item<int64_t>();
   if (w < 4 || w > 128) throw InputError(path, 0, "", "bad network width in header");

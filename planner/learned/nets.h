@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include <opencv2/core.hpp>
+#include <random>
 #include <string>
 
 #include "core/view.h"
@@ -23,7 +24,15 @@ constexpr int kBoxSegSize = 192;
 constexpr int kSegIn = 3 + kDetClasses;
 constexpr int kSegOut = 5;  // object, grasp, place-on, obstruct, hole
 
-enum class NetKind : int64_t { kDetector = 1, kSegmenter = 2, kBoxSegmenter = 3 };
+/// IPM correction input: four warped side views and their blend, BGR each.
+constexpr int kIpmIn = 15;
+
+enum class NetKind : int64_t {
+  kDetector = 1,
+  kSegmenter = 2,
+  kBoxSegmenter = 3,
+  kIpmCorrection = 4
+};
 constexpr int64_t kWeightsMagic = 0x5131D1;
 constexpr int64_t kWeightsVersion = 1;
 
@@ -56,6 +65,33 @@ struct SegmenterNetImpl : torch::nn::Module {
   torch::nn::Conv2d object_head{nullptr}, affordance_head{nullptr};
 };
 TORCH_MODULE(SegmenterNet);
+
+/// U-Net w-2w-4w-8w-8w (four poolings, so sides % 16 == 0) from the IPM planes to a BGR
+/// residual over the blend; two convolutions per level (the receptive field must span the
+/// smear of a tall object, ≈ 60 px at 512×384).
+struct IpmNetImpl : torch::nn::Module {
+  explicit IpmNetImpl(int width = 16);
+  torch::Tensor forward(const torch::Tensor& x);  // [B,15,H,W] → [B,3,H,W]
+  int width;
+  torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr}, b{nullptr};
+  torch::nn::Sequential d4{nullptr}, d3{nullptr}, d2{nullptr}, d1{nullptr};
+  torch::nn::Conv2d head{nullptr};
+};
+TORCH_MODULE(IpmNet);
+
+/// Training checkpoints (`<out>.ckpt`): the configuration tensor, epochs done, model and
+/// optimiser, written atomically. LoadCheckpoint returns the epochs done and throws InputError
+/// for an unreadable checkpoint or one of another configuration.
+void SaveCheckpoint(const std::string& path, const torch::Tensor& config, int epochs_done,
+                    torch::nn::Module& net, torch::optim::Optimizer& optim);
+int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::nn::Module& net,
+                   torch::optim::Optimizer& optim);
+
+/// An epoch's set-up shared by the trainers: the step-decayed learning rate (×0.1 for the last
+/// quarter of the epochs, at least the last one when there are several) set on `optim` and
+/// returned, and the order of `n` samples shuffled by `rng`.
+double SetEpochLr(torch::optim::Adam& optim, double base_lr, int epoch, int epochs);
+std::vector<size_t> ShuffledOrder(size_t n, std::mt19937_64& rng);
 
 /// Writes `module` with a header (magic, version, kind, width) to `path` atomically.
 void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,

@@ -12,6 +12,7 @@
 #include "core/errors.h"
 #include "planner/learned/dataset.h"
 #include "planner/learned/detector.h"
+#include "planner/learned/ipm_correction.h"
 #include "planner/learned/nets.h"
 
 namespace simip::planner::learned {
@@ -136,9 +137,11 @@ void DrawGaussian(float* hm, float cx, float cy, float sx, float sy) {
 
 TrainResult Train(const TrainOptions& o) {
   const auto t0 = Clock::now();
+  if (o.kind == "ipm") return TrainIpmCorrection(o);
+  if (!o.init.empty()) throw InputError("--init", 0, "", "only `simip train ipm` takes --init");
   if (o.kind != "detector" && o.kind != "segmenter" && o.kind != "box-segmenter") {
     throw InputError("train", 0, "",
-                     "unknown network '" + o.kind + "' (detector, segmenter, box-segmenter)");
+                     "unknown network '" + o.kind + "' (detector, segmenter, box-segmenter, ipm)");
   }
   if (o.data_dirs.empty()) throw InputError("--data", 0, "", "at least one dataset is required");
   if (o.out.empty()) throw InputError("--out", 0, "", "a weights file is required");
@@ -172,30 +175,7 @@ TrainResult Train(const TrainOptions& o) {
   TrainResult result;
   result.epochs = o.epochs;
   if (std::filesystem::exists(ckpt)) {
-    torch::serialize::InputArchive ar;
-    torch::Tensor cfg, done;
-    try {
-      ar.load_from(ckpt);
-      ar.read("config", cfg);
-      ar.read("epoch", done);
-    } catch (const c10::Error&) {
-      throw InputError(ckpt, 0, "", "unreadable checkpoint (delete it to start over)");
-    }
-    if (!cfg.equal(config)) {
-      throw InputError(ckpt, 0, "",
-                       "checkpoint of another configuration (network, epochs, seed, threads or "
-                       "batch); delete it to start over");
-    }
-    try {
-      torch::serialize::InputArchive m, op;
-      ar.read("model", m);
-      net->load(m);
-      ar.read("optim", op);
-      optim.load(op);
-    } catch (const c10::Error&) {
-      throw InputError(ckpt, 0, "", "unreadable checkpoint (delete it to start over)");
-    }
-    result.start_epoch = static_cast<int>(done.item<int64_t>());
+    result.start_epoch = LoadCheckpoint(ckpt, config, *net, optim);
     if (o.log)
       o.log("resuming from " + ckpt + " after epoch " + std::to_string(result.start_epoch));
   }
@@ -222,15 +202,9 @@ TrainResult Train(const TrainOptions& o) {
   double running = 0;
   for (int epoch = result.start_epoch; epoch < o.epochs; ++epoch) {
     net->train();
-    // Step decay: ×0.1 for the last quarter of the epochs (at least the last one when > 1).
-    const int decay_from = o.epochs > 1 ? o.epochs - std::max(1, o.epochs / 4) : o.epochs;
-    const double lr = epoch >= decay_from ? base_lr * 0.1 : base_lr;
-    for (auto& g : optim.param_groups())
-      static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    const double lr = SetEpochLr(optim, base_lr, epoch, o.epochs);
     std::mt19937_64 rng = EpochRng(o.seed, epoch);
-    std::vector<size_t> order(n);
-    for (size_t i = 0; i < n; ++i) order[i] = i;
-    std::shuffle(order.begin(), order.end(), rng);
+    const std::vector<size_t> order = ShuffledOrder(n, rng);
     double epoch_loss = 0;
     for (int64_t bnum = 0; bnum < per_epoch; ++bnum) {
       std::vector<size_t> batch(order.begin() + bnum * B, order.begin() + (bnum + 1) * B);
@@ -329,16 +303,7 @@ TrainResult Train(const TrainOptions& o) {
       running = (epoch == result.start_epoch && bnum == 0) ? l : 0.98 * running + 0.02 * l;
       if (o.progress) o.progress(epoch * per_epoch + bnum + 1, total, running);
     }
-    // Checkpoint: model, optimiser, epochs done; written atomically.
-    torch::serialize::OutputArchive ar, m, op;
-    ar.write("config", config);
-    ar.write("epoch", torch::tensor(static_cast<int64_t>(epoch + 1)));
-    net->save(m);
-    ar.write("model", m);
-    optim.save(op);
-    ar.write("optim", op);
-    ar.save_to(ckpt + ".tmp");
-    std::filesystem::rename(ckpt + ".tmp", ckpt);
+    SaveCheckpoint(ckpt, config, epoch + 1, *net, optim);
     result.final_loss = epoch_loss / per_epoch;
     if (o.log) {
       char line[160];

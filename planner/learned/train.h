@@ -8,10 +8,13 @@
 namespace simip::planner::learned {
 
 struct TrainOptions {
-  std::string kind;  ///< "detector", "segmenter" or "box-segmenter"
+  std::string kind;  ///< "detector", "segmenter", "box-segmenter" or "ipm"
   std::vector<std::string> data_dirs;
   std::string split = "train";
   std::string out;  ///< weights file; the checkpoint is `out + ".ckpt"`
+  /// Start from these weights instead of a random initialisation (fine-tuning; IPM correction
+  /// only); ignored when resuming from a checkpoint.
+  std::string init;
   int epochs = 10;
   uint64_t seed = 0;
   int threads = 1;

@@ -7,7 +7,9 @@
 
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
+#include "loop/metrics.h"
 #include "loop/perception_audit.h"
+#include "planner/model_depth.h"
 #include "planner/perception.h"
 #include "planner/pose_dictionary.h"
 #include "planner/search.h"
@@ -319,6 +321,66 @@ TEST(Perception, UncertainMaskEdgesKeepSupportAndFootprint) {
     EXPECT_NEAR(b->origin_W.z(), 0.0, 0.002) << grow;
     EXPECT_NEAR(b->model->height, truth->model->height, 0.003) << grow;
     EXPECT_NEAR(cv::contourArea(b->model->footprint_O) / true_area, 1.0, 0.035) << grow;
+  }
+}
+
+// Depth for RGB-only label maps from the pose dictionary's models: on a render, with the
+// renderer's masks, the synthesized heights against the true depth's — the table exactly, the
+// box floor to 2 mm, every object's top (95th percentile of its pixels' heights: what grasps
+// and stacking read) within 6 mm, its pixels' median error within 15 mm (walls and hole
+// interiors seen from another angle than the dictionary entry's are the weak part: 12 mm on
+// the cup, 9 mm on the can when this test was written; the top and the apple's 0).
+TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
+  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": -0.25, "y": 0.0, "yaw_deg": 0},
+    "objects": [{"name": "blue_cuboid", "asset": "blue_cuboid", "x": 0.3, "y": -0.2,
+                 "yaw_deg": 30, "lying": "vertical"},
+                {"name": "yellow_cup", "asset": "yellow_cup", "x": 0.32, "y": 0.18, "yaw_deg": 0},
+                {"name": "blue_bowl", "asset": "blue_bowl", "x": 0.08, "y": 0.2, "yaw_deg": 0},
+                {"name": "red_apple", "asset": "red_apple", "x": 0.1, "y": -0.15, "yaw_deg": 0},
+                {"name": "black_can", "asset": "black_can", "in": "box_a/compartment_1"}]})",
+                                               "s.json", Cat());
+  sim::World world(scene, Cat());
+  world.Settle();
+  const sim::Capture cap =
+      sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
+  const View& view = cap.views[0];
+  planner::LabelMaps maps;
+  maps.instance = view.instance;
+  maps.class_id = view.class_id;
+  maps.affordance = view.affordance;
+  maps.identity = IdentityFromLabels(cap.labels);
+  for (const auto& o : cap.labels.objects) maps.vertical[o.id] = o.vertical;
+  const cv::Mat depth = planner::DepthFromModels(maps, view.camera, Dict());
+  ASSERT_EQ(depth.size(), view.depth.size());
+  const auto z_at = [&](const cv::Mat& d, int x, int y) {
+    return view.camera.Unproject(x, y, d.at<float>(y, x)).z();
+  };
+  std::map<int, std::vector<double>> err, synth_h, true_h;
+  double table_max = 0, floor_max = 0;
+  for (int y = 0; y < depth.rows; y += 2) {
+    for (int x = 0; x < depth.cols; x += 2) {
+      const double e = std::abs(z_at(depth, x, y) - z_at(view.depth, x, y));
+      const int id = view.instance.at<uint16_t>(y, x);
+      const bool box = view.class_id.at<uchar>(y, x) == static_cast<int>(ObjectClass::kBox);
+      if (id == 0) {
+        table_max = std::max(table_max, e);
+      } else if (box) {
+        if (view.part.at<uchar>(y, x)) floor_max = std::max(floor_max, e);
+      } else {
+        err[id].push_back(e);
+        synth_h[id].push_back(z_at(depth, x, y));
+        true_h[id].push_back(z_at(view.depth, x, y));
+      }
+    }
+  }
+  EXPECT_LT(table_max, 0.001);
+  EXPECT_LT(floor_max, 0.002);
+  ASSERT_EQ(err.size(), 5u);
+  for (auto& [id, e] : err) {
+    std::sort(e.begin(), e.end());
+    EXPECT_LT(e[e.size() / 2], 0.015) << "object " << id;
+    EXPECT_NEAR(Quantile(synth_h[id], 0.95), Quantile(true_h[id], 0.95), 0.006) << "object " << id;
   }
 }
 

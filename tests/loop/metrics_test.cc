@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+
 #include "loop/bench.h"
 
 namespace simip::loop {
@@ -21,6 +23,30 @@ TEST(Metrics, WilsonIntervalMatchesHandComputedValues) {
   const auto [lon, hin] = WilsonInterval(0, 0);
   EXPECT_DOUBLE_EQ(lon, 0.0);
   EXPECT_DOUBLE_EQ(hin, 1.0);
+}
+
+// SSIM of two flat images is the luminance term alone: (2·100·110 + C1) / (100² + 110² + C1)
+// with C1 = (0.01·255)² = 6.5025 → 0.995476; equal images 1; noise far less; a mask selects.
+TEST(Metrics, SsimMatchesHandComputedValues) {
+  const cv::Mat a(64, 80, CV_8UC3, cv::Scalar::all(100)), b(64, 80, CV_8UC3, cv::Scalar::all(110));
+  EXPECT_NEAR(Ssim(a, b), 22006.5025 / 22106.5025, 1e-4);
+  cv::Mat noise(64, 80, CV_8UC3);
+  cv::randu(noise, 0, 256);
+  EXPECT_NEAR(Ssim(noise, noise), 1.0, 1e-6);
+  cv::Mat other(64, 80, CV_8UC3);
+  cv::randu(other, 0, 256);
+  EXPECT_LT(Ssim(noise, other), 0.1);
+  // Equal on the left half, 10 levels apart on the right; the left quarter is 1.
+  cv::Mat c = a.clone();
+  c.colRange(40, 80).setTo(cv::Scalar::all(110));
+  cv::Mat left = cv::Mat::zeros(64, 80, CV_8UC1);
+  left.colRange(0, 20).setTo(255);
+  EXPECT_NEAR(Ssim(a, c, left), 1.0, 1e-6);
+  EXPECT_LT(Ssim(a, c), 0.999);
+  EXPECT_NEAR(PsnrDbMasked(a, c, left), 99.0, 1e-9);
+  cv::Mat right = cv::Mat::zeros(64, 80, CV_8UC1);
+  right.colRange(40, 80).setTo(255);
+  EXPECT_NEAR(PsnrDbMasked(a, c, right), 10 * std::log10(255.0 * 255.0 / 100.0), 1e-9);
 }
 
 TEST(Metrics, QuantileMeanSdCorrelation) {

@@ -19,4 +19,8 @@ if(SIMIP_WITH_TORCH)
     SOURCES learned_test.cc
     LIBS simip::planner)
   add_dependencies(learned_test simip)
+  simip_test(ipm_correction_test LABEL unit
+    SOURCES ipm_correction_test.cc
+    LIBS simip::loop)
+  add_dependencies(ipm_correction_test simip)
 endif()

@@ -17,6 +17,7 @@
 #include "planner/learned/detector.h"
 #include "planner/learned/learned_perception.h"
 #include "planner/perception_factory.h"
+#include "planner/pose_dictionary.h"
 
 namespace simip::planner::learned {
 namespace {
@@ -75,6 +76,24 @@ TEST(LearnedPerception, DeclaresRgbOnlyAndParsesARender) {
   EXPECT_EQ(s.layers.size(), 6u);
   EXPECT_NE(s.box_id, 0);
   EXPECT_GE(cv::countNonZero(s.background_part), 1000) << "no compartments found";
+  // With the pose dictionary, RGB alone gives every layer a 3-D model (depth from the fitted
+  // dictionary models); `learned-flat` keeps the paper's flat layers.
+  const PoseDictionary dict =
+      PoseDictionary::Load(std::string(SIMIP_SOURCE_DIR) + "/models/posedict");
+  opt.dictionary = &dict;
+  for (const char* name : {"learned", "learned-flat"}) {
+    const auto q = MakePerception(name, opt, kModels);
+    EXPECT_EQ(q->name(), name);
+    EXPECT_EQ(q->channels(), 0u);
+    const ParsedScene sq = q->Parse(Observe(v, q->channels()));
+    ASSERT_EQ(sq.layers.size(), 6u) << name;
+    for (const Layer& l : sq.layers) {
+      EXPECT_EQ(l.model != nullptr, std::string(name) == "learned") << name << " " << l.name;
+      if (l.model) {
+        EXPECT_GT(l.model->height, 0.02) << l.name;
+      }
+    }
+  }
 }
 
 // --- bad weights ----------------------------------------------------------------------------

@@ -1,0 +1,43 @@
+#pragma once
+// The learned correction of inverse-perspective top views (torch-free header; the network and
+// its training live in ipm_correction.cc).
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "planner/learned/train.h"
+
+namespace simip::planner::learned {
+
+/// The correction works at 512×384 (the scale-0.5 rig it was trained on): everything above the
+/// table smears over a fixed number of pixels at a fixed resolution, so inputs of another size
+/// are resized to it and the output back.
+constexpr int kIpmW = 512, kIpmH = 384;
+
+/// U-Net from the four side views warped onto the table plane (each alone, black where unseen)
+/// and their blend to the true top view: the paper's §VI correction. The network predicts a
+/// residual over the blend.
+class IpmCorrector {
+ public:
+  /// Throws InputError naming the file for missing, bad or mismatched weights.
+  explicit IpmCorrector(const std::string& weights, int threads = 1);
+  ~IpmCorrector();
+  IpmCorrector(const IpmCorrector&) = delete;
+  IpmCorrector& operator=(const IpmCorrector&) = delete;
+  /// `warped`: four CV_8UC3 views (sim::IpmMapper::Warp), `blend` the IPM top view
+  /// (sim::IpmMapper::Map), all one size; returns the corrected top view at that size.
+  cv::Mat Correct(const std::vector<cv::Mat>& warped, const cv::Mat& blend) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// `simip train ipm`: L1 on random 256×192 crops of the 512×384 pairs of `simip generate
+/// --cameras all --scale 0.5` output (the images' `ipm_side_files` and `ipm_rgb_file` against
+/// the true top view), with the checkpoint/resume contract of Train().
+TrainResult TrainIpmCorrection(const TrainOptions& options);
+
+}  // namespace simip::planner::learned

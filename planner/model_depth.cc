@@ -1,0 +1,309 @@
+#include "planner/model_depth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+namespace simip::planner {
+namespace {
+
+/// Optical-axis depth of the plane z = h at every pixel of `camera` (0 where the ray misses).
+cv::Mat PlaneDepth(const Camera& camera, double h) {
+  cv::Mat d(camera.height, camera.width, CV_32FC1);
+  const Eigen::Matrix3d Kinv = camera.K.inverse();
+  const Eigen::Matrix3d R = camera.X_WC.linear();
+  const double cz = camera.X_WC.translation().z();
+  for (int v = 0; v < d.rows; ++v) {
+    float* row = d.ptr<float>(v);
+    for (int u = 0; u < d.cols; ++u) {
+      const Eigen::Vector3d dir = R * (Kinv * Eigen::Vector3d(u, v, 1.0));  // camera z = 1
+      row[u] = std::abs(dir.z()) > 1e-9 ? static_cast<float>((h - cz) / dir.z()) : 0.0f;
+      if (row[u] < 0) row[u] = 0;
+    }
+  }
+  return d;
+}
+
+/// World point on the plane z = h seen at pixel `px`.
+Eigen::Vector3d OnPlane(const Camera& camera, cv::Point2d px, double h) {
+  const Eigen::Vector3d dir =
+      camera.X_WC.linear() * (camera.K.inverse() * Eigen::Vector3d(px.x, px.y, 1.0));
+  const Eigen::Vector3d c = camera.X_WC.translation();
+  const double t = (h - c.z()) / dir.z();
+  return c + t * dir;
+}
+
+const PoseEntry* EntryFor(const PoseDictionary& dict, const std::string& name, ObjectClass cls,
+                          bool vertical) {
+  for (bool pose : {vertical, !vertical}) {
+    if (const PoseEntry* e = dict.Find(name, pose); e && e->model) return e;
+  }
+  for (bool pose : {vertical, !vertical}) {
+    for (const PoseEntry* e : dict.Entries()) {
+      if (e->cls == cls && e->vertical == pose && e->model) return e;
+    }
+  }
+  return nullptr;
+}
+
+struct Fit {
+  Appearance rendered;
+  cv::Rect bbox;
+  double iou = -1;
+};
+
+Fit RenderAt(const SurfaceModel& m, const Eigen::Vector3d& origin, double yaw, const cv::Mat& mask,
+             cv::Rect mask_box) {
+  Fit f;
+  f.rendered = m.Render(origin, yaw, &f.bbox);
+  const cv::Rect u = f.bbox | mask_box;
+  cv::Mat a = cv::Mat::zeros(u.size(), CV_8UC1), b = a.clone();
+  f.rendered.mask.copyTo(a(f.bbox - u.tl()));
+  mask(mask_box).copyTo(b(mask_box - u.tl()));
+  const double inter = cv::countNonZero(a & b), uni = cv::countNonZero(a | b);
+  f.iou = uni > 0 ? inter / uni : 0;
+  return f;
+}
+
+cv::Point2d Centroid(const cv::Mat& m, cv::Point tl) {
+  const cv::Moments mo = cv::moments(m, true);
+  if (mo.m00 <= 0) return cv::Point2d(tl);
+  return {tl.x + mo.m10 / mo.m00, tl.y + mo.m01 / mo.m00};
+}
+
+}  // namespace
+
+cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
+                        const PoseDictionary& dictionary) {
+  const cv::Mat& inst = maps.instance;
+  const cv::Size size = inst.size();
+  const cv::Rect full(cv::Point(0, 0), size);
+  // Surface heights: table, box floor and wall tops.
+  cv::Mat height = cv::Mat::zeros(size, CV_32FC1);
+  std::map<int, std::vector<cv::Point>> pixels;
+  std::map<int, int> box_votes;
+  for (int y = 0; y < size.height; ++y) {
+    const uint16_t* in = inst.ptr<uint16_t>(y);
+    const uchar* cl = maps.class_id.ptr<uchar>(y);
+    for (int x = 0; x < size.width; ++x) {
+      if (!in[x]) continue;
+      pixels[in[x]].emplace_back(x, y);
+      if (cl[x] == static_cast<uchar>(ObjectClass::kBox)) ++box_votes[in[x]];
+    }
+  }
+  int box_id = 0;
+  for (const auto& [id, n] : box_votes)
+    if (!box_id || n > box_votes[box_id]) box_id = id;
+  const cv::Mat aff = maps.affordance.empty() ? cv::Mat::zeros(size, CV_8UC1) : maps.affordance;
+  if (box_id) {
+    for (const cv::Point& p : pixels[box_id]) {
+      height.at<float>(p) = (aff.at<uchar>(p) & kPlaceOn) ? static_cast<float>(kBoxFloorTopM)
+                                                          : static_cast<float>(kBoxWallTopM);
+    }
+  }
+  // What each object rests on: the most frequent owner of a 4 px ring around its mask (table
+  // 0, the box, or another object — then only its hole or place-on pixels count).
+  struct Obj {
+    cv::Rect box;
+    cv::Mat mask;  // box-sized
+    int support = 0;
+    double support_z = 0, top_z = 0, hole_z = -1, surface_z = 0;
+    const PoseEntry* entry = nullptr;
+    bool done = false;
+  };
+  std::map<int, Obj> objs;
+  for (const auto& [id, px] : pixels) {
+    if (id == box_id) continue;
+    Obj o;
+    o.box = cv::boundingRect(px);
+    cv::Rect grown(o.box.x - 6, o.box.y - 6, o.box.width + 12, o.box.height + 12);
+    grown &= full;
+    o.box = grown;
+    o.mask = inst(o.box) == id;
+    cv::Mat ring;
+    cv::dilate(o.mask, ring, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+    ring &= ~o.mask;
+    std::map<int, int> votes;
+    for (int y = 0; y < ring.rows; ++y) {
+      for (int x = 0; x < ring.cols; ++x) {
+        if (!ring.at<uchar>(y, x)) continue;
+        const cv::Point p(x + o.box.x, y + o.box.y);
+        const int owner = inst.at<uint16_t>(p);
+        if (owner && owner != box_id && !(aff.at<uchar>(p) & (kHole | kPlaceOn))) continue;
+        ++votes[owner];
+      }
+    }
+    int best = 0, best_n = -1;
+    for (const auto& [owner, n] : votes) {
+      if (n > best_n) {
+        best = owner;
+        best_n = n;
+      }
+    }
+    o.support = best;
+    const auto named = maps.identity.objects.find(id);
+    const std::string name = named != maps.identity.objects.end() ? named->second : "";
+    const auto pose = maps.vertical.find(id);
+    const cv::Point c = px[px.size() / 2];
+    o.entry = EntryFor(dictionary, name, static_cast<ObjectClass>(maps.class_id.at<uchar>(c)),
+                       pose != maps.vertical.end() && pose->second);
+    if (o.entry) {
+      o.top_z = o.entry->model->height;
+      o.hole_z = o.entry->model->hole_floor;
+    }
+    objs[id] = std::move(o);
+  }
+  // Support heights in stacking order (cycles broken by resting on the table).
+  std::set<int> visiting;
+  std::function<double(int)> surface_of = [&](int id) -> double {
+    Obj& o = objs[id];
+    if (o.done) return o.surface_z;
+    if (visiting.count(id)) return 0.0;
+    visiting.insert(id);
+    if (o.support == 0) {
+      o.support_z = 0;
+    } else if (o.support == box_id) {
+      o.support_z = kBoxFloorTopM;
+    } else if (objs.count(o.support)) {
+      const Obj& s = objs[o.support];
+      const double base = surface_of(o.support);
+      o.support_z = s.hole_z >= 0 ? base - s.top_z + s.hole_z : base;
+    }
+    visiting.erase(id);
+    o.surface_z = o.support_z + o.top_z;  // where what rests on it sits
+    o.done = true;
+    return o.surface_z;
+  };
+  for (auto& [id, o] : objs) surface_of(id);
+
+  // Under every object, the surface it rests on; then each model rendered over its mask.
+  cv::Mat depth = cv::Mat::zeros(size, CV_32FC1);
+  {
+    std::map<float, cv::Mat> planes;
+    auto plane = [&](float h) -> const cv::Mat& {
+      auto it = planes.find(h);
+      if (it == planes.end()) it = planes.emplace(h, PlaneDepth(camera, h)).first;
+      return it->second;
+    };
+    cv::Mat under = height.clone();
+    for (const auto& [id, o] : objs) {
+      under(o.box).setTo(static_cast<float>(o.support_z), o.mask);
+    }
+    std::set<float> levels;
+    for (int y = 0; y < size.height; ++y) {
+      const float* h = under.ptr<float>(y);
+      for (int x = 0; x < size.width; ++x) levels.insert(h[x]);
+    }
+    for (float h : levels) plane(h).copyTo(depth, under == h);
+  }
+  for (auto& [id, o] : objs) {
+    if (!o.entry) continue;
+    const SurfaceModel& m = *o.entry->model;
+    const cv::Mat full_mask = inst == id;
+    const cv::Point2d seen = Centroid(o.mask, o.box.tl());
+    Eigen::Vector3d origin = OnPlane(camera, seen, o.support_z + m.height / 2);
+    origin.z() = o.support_z;
+    const bool turns = o.entry->cls == ObjectClass::kCuboid;
+    double yaw = 0;
+    Fit best;
+    const auto recentre = [&](Fit& f) {
+      // Move the model so its silhouette's centroid lands on the mask's.
+      const cv::Point2d at = Centroid(f.rendered.mask, f.bbox.tl());
+      const Eigen::Vector3d a = OnPlane(camera, at, o.support_z + m.height / 2);
+      const Eigen::Vector3d b = OnPlane(camera, seen, o.support_z + m.height / 2);
+      origin.x() += b.x() - a.x();
+      origin.y() += b.y() - a.y();
+    };
+    best = RenderAt(m, origin, yaw, full_mask, o.box);
+    recentre(best);
+    if (turns) {
+      for (int deg = 0; deg < 180; deg += 6) {
+        Fit f = RenderAt(m, origin, deg * M_PI / 180, full_mask, o.box);
+        if (f.iou > best.iou) {
+          best = std::move(f);
+          yaw = deg * M_PI / 180;
+        }
+      }
+    }
+    for (int it = 0; it < 2; ++it) {
+      best = RenderAt(m, origin, yaw, full_mask, o.box);
+      recentre(best);
+    }
+    if (turns) {
+      const double y0 = yaw;
+      best = RenderAt(m, origin, yaw, full_mask, o.box);
+      for (int d = -3; d <= 3; ++d) {
+        Fit f = RenderAt(m, origin, y0 + d * M_PI / 180, full_mask, o.box);
+        if (f.iou > best.iou) {
+          best = std::move(f);
+          yaw = y0 + d * M_PI / 180;
+        }
+      }
+    }
+    best = RenderAt(m, origin, yaw, full_mask, o.box);
+    const cv::Rect r = best.bbox & full;
+    // An outer wall the model guessed (seen here, not where the entry was captured: negative
+    // depth, or none) is where the pixel's ray enters the footprint's prism, sampled top-down in
+    // 1 mm.
+    const std::vector<cv::Point2f> foot = m.FootprintW(origin, yaw);
+    const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
+    const auto wall_depth = [&](cv::Point px) -> float {
+      if (foot.size() < 3 || !m.extrude) return 0.0f;
+      for (double z = o.support_z + m.height; z > o.support_z; z -= 0.001) {
+        const Eigen::Vector3d p = OnPlane(camera, px, z);
+        if (cv::pointPolygonTest(foot,
+                                 cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())),
+                                 false) >= 0)
+          return static_cast<float>((X_CW * p).z());
+      }
+      return 0.0f;
+    };
+    // Inside a hole: down from the rim until the ray leaves the hole's prism (the inner wall)
+    // or reaches its floor.
+    std::vector<cv::Point2f> hole;
+    if (m.hole_floor >= 0) {
+      const double cs = std::cos(yaw), sn = std::sin(yaw);
+      std::vector<cv::Point2f> pts;
+      for (size_t i = 0; i < m.p_O.size(); ++i) {
+        if (!(m.aff[i] & kHole)) continue;
+        const cv::Point3f& q = m.p_O[i];
+        pts.emplace_back(static_cast<float>(origin.x() + cs * q.x - sn * q.y),
+                         static_cast<float>(origin.y() + sn * q.x + cs * q.y));
+      }
+      if (pts.size() >= 3) cv::convexHull(pts, hole);
+    }
+    const auto hole_depth = [&](cv::Point px) -> float {
+      if (hole.size() < 3) return wall_depth(px);
+      const double floor = o.support_z + m.hole_floor;
+      double z = o.support_z + m.height;
+      for (; z > floor; z -= 0.001) {
+        const Eigen::Vector3d p = OnPlane(camera, px, z);
+        if (cv::pointPolygonTest(hole, cv::Point2f(static_cast<float>(p.x()),
+                                                   static_cast<float>(p.y())), false) < 0)
+          break;
+      }
+      return static_cast<float>((X_CW * OnPlane(camera, px, std::max(z, floor))).z());
+    };
+    for (int y = r.y; y < r.y + r.height; ++y) {
+      const uint16_t* in = inst.ptr<uint16_t>(y);
+      float* d = depth.ptr<float>(y);
+      for (int x = r.x; x < r.x + r.width; ++x) {
+        if (in[x] != id) continue;
+        const cv::Point q(x - best.bbox.x, y - best.bbox.y);
+        if (!best.rendered.mask.at<uchar>(q)) continue;
+        float rd = best.rendered.depth.at<float>(q);
+        if (rd <= 0) {
+          rd = (best.rendered.affordance.at<uchar>(q) & kHole) ? hole_depth({x, y})
+                                                               : wall_depth({x, y});
+        }
+        if (rd > 0) d[x] = rd;
+      }
+    }
+  }
+  return depth;
+}
+
+}  // namespace simip::planner

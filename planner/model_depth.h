@@ -1,0 +1,28 @@
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "core/camera.h"
+#include "planner/perception.h"
+#include "planner/pose_dictionary.h"
+
+namespace simip::planner {
+
+/// The heights of the compartment box (assets/box_*.json: 70 mm walls and dividers on the
+/// table, 5 mm floor slabs), the one prior besides the pose dictionary that DepthFromModels
+/// uses.
+constexpr double kBoxWallTopM = 0.070, kBoxFloorTopM = 0.005;
+
+/// A depth image (CV_32FC1, metres along the optical axis) for label maps that have none: what
+/// an RGB-only perception knows of the scene's 3-D shape. The table is the plane z = 0; the
+/// box's place-on pixels are its floor, its other pixels its wall tops; every other object is
+/// its pose-dictionary model (by name, else by class; the pose the maps give) rendered where it
+/// best covers its mask — yaw searched for cuboids, position by centroid — resting on what
+/// surrounds it (the table, the box floor, or the object whose hole or place-on surface rings
+/// it). Mask pixels the model does not cover get the depth of the surface under them, so the
+/// layer builder treats them as background (PerceptionOptions::mask_margin_px). Objects without
+/// a dictionary model stay flat at their support.
+cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
+                        const PoseDictionary& dictionary);
+
+}  // namespace simip::planner

@@ -1,0 +1,124 @@
+// The shipped IPM correction (models/learned/ipm_correction.pt) on bundled held-out pairs, its
+// weight loading, and `--view` errors on the command line.
+#include "planner/learned/ipm_correction.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/errors.h"
+#include "core/io.h"
+#include "loop/metrics.h"
+
+namespace simip::planner::learned {
+namespace {
+
+const std::string kModels = std::string(SIMIP_SOURCE_DIR) + "/models/learned";
+const std::string kData = std::string(SIMIP_SOURCE_DIR) + "/tests/data/ipm";
+
+struct Pair {
+  std::vector<cv::Mat> sides;
+  cv::Mat blend, top, objects;
+};
+
+Pair LoadPair(const std::string& id) {
+  Pair p;
+  const std::string dir = kData + "/" + id;
+  for (int k = 0; k < 4; ++k)
+    p.sides.push_back(cv::imread(dir + "/side" + std::to_string(k) + ".png", cv::IMREAD_COLOR));
+  p.blend = cv::imread(dir + "/blend.png", cv::IMREAD_COLOR);
+  p.top = cv::imread(dir + "/top.png", cv::IMREAD_COLOR);
+  p.objects = cv::imread(dir + "/instance.png", cv::IMREAD_UNCHANGED) != 0;
+  cv::dilate(p.objects, p.objects, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+  return p;
+}
+
+class ShippedCorrection : public ::testing::TestWithParam<const char*> {};
+
+// Two pairs of the held-out IPM test set (seed 32): the corrected view is closer to the true
+// top view than the plain IPM, on the whole image and on the objects, in PSNR and SSIM.
+TEST_P(ShippedCorrection, ImprovesPsnrAndSsim) {
+  const Pair p = LoadPair(GetParam());
+  ASSERT_FALSE(p.top.empty());
+  ASSERT_EQ(p.top.size(), cv::Size(kIpmW, kIpmH));
+  const IpmCorrector corrector(kModels + "/ipm_correction.pt");
+  const cv::Mat out = corrector.Correct(p.sides, p.blend);
+  ASSERT_EQ(out.size(), p.top.size());
+  ASSERT_EQ(out.type(), CV_8UC3);
+  const double psnr0 = loop::PsnrDb(p.blend, p.top), psnr1 = loop::PsnrDb(out, p.top);
+  EXPECT_GT(psnr1, psnr0 + 3.0) << GetParam();
+  EXPECT_GT(loop::Ssim(out, p.top), loop::Ssim(p.blend, p.top) + 0.02) << GetParam();
+  EXPECT_GT(loop::PsnrDbMasked(out, p.top, p.objects),
+            loop::PsnrDbMasked(p.blend, p.top, p.objects) + 3.0)
+      << GetParam();
+  // Another size is resized to the network's and back.
+  std::vector<cv::Mat> big;
+  for (const auto& s : p.sides) {
+    cv::Mat b;
+    cv::resize(s, b, {1024, 768});
+    big.push_back(b);
+  }
+  cv::Mat blend_big;
+  cv::resize(p.blend, blend_big, {1024, 768});
+  EXPECT_EQ(corrector.Correct(big, blend_big).size(), cv::Size(1024, 768));
+}
+
+INSTANTIATE_TEST_SUITE_P(HeldOut, ShippedCorrection, ::testing::Values("000003", "000117"));
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no InputError";
+  return "";
+}
+
+TEST(IpmCorrection, BadWeightsAndInputsAreInputErrors) {
+  EXPECT_NE(
+      ErrorOf([] { IpmCorrector c(kModels + "/detector.pt"); }).find("expected an IPM correction"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf([] { IpmCorrector c("/nonexistent/ipm.pt"); }).find("weights file missing"),
+            std::string::npos);
+  const IpmCorrector c(kModels + "/ipm_correction.pt");
+  const Pair p = LoadPair("000003");
+  EXPECT_NE(ErrorOf([&] { c.Correct({p.sides[0]}, p.blend); }).find("four side views"),
+            std::string::npos);
+  cv::Mat small;
+  cv::resize(p.blend, small, {64, 48});
+  EXPECT_NE(ErrorOf([&] { c.Correct(p.sides, small); }).find("one size"), std::string::npos);
+  // Training on a dataset without IPM pairs says how to make one.
+  TrainOptions o;
+  o.kind = "ipm";
+  o.data_dirs = {std::string(SIMIP_SOURCE_DIR) + "/tests/data/no_such_dataset"};
+  o.out = (std::filesystem::temp_directory_path() / "ipm_never.pt").string();
+  EXPECT_NE(ErrorOf([&] { TrainIpmCorrection(o); }).find("annotations"), std::string::npos);
+}
+
+// `--view ipm` with a perception that reads label images is refused (exit 2), as is an unknown
+// view; a clean error line, no crash.
+TEST(IpmCorrection, ViewOptionErrorsExit2) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "simip_view_cli").string();
+  std::filesystem::create_directories(dir);
+  const std::string scene = std::string(SIMIP_SOURCE_DIR) + "/scenes/six_objects.json";
+  const std::pair<const char*, const char*> cases[] = {
+      {"--view ipm --perception oracle", "error: --view: the ipm view is made from side cameras"},
+      {"--view sideways --perception learned", "error: --view: unknown view 'sideways'"}};
+  for (const auto& [args, expect] : cases) {
+    const std::string cmd = std::string(SIMIP_BINARY_DIR) + "/simip plan " + scene + " " + args +
+                            " --out " + dir + "/out 2> " + dir + "/err.txt";
+    const int rc = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(rc));
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << args;
+    const std::string err = ReadFile(dir + "/err.txt");
+    EXPECT_EQ(err.rfind(expect, 0), 0u) << err;
+  }
+}
+
+}  // namespace
+}  // namespace simip::planner::learned
