@@ -197,6 +197,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   // The planner's side of the wall: images, the camera model and the declared channels.
   auto make_plan = [&](const sim::Capture& c, uint64_t seed) {
     const View seen = planner_view.Make(c.views[0], world.State(), catalogue, renderer);
+    if (!planner_view.is_top() && run.planner_view_rgb.empty()) run.planner_view_rgb = seen.rgb;
     const ObserveFn observe = [&c, &seen](unsigned channels) {
       return planner::Observe(seen, channels, IdentityFromLabels(c.labels));
     };
@@ -551,6 +552,8 @@ void WriteRunOutputs(const std::string& dir, const RunResult& run) {
     WritePngAtomic(dir + name, img);
   }
   if (!run.final_rgb.empty()) WritePngAtomic(dir + "/final.png", run.final_rgb);
+  if (!run.planner_view_rgb.empty())
+    WritePngAtomic(dir + "/planner_view.png", run.planner_view_rgb);
   const Json j = RunToJson(run);
   WriteJsonAtomic(dir + "/run.json", j);
   WriteFileAtomic(dir + "/report.html", RunReportHtml(j, dir));

@@ -121,6 +121,7 @@ struct RunResult {
   int physics_steps = 0;
   double plan_ms = 0, execute_ms = 0, render_ms = 0, total_ms = 0;
   cv::Mat initial_rgb, final_rgb;
+  cv::Mat planner_view_rgb;  ///< what the first plan saw when the view is not `top`
 };
 
 /// Plans on the rendered scene, executes the plan in physics step by step, renders after each

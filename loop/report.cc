@@ -144,7 +144,12 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
     }
   }
   h << "<div class=\"row\">"
-    << Figure(dir + "/step_00.png", 384, "the start: the render the planner saw") << "</div>";
+    << (std::filesystem::exists(dir + "/planner_view.png")
+            ? Figure(dir + "/step_00.png", 384, "the start: the top camera's render") +
+                  Figure(dir + "/planner_view.png", 384,
+                         "what the planner saw: the top view made from the side cameras")
+            : Figure(dir + "/step_00.png", 384, "the start: the render the planner saw"))
+    << "</div>";
   for (int k = 1; k < 100; ++k) {
     char step[32], cmp[40];
     std::snprintf(step, sizeof step, "/step_%02d.png", k);

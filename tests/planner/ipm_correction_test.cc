@@ -120,5 +120,29 @@ TEST(IpmCorrection, ViewOptionErrorsExit2) {
   }
 }
 
+// A run on the corrected IPM view keeps what the planner saw (planner_view.png: the camera's
+// size, not the top render) and records the view in run.json.
+TEST(IpmCorrection, RunOnCorrectedViewWritesWhatThePlannerSaw) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "simip_view_run").string();
+  std::filesystem::remove_all(dir);
+  const std::string cmd = std::string(SIMIP_BINARY_DIR) + "/simip run " + SIMIP_SOURCE_DIR +
+                          "/scenes/one_object.json --perception learned --view ipm-corrected "
+                          "--no-timing --quiet --out " +
+                          dir;
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  ASSERT_EQ(WEXITSTATUS(rc), 0);
+  const cv::Mat seen = cv::imread(dir + "/planner_view.png", cv::IMREAD_COLOR);
+  const cv::Mat top = cv::imread(dir + "/step_00.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(seen.empty());
+  ASSERT_EQ(seen.size(), cv::Size(1024, 768));
+  ASSERT_EQ(top.size(), seen.size());
+  EXPECT_LT(loop::PsnrDb(seen, top), 40.0);  // made from the side cameras, not a copy
+  EXPECT_GT(loop::PsnrDb(seen, top), 18.0);  // but the same scene
+  const Json run = Json::parse(ReadFile(dir + "/run.json"));
+  EXPECT_EQ(run.at("view"), "ipm-corrected");
+  EXPECT_EQ(run.at("perception"), "learned");
+}
+
 }  // namespace
 }  // namespace simip::planner::learned
