@@ -29,7 +29,7 @@ PlannerView::PlannerView(const std::string& kind, const std::string& perception,
   if (kind == "ipm-corrected") {
 #ifdef SIMIP_HAVE_TORCH
     corrector_ =
-        std::make_unique<planner::learned::IpmCorrector>(models_dir + "/ipm_correction.pt");
+        std::make_shared<const planner::learned::IpmCorrector>(models_dir + "/ipm_correction.pt");
 #else
     (void)models_dir;
     throw InputError("--view", 0, "", "ipm-corrected needs libtorch: SIMIP_WITH_TORCH=OFF");

@@ -40,7 +40,8 @@ class PlannerView {
  private:
   std::string kind_;
   double scale_;
-  std::unique_ptr<planner::learned::IpmCorrector> corrector_;
+  /// shared_ptr: destructible where the type is incomplete (builds without libtorch).
+  std::shared_ptr<const planner::learned::IpmCorrector> corrector_;
   mutable std::unique_ptr<sim::IpmMapper> mapper_;  ///< built on first use (the rig is fixed)
 };
 
