@@ -2,6 +2,7 @@ add_library(simip_app
   cli_common.cc
   cmd_assets.cc
   cmd_check.cc
+  cmd_eval_completion.cc
   cmd_eval_ipm.cc
   cmd_generate.cc
   cmd_learn.cc

@@ -94,6 +94,7 @@ int RunGenerate(const GenerateArgs& args) {
   s.episode_length = args.episode_length;
   s.scale = args.scale;
   s.png_compression = args.png_compression;
+  s.occluder_free = args.occluder_free;
   s.randomize = ParseRandomize(args.randomize);
   if (args.folds > 0) {
     s.folds = args.folds;

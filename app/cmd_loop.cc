@@ -86,13 +86,13 @@ int RunPlan(const PlanArgs& args) {
   if (!method)
     throw InputError("--search", 0, "",
                      "unknown search '" + args.search + "' (greedy, dfs, best-first, random)");
-  const bool completion = OnOff("--completion", args.completion);
+  planner::CheckCompletion(args.completion);
   const planner::PoseDictionary dict = LoadDictionary(args.posedict);
   planner::PerceptionOptions popt;
-  popt.completion = completion;
   popt.dictionary = &dict;
   const auto perception = planner::MakePerception(
-      args.perception, popt, args.models.empty() ? DefaultModelsDir() : args.models);
+      args.perception, popt, args.models.empty() ? DefaultModelsDir() : args.models,
+      args.completion);
 
   // The top view: a picture and its camera alone (--rgb), or a render of the scene.
   View view;
@@ -168,7 +168,7 @@ int RunRun(const RunArgs& args) {
   auto method = loop::MethodFromName(name);
   if (!method) throw InputError("--method", 0, "", "unknown method '" + name + "'");
   if (args.replan) method->replan = true;
-  if (!OnOff("--completion", args.completion)) method->completion = false;
+  planner::CheckCompletion(args.completion);
   const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
   const planner::PoseDictionary dict = LoadDictionary(args.posedict);
   sim::Renderer renderer(catalogue);
@@ -177,6 +177,7 @@ int RunRun(const RunArgs& args) {
   lo.seed = args.common.seed;
   lo.timing = !args.no_timing;
   lo.perception = args.perception;
+  lo.completion = args.completion;
   lo.view = args.view;
   lo.models_dir = DefaultModelsDir();
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
@@ -256,6 +257,8 @@ int RunBenchCommand(const BenchArgs& args) {
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   o.scene_set = args.scene_set;
   o.perception = args.perception;
+  planner::CheckCompletion(args.completion);
+  o.completion = args.completion;
   o.view = args.view;
   o.models_dir = DefaultModelsDir();
   loop::PlannerView(o.view, o.planner_cmd.empty() ? o.perception : "external", o.models_dir,

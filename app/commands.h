@@ -50,7 +50,7 @@ struct PlanArgs {
   std::string scene;
   bool random_scene = false;
   std::string search = "dfs";
-  std::string completion = "on";
+  std::string completion = "on";  ///< learned | oracle | off | on (perception_factory.h)
   std::string perception = "oracle";
   std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   std::string posedict;
@@ -117,6 +117,7 @@ struct BenchArgs {
   bool no_timing = false;
   std::string perception = "oracle";
   std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string completion = "on";  ///< learned | oracle | on (simip-nocompletion: off)
   std::string scene_set = "random";
   int folds = 1;
   int random_repeats = -1;  ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
@@ -158,6 +159,7 @@ struct GenerateArgs {
   double scale = 1.0;
   int episode_length = 6;
   int png_compression = 1;
+  bool occluder_free = false;
 };
 /// `simip generate`: a synthetic COCO dataset (README "Datasets").
 int RunGenerate(const GenerateArgs& args);
@@ -204,5 +206,8 @@ struct EvalArgs {
 int RunEval(const EvalArgs& args);
 /// `simip eval ipm`: PSNR and SSIM of plain and corrected IPM views (ipm_metrics.json).
 int RunEvalIpm(const EvalArgs& args);
+/// `simip eval completion`: L1/L2 and mask IoU of the learned completion against the exact
+/// truth of `simip generate --occluder-free` (completion_metrics.json).
+int RunEvalCompletion(const EvalArgs& args);
 
 }  // namespace simip::app

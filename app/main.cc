@@ -76,7 +76,10 @@ int main(int argc, char** argv) {
   c_plan->add_flag("--random-scene", plan.random_scene, "draw a random scene from --seed");
   c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
       ->capture_default_str();
-  c_plan->add_option("--completion", plan.completion, "on | off")->capture_default_str();
+  c_plan
+      ->add_option("--completion", plan.completion,
+                   "learned | oracle | off | on (learned for learned perception, else oracle)")
+      ->capture_default_str();
   c_plan
       ->add_option("--perception", plan.perception,
                    "oracle | learned | learned-rgbd | learned-flat")
@@ -101,7 +104,10 @@ int main(int argc, char** argv) {
                    "simip | simip-greedy | simip-nocompletion | simip-replan | best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
-  c_run->add_option("--completion", run.completion, "on | off")->capture_default_str();
+  c_run
+      ->add_option("--completion", run.completion,
+                   "learned | oracle | off | on (learned for learned perception, else oracle)")
+      ->capture_default_str();
   c_run
       ->add_option("--perception", run.perception, "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
@@ -185,6 +191,11 @@ int main(int argc, char** argv) {
                    "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
   c_bench
+      ->add_option("--completion", bench.completion,
+                   "learned | oracle | on (learned for learned perception, else oracle); "
+                   "simip-nocompletion is always off")
+      ->capture_default_str();
+  c_bench
       ->add_option("--view", bench.view,
                    "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
@@ -246,6 +257,9 @@ int main(int argc, char** argv) {
   c_generate
       ->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
       ->check(CLI::Range(1, 1000));
+  c_generate->add_flag("--occluder-free", generate.occluder_free,
+                       "also each occluded object's amodal mask and the top view without the "
+                       "objects in front (completion ground truth)");
   c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
       ->check(CLI::Range(0, 9));
 
@@ -272,11 +286,17 @@ int main(int argc, char** argv) {
 
   simip::app::TrainArgs train;
   auto* c_train = app.add_subcommand(
-      "train", "train the detector, the segmenter, the box segmenter or the IPM correction");
+      "train",
+      "train the detector, the segmenter, the box segmenter, the IPM correction or the "
+      "completion networks");
   AddCommon(c_train, train.common, "", kOut | kSeed | kQuiet);
-  c_train->add_option("NETWORK", train.network, "detector | segmenter | box-segmenter | ipm")
+  c_train
+      ->add_option("NETWORK", train.network,
+                   "detector | segmenter | box-segmenter | ipm | completion-mask | "
+                   "completion-content")
       ->required()
-      ->check(CLI::IsMember({"detector", "segmenter", "box-segmenter", "ipm"}));
+      ->check(CLI::IsMember({"detector", "segmenter", "box-segmenter", "ipm", "completion-mask",
+                             "completion-content"}));
   c_train->add_option("--data", train.data, "dataset folders (simip generate)")->required();
   c_train->add_option("--split", train.split, "split to train on")->capture_default_str();
   c_train->add_option("--epochs", train.epochs, "epochs")->check(CLI::Range(1, 10000));
@@ -287,8 +307,11 @@ int main(int argc, char** argv) {
   simip::app::EvalArgs eval;
   auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");
   AddCommon(c_eval, eval.common, "out/eval", kOut | kQuiet);
-  c_eval->add_option("WHAT", eval.what, "perception (Table II) | ipm (PSNR/SSIM of IPM views)")
-      ->check(CLI::IsMember({"perception", "ipm"}))
+  c_eval
+      ->add_option(
+          "WHAT", eval.what,
+          "perception (Table II) | ipm (PSNR/SSIM of IPM views) | completion (L1/L2, mask IoU)")
+      ->check(CLI::IsMember({"perception", "ipm", "completion"}))
       ->capture_default_str();
   c_eval->add_option("--data", eval.data, "dataset folder")->required();
   c_eval->add_option("--models", eval.models,
@@ -340,7 +363,9 @@ int main(int argc, char** argv) {
     if (*c_describe) return simip::app::RunDescribe(describe);
     if (*c_train) return simip::app::RunTrain(train);
     if (*c_eval)
-      return eval.what == "ipm" ? simip::app::RunEvalIpm(eval) : simip::app::RunEval(eval);
+      return eval.what == "ipm"          ? simip::app::RunEvalIpm(eval)
+             : eval.what == "completion" ? simip::app::RunEvalCompletion(eval)
+                                         : simip::app::RunEval(eval);
   } catch (const simip::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.ToString().c_str());
     return 2;

@@ -78,6 +78,7 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     lo.timing = o.timing;
     lo.noise_pos_mm = o.noise_pos_mm;
     lo.perception = o.perception;
+    lo.completion = o.completion;
     lo.view = o.view;
     lo.models_dir = o.models_dir;
     lo.noise_yaw_deg = o.noise_yaw_deg;
@@ -168,10 +169,11 @@ std::string BenchOptionsHash(const BenchOptions& o) {
   char line[256];
   std::snprintf(line, sizeof line,
                 "simip-bench/2;set=%s;seed=%llu;scenes=%d;scale=%.6g;"
-                "noise=%.6g,%.6g;version=%s;perception=%s;%s",
+                "noise=%.6g,%.6g;version=%s;perception=%s;%s%s",
                 o.scene_set.c_str(), static_cast<unsigned long long>(o.seed), o.scenes, o.scale,
                 o.noise_pos_mm, o.noise_yaw_deg, SIMIP_VERSION, o.perception.c_str(),
-                o.view == "top" ? "" : ("view=" + o.view + ";").c_str());
+                o.view == "top" ? "" : ("view=" + o.view + ";").c_str(),
+                o.completion == "on" ? "" : ("completion=" + o.completion + ";").c_str());
   h.Update(line);
   const std::string assets =
       o.assets_dir.empty() ? sim::AssetCatalogue::DefaultDir() : o.assets_dir;

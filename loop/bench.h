@@ -28,6 +28,7 @@ struct BenchOptions {
   int folds = 1;                      ///< disjoint test sets of `scenes` scenes each
   int random_repeats = 1;             ///< runs of the `random` method per scene (paper: 4)
   std::string perception = "oracle";  ///< oracle | learned | learned-rgbd
+  std::string completion = "on";      ///< learned | oracle | on (LoopOptions::completion)
   std::string view = "top";           ///< top | ipm | ipm-corrected
   std::string models_dir;             ///< learned weights
   double noise_pos_mm = 0;            ///< --exec-noise

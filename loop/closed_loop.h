@@ -60,6 +60,9 @@ struct LoopOptions {
   std::string perception =
       "oracle";              ///< oracle | learned | learned-rgbd (planner/perception_factory.h)
   std::string models_dir;    ///< learned weights (detector.pt, segmenter.pt)
+  /// learned | oracle | off | on (planner/perception_factory.h); a method without completion
+  /// (simip-nocompletion) is off whatever this says.
+  std::string completion = "on";
   std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
   double noise_yaw_deg = 0;  ///< σ on the final yaw

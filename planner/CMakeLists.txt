@@ -21,6 +21,9 @@ simip_target_defaults(simip_planner)
 if(SIMIP_WITH_TORCH)
   find_package(Torch REQUIRED)
   target_sources(simip_planner PRIVATE
+    learned/completion.cc
+    learned/completion_nets.cc
+    learned/completion_train.cc
     learned/dataset.cc
     learned/ipm_correction.cc
     learned/learned_perception.cc

@@ -64,10 +64,22 @@ Appearance AlignEntry(const PoseEntry& entry, const cv::Mat& target) {
   return out;
 }
 
+// A Completer and what it needs to fill one patch.
+struct CompleterCall {
+  const Completer* completer;
+  const cv::Mat* bgr;
+  cv::Rect box;
+  ObjectClass cls;
+};
+
 // Fills the hidden pixels of an object patch (`hidden` = amodal minus visible).
+// With a completer: its BGR and affordances; depth from the aligned entry as without.
 void Complete(Appearance& a, const cv::Mat& visible, const cv::Mat& hidden, const PoseEntry* entry,
-              double inpaint_radius) {
+              double inpaint_radius, const CompleterCall* completer) {
   cv::Mat todo = hidden.clone();
+  if (completer) {
+    completer->completer->Fill(*completer->bgr, completer->box, completer->cls, visible, hidden, a);
+  }
   if (entry) {
     const Appearance al = AlignEntry(*entry, a.mask);
     const cv::Mat use = hidden & al.mask;
@@ -85,8 +97,10 @@ void Complete(Appearance& a, const cv::Mat& visible, const cv::Mat& hidden, cons
       std::nth_element(diffs.begin(), diffs.begin() + diffs.size() / 2, diffs.end());
       offset = diffs[diffs.size() / 2];
     }
-    al.rgb.copyTo(a.rgb, use);
-    al.affordance.copyTo(a.affordance, use);
+    if (!completer) {
+      al.rgb.copyTo(a.rgb, use);
+      al.affordance.copyTo(a.affordance, use);
+    }
     cv::Mat d = al.depth + offset;
     d.copyTo(a.depth, use);
     todo.setTo(0, use);
@@ -95,12 +109,14 @@ void Complete(Appearance& a, const cv::Mat& visible, const cv::Mat& hidden, cons
   // Pixels the dictionary could not supply: inpaint from the visible part of the object.
   cv::Mat outside = ~a.mask;
   cv::Mat inpaint_mask = todo | outside;
-  cv::Mat filled;
-  cv::inpaint(a.rgb, inpaint_mask, filled, inpaint_radius, cv::INPAINT_NS);
-  filled.copyTo(a.rgb, todo);
+  if (!completer) {
+    cv::Mat filled;
+    cv::inpaint(a.rgb, inpaint_mask, filled, inpaint_radius, cv::INPAINT_NS);
+    filled.copyTo(a.rgb, todo);
+  }
   cv::Mat aff = a.affordance.clone(), depth = a.depth.clone();
   FillNearest({&aff, &depth}, inpaint_mask);
-  aff.copyTo(a.affordance, todo);
+  if (!completer) aff.copyTo(a.affordance, todo);
   depth.copyTo(a.depth, todo);
 }
 
@@ -247,6 +263,10 @@ bool EstimateVertical(const PoseDictionary* dictionary, const std::string& name,
   return std::abs(observed_height_m - hv) < std::abs(observed_height_m - hh);
 }
 
+std::string CompletionName(const PerceptionOptions& options) {
+  return !options.completion ? "off" : options.completer ? "learned" : "oracle";
+}
+
 ParsedScene OraclePerception::Parse(const Observation& observation) const {
   const View& view = observation.view;
   LabelMaps maps;
@@ -378,13 +398,20 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
 
   // Object layers.
   std::map<int, cv::Mat> visible_in_bbox;
+  std::map<int, cv::Mat> completed_amodal;
+  const std::map<int, cv::Mat>* amodal_masks = maps.amodal;
+  if (options.completion && options.completer) {
+    completed_amodal = options.completer->Amodal(rgb, maps.instance, scene.box_id);
+    amodal_masks = &completed_amodal;
+  }
   for (const auto& [id, e] : extents) {
     const cv::Rect vis_box = e.rect();
     cv::Rect box = vis_box;
     const cv::Mat* amodal = nullptr;
     if (options.completion) {
-      if (auto it = maps.amodal ? maps.amodal->find(id) : std::map<int, cv::Mat>::const_iterator();
-          maps.amodal && it != maps.amodal->end() && !it->second.empty() &&
+      if (auto it =
+              amodal_masks ? amodal_masks->find(id) : std::map<int, cv::Mat>::const_iterator();
+          amodal_masks && it != amodal_masks->end() && !it->second.empty() &&
           it->second.size() == rgb.size()) {
         amodal = &it->second;
         box |= cv::boundingRect(*amodal);
@@ -442,7 +469,9 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
     if (cv::countNonZero(hidden) > 0) {
       const PoseEntry* entry =
           options.dictionary ? options.dictionary->Find(l.name, l.vertical) : nullptr;
-      Complete(a, visible, hidden, entry, options.inpaint_radius_px);
+      const CompleterCall call{options.completer.get(), &rgb, box, l.cls};
+      Complete(a, visible, hidden, entry, options.inpaint_radius_px,
+               options.completer ? &call : nullptr);
     }
     l.pivot = cv::Point2d(box.x + (box.width - 1) / 2.0, box.y + (box.height - 1) / 2.0);
     l.Update();

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <map>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 
@@ -10,11 +12,32 @@
 
 namespace simip::planner {
 
+/// Completes occluded objects for BuildParsedScene from the image alone (the learned one is
+/// learned::LearnedCompleter, PCNet-M + PCNet-C): where it is set, the amodal labels and the
+/// pose dictionary's appearance are not used for completion.
+class Completer {
+ public:
+  virtual ~Completer() = default;
+  /// Whole-object masks (image-sized CV_8UC1, 255 = object) of the objects of `instance`
+  /// (CV_16UC1) that other objects occlude, by id. `skip` (the box) is neither completed nor an
+  /// occluder.
+  virtual std::map<int, cv::Mat> Amodal(const cv::Mat& bgr, const cv::Mat& instance,
+                                        int skip) const = 0;
+  /// Fills patch `a` (at `box` of the image, of class `cls`): the BGR of its `hidden` pixels,
+  /// and the affordances of its hidden pixels from the segmenter run again on the completed
+  /// object. `visible`, `hidden`: box-sized CV_8UC1.
+  virtual void Fill(const cv::Mat& bgr, cv::Rect box, ObjectClass cls, const cv::Mat& visible,
+                    const cv::Mat& hidden, Appearance& a) const = 0;
+};
+
 struct PerceptionOptions {
   /// Complete occluded objects from their amodal extent, taking the hidden pixels' appearance
   /// from the pose dictionary (`on`); `off` keeps only visible pixels (the paper's
   /// `simip-nocompletion` ablation).
   bool completion = true;
+  /// When set (and `completion`): the completion that reads the image alone (`--completion
+  /// learned`); else the amodal labels and the dictionary (`--completion oracle`).
+  std::shared_ptr<const Completer> completer;
   /// Used for completion and flips; may be null (then hidden pixels are inpainted).
   const PoseDictionary* dictionary = nullptr;
   /// Optional render of the empty table (and box) from the same camera; when given it is the
@@ -49,7 +72,12 @@ class Perception {
   virtual std::string name() const = 0;
   /// The label channels it reads (ObservationChannel bits); RGB and the camera always.
   virtual unsigned channels() const = 0;
+  /// "learned", "oracle" or "off" (written to plan.json `completion`).
+  virtual std::string completion() const = 0;
 };
+
+/// The completion `options` select: "off", "learned" (a completer) or "oracle".
+std::string CompletionName(const PerceptionOptions& options);
 
 /// Perfect perception from the renderer's label images (instance, class, affordance, part,
 /// amodal, depth) — isolates planning errors. Names come from the identity channel when it
@@ -61,6 +89,7 @@ class OraclePerception : public Perception {
   ParsedScene Parse(const Observation& observation) const override;
   std::string name() const override { return "oracle"; }
   unsigned channels() const override { return kOracleChannels; }
+  std::string completion() const override { return CompletionName(options_); }
   const PerceptionOptions& options() const { return options_; }
 
  private:

@@ -2,29 +2,49 @@
 
 #include "core/errors.h"
 #ifdef SIMIP_HAVE_TORCH
+#include "planner/learned/completion.h"
 #include "planner/learned/learned_perception.h"
 #endif
 
 namespace simip::planner {
 
-std::unique_ptr<Perception> MakePerception(const std::string& name,
-                                           const PerceptionOptions& options,
-                                           const std::string& models_dir) {
-  if (name == "oracle") return std::make_unique<OraclePerception>(options);
-  if (name == "learned" || name == "learned-rgbd" || name == "learned-flat") {
-#ifdef SIMIP_HAVE_TORCH
-    return std::make_unique<learned::LearnedPerception>(
-        std::make_shared<const learned::LearnedModels>(models_dir), options, name == "learned-rgbd",
-        name != "learned-flat");
-#else
-    (void)models_dir;
-    throw InputError("--perception", 0, "",
-                     "'" + name + "' needs libtorch: this build has SIMIP_WITH_TORCH=OFF");
-#endif
+void CheckCompletion(const std::string& completion) {
+  if (completion != "on" && completion != "learned" && completion != "oracle" &&
+      completion != "off") {
+    throw InputError("--completion", 0, "",
+                     "expected learned, oracle, off or on, got '" + completion + "'");
   }
-  throw InputError(
-      "--perception", 0, "",
-      "unknown perception '" + name + "' (oracle, learned, learned-rgbd, learned-flat)");
+}
+
+std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOptions options,
+                                           const std::string& models_dir,
+                                           const std::string& completion) {
+  CheckCompletion(completion);
+  const bool learned = name == "learned" || name == "learned-rgbd" || name == "learned-flat";
+  if (name != "oracle" && !learned) {
+    throw InputError(
+        "--perception", 0, "",
+        "unknown perception '" + name + "' (oracle, learned, learned-rgbd, learned-flat)");
+  }
+  if (completion == "off") options.completion = false;
+  const bool learned_completion =
+      options.completion && (completion == "learned" || (completion == "on" && learned));
+#ifdef SIMIP_HAVE_TORCH
+  if (learned_completion)
+    options.completer = std::make_shared<learned::LearnedCompleter>(models_dir);
+  if (!learned) return std::make_unique<OraclePerception>(options);
+  return std::make_unique<learned::LearnedPerception>(
+      std::make_shared<const learned::LearnedModels>(models_dir), options, name == "learned-rgbd",
+      name != "learned-flat");
+#else
+  (void)models_dir;
+  if (learned || learned_completion) {
+    throw InputError(learned ? "--perception" : "--completion", 0, "",
+                     "'" + (learned ? name : completion) +
+                         "' needs libtorch: this build has SIMIP_WITH_TORCH=OFF");
+  }
+  return std::make_unique<OraclePerception>(options);
+#endif
 }
 
 }  // namespace simip::planner

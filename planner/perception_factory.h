@@ -9,9 +9,15 @@ namespace simip::planner {
 
 /// The perception called `name`: "oracle", "learned" (RGB only) or "learned-rgbd" (RGB and
 /// depth), the learned ones with the weights in `models_dir` (detector.pt, segmenter.pt).
+/// `completion`: "learned" (PCNet-M + PCNet-C, completion_*.pt in `models_dir`), "oracle" (the
+/// renderer's amodal masks and the pose dictionary), "off", or "on" — learned for the learned
+/// perceptions, oracle for the oracle. `options.completion` false means off whatever it says.
 /// Throws InputError for an unknown name, a build without libtorch, or missing or bad weights.
-std::unique_ptr<Perception> MakePerception(const std::string& name,
-                                           const PerceptionOptions& options,
-                                           const std::string& models_dir);
+std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOptions options,
+                                           const std::string& models_dir,
+                                           const std::string& completion = "on");
+
+/// Throws InputError (`--completion`) unless `completion` is on, learned, oracle or off.
+void CheckCompletion(const std::string& completion);
 
 }  // namespace simip::planner

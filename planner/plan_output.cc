@@ -64,6 +64,7 @@ Json PlanToJson(const Plan& plan, bool extras) {
   j["status"] = PlanStatusName(plan.status);
   j["method"] = plan.method;
   j["perception"] = plan.perception;
+  j["completion"] = plan.completion;
   j["seed"] = plan.seed;
   j["objects_outside"] = plan.objects_outside;
   Json steps = Json::array();

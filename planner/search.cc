@@ -735,6 +735,7 @@ Plan PlanView(const Observation& observation, const Perception& perception,
   const double perception_ms = MsSince(t0);
   Plan plan = RunPlanner(scene, dictionary, options);
   plan.perception = perception.name();
+  plan.completion = perception.completion();
   plan.timing_ms.perception = perception_ms;
   plan.timing_ms.total = MsSince(t0);
   return plan;

@@ -96,6 +96,7 @@ struct Plan {
   PlanStatus status = PlanStatus::kNoValidAction;
   std::string method;
   std::string perception = "oracle";
+  std::string completion = "oracle";  ///< learned | oracle | off
   uint64_t seed = 0;
   std::vector<std::string> objects_outside;  ///< names, before planning
   std::vector<std::string> remaining;        ///< names still outside at the end

@@ -5,4 +5,5 @@ build=${1:-build}
 "$build/bench/render_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 "$build/bench/planner_bench" --scenes 100 --benchmark_min_time=2
 [ -x "$build/bench/dataset_bench" ] && "$build/bench/dataset_bench" || true
+[ -x "$build/bench/learned_bench" ] && "$build/bench/learned_bench" || true
 /usr/bin/time -f "simip render: %e s wall, %M KB peak RSS" "$build/simip" render scenes/design_example.json --out out/bench-render --quiet

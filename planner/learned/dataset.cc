@@ -58,6 +58,10 @@ std::vector<DatasetImage> LoadDataset(const std::string& dir, const std::string&
           cv::Rect(b.at(0).get<int>(), b.at(1).get<int>(), b.at(2).get<int>(), b.at(3).get<int>());
       o.vertical = ja.value("lying", "horizontal") == "vertical";
       o.name = ja.value("name", "");
+      if (ja.contains("amodal_file") && ja.contains("occluder_free_file")) {
+        o.amodal = dir + "/" + ja.at("amodal_file").get<std::string>();
+        o.occluder_free = dir + "/" + ja.at("occluder_free_file").get<std::string>();
+      }
       if (o.bbox.area() <= 0) continue;
       out[it->second].objects.push_back(std::move(o));
     }

@@ -16,6 +16,9 @@ struct DatasetObject {
   cv::Rect bbox;  ///< visible bbox, px
   bool vertical = false;
   std::string name;
+  /// With `simip generate --occluder-free`, for objects others hide part of: the amodal mask
+  /// and the top view without the other objects (absolute paths; else empty).
+  std::string amodal, occluder_free;
 };
 
 /// One image of a `simip generate` dataset with the paths of its label images.

@@ -156,6 +156,7 @@ LearnedPerception::LearnedPerception(std::shared_ptr<const LearnedModels> models
   model_depth_ = !use_depth_ && model_depth && options_.dictionary != nullptr;
   name_ = use_depth_ ? "learned-rgbd" : model_depth ? "learned" : "learned-flat";
   if (!use_depth_ && !model_depth_) options_.perspective = false;
+  oracle_amodal_ = options_.completion && !options_.completer;
   options_.mask_margin_px = 3;
 }
 
@@ -212,6 +213,33 @@ ParsedScene LearnedPerception::Parse(const Observation& observation) const {
   LabelMaps maps =
       Labels(view.rgb, observation.has(kChannelDepth) ? view.depth : cv::Mat(), nullptr);
   if (model_depth_) maps.depth = DepthFromModels(maps, view.camera, *options_.dictionary);
+  // `--completion oracle`: the renderer's amodal masks, each given to the learned instance it
+  // covers most of (at least half of the instance's pixels).
+  std::map<int, cv::Mat> amodal;
+  if (oracle_amodal_ && observation.has(kChannelAmodal)) {
+    std::map<int, std::pair<double, int>> best;  // learned id → (fraction, renderer id)
+    for (const auto& [rid, mask] : view.amodal) {
+      if (mask.size() != maps.instance.size()) continue;
+      std::map<int, int> hits;
+      for (int y = 0; y < mask.rows; ++y) {
+        const uchar* m = mask.ptr<uchar>(y);
+        const uint16_t* in = maps.instance.ptr<uint16_t>(y);
+        for (int x = 0; x < mask.cols; ++x) {
+          if (in[x] && m[x]) ++hits[in[x]];
+        }
+      }
+      for (const auto& [id, h] : hits) {
+        const double f =
+            static_cast<double>(h) / std::max(1, cv::countNonZero(maps.instance == id));
+        auto& b = best[id];
+        if (f >= 0.5 && f > b.first) b = {f, rid};
+      }
+    }
+    for (const auto& [id, b] : best) {
+      if (b.second) amodal[id] = view.amodal.at(b.second);
+    }
+    maps.amodal = &amodal;
+  }
   return BuildParsedScene(view.rgb, view.camera, maps, options_);
 }
 

@@ -62,7 +62,11 @@ class LearnedPerception : public Perception {
                     bool use_depth = false, bool model_depth = true);
   ParsedScene Parse(const Observation& observation) const override;
   std::string name() const override { return name_; }
-  unsigned channels() const override { return use_depth_ ? kChannelDepth : 0u; }
+  /// Depth for `learned-rgbd`; the amodal labels for `--completion oracle`.
+  unsigned channels() const override {
+    return (use_depth_ ? kChannelDepth : 0u) | (oracle_amodal_ ? kChannelAmodal : 0u);
+  }
+  std::string completion() const override { return CompletionName(options_); }
   /// The label maps and identity Parse() would build on (for evaluation and tests).
   LabelMaps Labels(const cv::Mat& bgr, const cv::Mat& depth, LearnedOutput* out = nullptr) const;
 
@@ -71,7 +75,8 @@ class LearnedPerception : public Perception {
   PerceptionOptions options_;
   bool use_depth_;
   bool model_depth_ = false;
-  std::string name_;  ///< learned | learned-rgbd | learned-flat (as asked for)
+  bool oracle_amodal_ = false;  ///< completion from the renderer's amodal masks
+  std::string name_;            ///< learned | learned-rgbd | learned-flat (as asked for)
 };
 
 }  // namespace simip::planner::learned

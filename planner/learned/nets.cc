@@ -71,9 +71,9 @@ torch::Tensor DetectorNetImpl::forward(const torch::Tensor& x) {
   return torch::cat({hm_head->forward(y), reg_head->forward(y)}, 1);
 }
 
-SegmenterNetImpl::SegmenterNetImpl(int w) : width(w) {
+SegmenterNetImpl::SegmenterNetImpl(int w, int in_channels) : width(w) {
   // One convolution at full crop resolution each way: the widest tensors cost the most.
-  e1 = register_module("e1", torch::nn::Sequential(ConvBnRelu(kSegIn, w, 1)));
+  e1 = register_module("e1", torch::nn::Sequential(ConvBnRelu(in_channels, w, 1)));
   e2 = register_module("e2", Stage(w, 2 * w, 1));
   e3 = register_module("e3", Stage(2 * w, 4 * w, 1));
   e4 = register_module("e4", Stage(4 * w, 8 * w, 1));
@@ -146,20 +146,25 @@ std::vector<size_t> ShuffledOrder(size_t n, std::mt19937_64& rng) {
 }
 
 void SaveCheckpoint(const std::string& path, const torch::Tensor& config, int epochs_done,
-                    torch::nn::Module& net, torch::optim::Optimizer& optim) {
-  torch::serialize::OutputArchive ar, m, op;
+                    torch::nn::Module& net, torch::optim::Optimizer& optim,
+                    torch::optim::Optimizer* optim2) {
+  torch::serialize::OutputArchive ar, m, op, op2;
   ar.write("config", config);
   ar.write("epoch", torch::tensor(static_cast<int64_t>(epochs_done)));
   net.save(m);
   ar.write("model", m);
   optim.save(op);
   ar.write("optim", op);
+  if (optim2) {
+    optim2->save(op2);
+    ar.write("optim2", op2);
+  }
   ar.save_to(path + ".tmp");
   std::filesystem::rename(path + ".tmp", path);
 }
 
 int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::nn::Module& net,
-                   torch::optim::Optimizer& optim) {
+                   torch::optim::Optimizer& optim, torch::optim::Optimizer* optim2) {
   torch::serialize::InputArchive ar;
   torch::Tensor cfg, done;
   try {
@@ -180,6 +185,11 @@ int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::
     net.load(m);
     ar.read("optim", op);
     optim.load(op);
+    if (optim2) {
+      torch::serialize::InputArchive op2;
+      ar.read("optim2", op2);
+      optim2->load(op2);
+    }
   } catch (const c10::Error&) {
     throw InputError(path, 0, "", "unreadable checkpoint (delete it to start over)");
   }
@@ -203,11 +213,22 @@ void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::
 
 namespace {
 
-const char* KindName(NetKind k) {
-  return k == NetKind::kDetector       ? "a detector"
-         : k == NetKind::kSegmenter    ? "a segmenter"
-         : k == NetKind::kBoxSegmenter ? "a box segmenter"
-                                       : "an IPM correction";
+const char* KindName(int64_t k) {
+  switch (static_cast<NetKind>(k)) {
+    case NetKind::kDetector:
+      return "a detector";
+    case NetKind::kSegmenter:
+      return "a segmenter";
+    case NetKind::kBoxSegmenter:
+      return "a box segmenter";
+    case NetKind::kIpmCorrection:
+      return "an IPM correction";
+    case NetKind::kCompletionMask:
+      return "a mask completion (PCNet-M)";
+    case NetKind::kCompletionContent:
+      return "a content completion (PCNet-C)";
+  }
+  return "something else";
 }
 
 torch::serialize::InputArchive OpenArchive(const std::string& path) {
@@ -245,13 +266,8 @@ int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, N
   const int64_t k = meta[2].item<int64_t>();
   if (k != static_cast<int64_t>(kind)) {
     throw InputError(path, 0, "",
-                     std::string("mismatched weights: expected ") + KindName(kind) +
-                         ", the file holds " +
-                         (k == static_cast<int64_t>(NetKind::kDetector)        ? "a detector"
-                          : k == static_cast<int64_t>(NetKind::kSegmenter)     ? "a segmenter"
-                          : k == static_cast<int64_t>(NetKind::kBoxSegmenter)  ? "a box segmenter"
-                          : k == static_cast<int64_t>(NetKind::kIpmCorrection) ? "an IPM correction"
-                                                                               : "something else"));
+                     std::string("mismatched weights: expected ") +
+                         KindName(static_cast<int64_t>(kind)) + ", the file holds " + KindName(k));
   }
   const int64_t w = meta[3].item<int64_t>();
   if (w < 4 || w > 128) throw InputError(path, 0, "", "bad network width in header");

@@ -31,7 +31,9 @@ enum class NetKind : int64_t {
   kDetector = 1,
   kSegmenter = 2,
   kBoxSegmenter = 3,
-  kIpmCorrection = 4
+  kIpmCorrection = 4,
+  kCompletionMask = 5,
+  kCompletionContent = 6
 };
 constexpr int64_t kWeightsMagic = 0x5131D1;
 constexpr int64_t kWeightsVersion = 1;
@@ -56,8 +58,9 @@ struct DetectorNetImpl : torch::nn::Module {
 TORCH_MODULE(DetectorNet);
 
 /// U-Net, encoder w-2w-4w-8w-8w, decoder with skips, heads object (1) and affordance (4).
+/// PCNet-M (completion_nets.h) is the same network on other input planes (the paper's choice).
 struct SegmenterNetImpl : torch::nn::Module {
-  explicit SegmenterNetImpl(int width = 16);
+  explicit SegmenterNetImpl(int width = 16, int in_channels = kSegIn);
   torch::Tensor forward(const torch::Tensor& x);  // [B,10,S,S] → [B,5,S,S], S % 16 == 0
   int width;
   torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr}, b{nullptr};
@@ -81,11 +84,13 @@ TORCH_MODULE(IpmNet);
 
 /// Training checkpoints (`<out>.ckpt`): the configuration tensor, epochs done, model and
 /// optimiser, written atomically. LoadCheckpoint returns the epochs done and throws InputError
-/// for an unreadable checkpoint or one of another configuration.
+/// for an unreadable checkpoint or one of another configuration. `optim2`: a second optimiser
+/// (a GAN's discriminator), saved and restored with the first when given.
 void SaveCheckpoint(const std::string& path, const torch::Tensor& config, int epochs_done,
-                    torch::nn::Module& net, torch::optim::Optimizer& optim);
+                    torch::nn::Module& net, torch::optim::Optimizer& optim,
+                    torch::optim::Optimizer* optim2 = nullptr);
 int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::nn::Module& net,
-                   torch::optim::Optimizer& optim);
+                   torch::optim::Optimizer& optim, torch::optim::Optimizer* optim2 = nullptr);
 
 /// An epoch's set-up shared by the trainers: the step-decayed learning rate (×0.1 for the last
 /// quarter of the epochs, at least the last one when there are several) set on `optim` and

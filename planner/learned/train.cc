@@ -10,6 +10,7 @@
 #include <random>
 
 #include "core/errors.h"
+#include "planner/learned/completion.h"
 #include "planner/learned/dataset.h"
 #include "planner/learned/detector.h"
 #include "planner/learned/ipm_correction.h"
@@ -138,10 +139,13 @@ void DrawGaussian(float* hm, float cx, float cy, float sx, float sy) {
 TrainResult Train(const TrainOptions& o) {
   const auto t0 = Clock::now();
   if (o.kind == "ipm") return TrainIpmCorrection(o);
+  if (o.kind == "completion-mask" || o.kind == "completion-content") return TrainCompletion(o);
   if (!o.init.empty()) throw InputError("--init", 0, "", "only `simip train ipm` takes --init");
   if (o.kind != "detector" && o.kind != "segmenter" && o.kind != "box-segmenter") {
     throw InputError("train", 0, "",
-                     "unknown network '" + o.kind + "' (detector, segmenter, box-segmenter, ipm)");
+                     "unknown network '" + o.kind +
+                         "' (detector, segmenter, box-segmenter, ipm, completion-mask, "
+                         "completion-content)");
   }
   if (o.data_dirs.empty()) throw InputError("--data", 0, "", "at least one dataset is required");
   if (o.out.empty()) throw InputError("--out", 0, "", "a weights file is required");

@@ -159,6 +159,8 @@ struct CaptureJob {
   std::vector<View> views;
   SceneLabels labels;
   CaptureRandom random;
+  /// occluder_free: top-view instance id → the top view without the other objects.
+  std::map<int, cv::Mat> free_rgb;
 };
 
 std::string EncodePng(const cv::Mat& m, int level) {
@@ -303,6 +305,16 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
         if (it != afford.end()) aff[AffordanceName(bit)] = it->second.ToJson();
       }
       a["affordance"] = aff;
+      if (const auto f = job.free_rgb.find(static_cast<int>(inst));
+          vi == 0 && f != job.free_rgb.end() && am != v.amodal.end()) {
+        const std::string base = stem + "_";
+        const std::string amodal_rel = base + "amodal" + std::to_string(inst) + ".png";
+        const std::string free_rel = base + "free" + std::to_string(inst) + ".png";
+        WritePngListed(out, amodal_rel, am->second, spec.png_compression, files);
+        WritePngListed(out, free_rel, f->second, spec.png_compression, files);
+        a["amodal_file"] = amodal_rel;
+        a["occluder_free_file"] = free_rel;
+      }
       annotations.push_back(a);
     }
   }
@@ -505,6 +517,22 @@ void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Render
     prev_depth = cap.views[0].depth;
     if (!need[p]) continue;
     CaptureJob job;
+    if (spec.occluder_free) {
+      // Each object others hide part of, alone on the table (the box stays: it is background).
+      const View& top = cap.views[0];
+      for (const auto& [inst, amodal] : top.amodal) {
+        const int hidden = cv::countNonZero(amodal & (top.instance != inst));
+        const auto it = std::find_if(states.begin(), states.end(),
+                                     [&](const BodyState& s) { return s.id == inst; });
+        if (hidden < 20 || it == states.end() || it->is_box) continue;
+        std::vector<BodyState> alone;
+        for (const auto& s : states) {
+          if (s.is_box || s.id == inst) alone.push_back(s);
+        }
+        renderer.SetScene(DrawablesFromState(alone), random.appearance);
+        job.free_rgb[inst] = renderer.Render(top.camera, RenderFlags{false, false}).rgb;
+      }
+    }
     job.capture = e * spec.episode_length + p;
     job.episode = e;
     job.step = p;
@@ -666,6 +694,7 @@ Json DatasetSpec::ToJson() const {
                     {"noise", randomize.noise}};
   j["scale"] = scale;
   j["png_compression"] = png_compression;
+  if (occluder_free) j["occluder_free"] = true;
   return j;
 }
 
@@ -689,6 +718,7 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
                    r.at("camera").get<bool>(), r.at("noise").get<bool>()};
     s.scale = j.at("scale").get<double>();
     s.png_compression = j.at("png_compression").get<int>();
+    s.occluder_free = j.value("occluder_free", false);
     return s;
   } catch (const Json::exception& e) {
     throw InputError(file, 0, "", std::string("malformed dataset spec: ") + e.what());
@@ -715,6 +745,7 @@ std::string DatasetSpec::CommandLine() const {
   if (!r.empty()) c << " --randomize " << r.substr(1);
   c << " --episode-length " << episode_length << " --scale " << Json(scale).dump()
     << " --png-compression " << png_compression;
+  if (occluder_free) c << " --occluder-free";
   return c.str();
 }
 

@@ -39,6 +39,9 @@ struct DatasetSpec {
   Randomize randomize;
   double scale = 1.0;        ///< camera resolution scale
   int png_compression = 1;   ///< zlib level of every PNG
+  /// `--occluder-free`: for every object another hides part of in the top view, its amodal mask
+  /// and the top view rendered without the other objects (the exact truth for completion).
+  bool occluder_free = false;
 
   Json ToJson() const;
   static DatasetSpec FromJson(const Json& j, const std::string& file);
@@ -68,7 +71,9 @@ struct GenerateResult {
 std::string EpisodeSplit(const DatasetSpec& spec, int episode);
 
 /// Generates this shard's captures into `out`: `images/<split>/<id>_{rgb,depth,instance,
-/// class,affordance}.png` and one annotation fragment per capture `fragments/<id>.json`,
+/// class,affordance}.png` (with `occluder_free`, `<id>_amodal<inst>.png` and
+/// `<id>_free<inst>.png` of the occluded objects) and one annotation fragment per capture
+/// `fragments/<id>.json`,
 /// each written atomically after its images, and `generate.json`. Captures whose fragment
 /// exists are kept (resume). Capture c is position c mod L of episode c / L: the episode's
 /// random scene settles and is captured, then each further capture follows one random action

@@ -23,4 +23,10 @@ if(SIMIP_WITH_TORCH)
     SOURCES ipm_correction_test.cc
     LIBS simip::loop)
   add_dependencies(ipm_correction_test simip)
+  # Completion: the partial convolution and spectral norm are tested on tensors (links torch).
+  find_package(Torch REQUIRED)
+  simip_test(completion_test LABEL unit
+    SOURCES completion_test.cc
+    LIBS simip::loop ${TORCH_LIBRARIES})
+  add_dependencies(completion_test simip)
 endif()

@@ -264,6 +264,7 @@ class FixedPerception : public Perception {
   explicit FixedPerception(ParsedScene s) : scene_(std::move(s)) {}
   ParsedScene Parse(const Observation&) const override { return scene_; }
   unsigned channels() const override { return 0; }
+  std::string completion() const override { return "off"; }
   std::string name() const override { return "learned"; }
 
  private:
