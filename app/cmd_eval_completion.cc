@@ -180,9 +180,21 @@ int RunEvalCompletion(const EvalArgs& args) {
       std::printf("%d occluded objects in %d images\n", objects, images_used);
   }
   if (objects == 0) {
-    throw InputError(args.data + "/annotations.json", 0, "",
-                     "no occluded objects with completion truth in split '" + args.split +
-                         "' (simip generate --occluder-free)");
+    // A dataset made with --occluder-free may just have no occlusion in this split: then the
+    // metrics are empty; without the flag there is no truth to score against.
+    bool occluder_free = false;
+    try {
+      occluder_free =
+          Json::parse(ReadFile(args.data + "/generate.json")).value("occluder_free", false);
+    } catch (const std::exception&) {
+    }
+    if (!occluder_free) {
+      throw InputError(args.data + "/annotations.json", 0, "",
+                       "no completion truth in split '" + args.split +
+                           "' (make the dataset with simip generate --occluder-free)");
+    }
+    if (!args.common.quiet)
+      std::printf("no object in split '%s' is hidden by another\n", args.split.c_str());
   }
   Json m;
   m["data"] = args.data;
@@ -193,7 +205,8 @@ int RunEvalCompletion(const EvalArgs& args) {
   m["note"] =
       "errors per channel value in [0,1]; hole = the pixels other objects hide (true amodal "
       "minus visible minus what the box hides: the box stays in the occluder-free render), "
-      "objects with >= 20 such pixels; content completed on the true hole; crop = the object alone (zero "
+      "objects with >= 20 such pixels; content completed on the true hole; crop = the object alone "
+      "(zero "
       "outside its true amodal mask) in its completion crop; masks from PCNet-M with order "
       "recovery";
   for (int k = 0; k < 3; ++k) {

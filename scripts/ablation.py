@@ -2,6 +2,7 @@
 """The completion ablation from a bench's runs: simip vs simip-nocompletion on the same scenes.
 
     python3 scripts/ablation.py OUT [--a simip] [--b simip-nocompletion] [--json FILE]
+    python3 scripts/ablation.py OUT --a simip-replan --b simip-replan --b-out OTHER_OUT
 
 Reads OUT/runs/*.json (simip bench output) and prints, for all scenes, for plans of 4+ steps
 (the case length) and for scenes that start with a stack (an object resting in another object),
@@ -56,10 +57,12 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--a", default="simip")
     ap.add_argument("--b", default="simip-nocompletion")
+    ap.add_argument("--b-out", help="read method b from this bench (same scenes and seed)")
     ap.add_argument("--json")
     args = ap.parse_args()
     runs = load(args.out)
-    keys = sorted({(s, f) for (m, s, f) in runs if m == args.a and (args.b, s, f) in runs})
+    runs_b = load(args.b_out) if args.b_out else runs
+    keys = sorted({(s, f) for (m, s, f) in runs if m == args.a and (args.b, s, f) in runs_b})
     if not keys:
         sys.exit(f"error: {args.out}/runs: no scene run with both {args.a} and {args.b}")
     subsets = {
@@ -68,13 +71,14 @@ def main():
         "stacks": has_stack,
     }
     result = {}
-    print(f"{args.a} vs {args.b} on {len(keys)} paired scene runs ({args.out})")
+    print(f"{args.a} vs {args.b} on {len(keys)} paired scene runs ({args.out}"
+          + (f" vs {args.b_out})" if args.b_out else ")"))
     print(f"{'subset':<10} {'what':<9} {'n':>4} {args.a:>10} {args.b:>20} {'a-b (95% CI)':>22}")
     for name, pick in subsets.items():
         for what in ("imagined", "executed"):
             rows, by_fold = [], {}
             for s, f in keys:
-                ra, rb = runs[(args.a, s, f)], runs[(args.b, s, f)]
+                ra, rb = runs[(args.a, s, f)], runs_b[(args.b, s, f)]
                 if not pick(ra):
                     continue
                 row = (bool(ra[f"{what}_success"]), bool(rb[f"{what}_success"]))
