@@ -6,6 +6,17 @@ namespace simip::planner::learned {
 
 namespace F = torch::nn::functional;
 
+namespace {
+
+// "<prefix><k + 1>" (appending: GCC 12 warns falsely on `"e" + std::to_string(k)`).
+std::string LayerName(const char* prefix, int k) {
+  std::string name = prefix;
+  name += std::to_string(k + 1);
+  return name;
+}
+
+}  // namespace
+
 PartialConvImpl::PartialConvImpl(int in_, int out_, int kernel_, int stride_, bool bn_relu,
                                  double leaky_)
     : in(in_), out(out_), kernel(kernel_), stride(stride_), leaky(leaky_) {
@@ -39,16 +50,15 @@ PcnetCImpl::PcnetCImpl(int w) : width(w) {
   const int e[6] = {w, 2 * w, 4 * w, 8 * w, 8 * w, 8 * w};
   int prev = kCompContentIn;
   for (int k = 0; k < 6; ++k) {
-    enc.push_back(
-        register_module("e" + std::to_string(k + 1), PartialConv(prev, e[k], k == 0 ? 5 : 3, 2)));
+    enc.push_back(register_module(LayerName("e", k), PartialConv(prev, e[k], k == 0 ? 5 : 3, 2)));
     prev = e[k];
   }
   const int outs[6] = {8 * w, 4 * w, 2 * w, w, w, 3};
   for (int k = 0; k < 6; ++k) {
     const int skip = k < 5 ? e[4 - k] : kCompContentIn;
     const bool last = k == 5;
-    dec.push_back(register_module("d" + std::to_string(k + 1),
-                                  PartialConv(prev + skip, outs[k], 3, 1, !last, 0.2)));
+    dec.push_back(
+        register_module(LayerName("d", k), PartialConv(prev + skip, outs[k], 3, 1, !last, 0.2)));
     prev = outs[k];
   }
 }
@@ -101,7 +111,7 @@ torch::Tensor SnConvImpl::forward(const torch::Tensor& x) {
 PatchGanImpl::PatchGanImpl(int w) {
   const int ch[5] = {kCompContentIn, w, 2 * w, 4 * w, 8 * w};
   for (int k = 0; k < 4; ++k)
-    layers.push_back(register_module("c" + std::to_string(k + 1), SnConv(ch[k], ch[k + 1], 5, 2)));
+    layers.push_back(register_module(LayerName("c", k), SnConv(ch[k], ch[k + 1], 5, 2)));
   layers.push_back(register_module("score", SnConv(8 * w, 1, 3, 1)));
 }
 
