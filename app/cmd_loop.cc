@@ -68,12 +68,6 @@ std::pair<double, double> ParseNoise(const std::string& flag, const std::string&
   return {a, b};
 }
 
-bool OnOff(const std::string& flag, const std::string& v) {
-  if (v == "on") return true;
-  if (v == "off") return false;
-  throw InputError(flag, 0, "", "expected on or off, got '" + v + "'");
-}
-
 }  // namespace
 
 std::string DefaultPosedictDir() {
