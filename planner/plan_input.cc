@@ -43,8 +43,8 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
   }
   if (auto method = r.String("method", false)) plan.method = *method;
   Ignore(r, root,
-         {"format", "perception", "seed", "objects_outside", "objects_remaining", "timing_ms",
-          "imagined_success", "checks", "nodes", "conflict_threshold_px"});
+         {"format", "perception", "completion", "seed", "objects_outside", "objects_remaining",
+          "timing_ms", "imagined_success", "checks", "nodes", "conflict_threshold_px"});
   if (const JsonNode* steps = r.Node("steps", true, JsonNode::Type::kArray)) {
     for (size_t i = 0; i < steps->items.size(); ++i) {
       const JsonNode& n = steps->items[i];
