@@ -30,12 +30,14 @@ std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOp
   const bool learned_completion =
       options.completion && (completion == "learned" || (completion == "on" && learned));
 #ifdef SIMIP_HAVE_TORCH
+  // The perception's weights first: their errors name the detector, the first file needed.
+  std::shared_ptr<const learned::LearnedModels> models;
+  if (learned) models = std::make_shared<const learned::LearnedModels>(models_dir);
   if (learned_completion)
     options.completer = std::make_shared<learned::LearnedCompleter>(models_dir);
   if (!learned) return std::make_unique<OraclePerception>(options);
-  return std::make_unique<learned::LearnedPerception>(
-      std::make_shared<const learned::LearnedModels>(models_dir), options, name == "learned-rgbd",
-      name != "learned-flat");
+  return std::make_unique<learned::LearnedPerception>(models, options, name == "learned-rgbd",
+                                                      name != "learned-flat");
 #else
   (void)models_dir;
   if (learned || learned_completion) {

@@ -41,7 +41,7 @@ TEST(PlanOutput, JsonHasExactlyTheDesignKeys) {
   const Plan p = HardPlan(&dict, &v);
   ASSERT_EQ(p.status, PlanStatus::kSolved);
   const Json j = PlanToJson(p);
-  EXPECT_EQ(Keys(j), (std::set<std::string>{"status", "method", "perception", "seed",
+  EXPECT_EQ(Keys(j), (std::set<std::string>{"status", "method", "perception", "completion", "seed",
                                             "objects_outside", "steps", "timing_ms"}));
   EXPECT_EQ(j["method"], "best-first");
   EXPECT_EQ(j["perception"], "oracle");
