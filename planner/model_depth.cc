@@ -74,6 +74,137 @@ cv::Point2d Centroid(const cv::Mat& m, cv::Point tl) {
   return {tl.x + mo.m10 / mo.m00, tl.y + mo.m01 / mo.m00};
 }
 
+/// A round object (can, cup, bowl, plate) as a surface of revolution about its model frame's
+/// z axis: per 1 mm of height, the outer radius (largest of all its points there) and, for
+/// containers, the inner one (largest of its hole points). Any view of a round wall gives its
+/// radius, so a dictionary entry captured elsewhere in the image still knows the sides seen
+/// here. Empty millimetres take the nearest filled one below (else above).
+struct RoundProfile {
+  std::vector<float> outer, inner;  // inner empty: no hole
+  float hole_floor = -1;
+
+  static RoundProfile Of(const SurfaceModel& m) {
+    RoundProfile r;
+    if (m.height <= 0) return r;
+    const int n = static_cast<int>(m.height * 1000) + 1;
+    const auto bin = [n](float z) { return std::clamp(static_cast<int>(z * 1000), 0, n - 1); };
+    r.outer.assign(n, -1.0f);
+    std::vector<float> inner(n, -1.0f);
+    for (size_t i = 0; i < m.p_O.size(); ++i) {
+      const cv::Point3f& q = m.p_O[i];
+      const float rad = std::hypot(q.x, q.y);
+      r.outer[bin(q.z)] = std::max(r.outer[bin(q.z)], rad);
+      if (m.aff[i] & kHole) inner[bin(q.z)] = std::max(inner[bin(q.z)], rad);
+    }
+    if (!Fill(r.outer)) return RoundProfile();
+    if (m.hole_floor >= 0 && Fill(inner)) {
+      r.inner = std::move(inner);
+      r.hole_floor = m.hole_floor;
+    }
+    return r;
+  }
+  static bool Fill(std::vector<float>& v) {
+    const auto first = std::find_if(v.begin(), v.end(), [](float x) { return x >= 0; });
+    if (first == v.end()) return false;
+    std::fill(v.begin(), first, *first);
+    for (auto it = first + 1; it != v.end(); ++it) {
+      if (*it < 0) *it = *(it - 1);
+    }
+    return true;
+  }
+  bool empty() const { return outer.empty(); }
+
+  /// Where the ray through `px` first meets the object standing with its axis at `axis` on
+  /// z = `support_z`, as optical-axis depth; 0 if it misses. Marched down in 1 mm: through the
+  /// container's opening, it meets the inner wall where it leaves the inner radius.
+  float Cast(const Camera& camera, cv::Point px, const Eigen::Vector3d& axis,
+             double support_z) const {
+    const Eigen::Vector3d dir =
+        camera.X_WC.linear() * (camera.K.inverse() * Eigen::Vector3d(px.x, px.y, 1.0));
+    const Eigen::Vector3d c = camera.X_WC.translation();
+    if (std::abs(dir.z()) < 1e-9) return 0.0f;
+    const int n = static_cast<int>(outer.size());
+    for (int b = n - 1; b >= 0; --b) {
+      const double z = support_z + b * 0.001;
+      const double t = (z - c.z()) / dir.z();
+      const Eigen::Vector3d p = c + t * dir;
+      const double rad = std::hypot(p.x() - axis.x(), p.y() - axis.y());
+      if (!inner.empty() && b * 0.001 > hole_floor + 0.0005 && rad <= inner[b]) continue;
+      if (rad <= outer[b]) return static_cast<float>(t * dir.dot(camera.X_WC.linear().col(2)));
+    }
+    return 0.0f;
+  }
+};
+
+/// The box's wall pixels (not place-on) at their true depth, where `depth` has them all at the
+/// wall tops: a wall's inner face seen in perspective would otherwise stand 70 mm high over the
+/// compartment next to it, a phantom obstacle up to centimetres wide (and an outer face over the
+/// table). A solid column cannot stand where the ground under it is seen, so each wall pixel's
+/// ray is followed down from the wall tops until it leaves the seen ground: a 1 mm grid of the
+/// floor pixels on z = floor and the table pixels on z = 0. A wall top stops at once, a face
+/// where it meets the floor or the table.
+void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, const cv::Mat& aff,
+                  const Camera& camera, cv::Mat& depth) {
+  constexpr double kCell = 0.001;
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  for (const cv::Point& p : box_px) {
+    for (double h : {0.0, kBoxWallTopM}) {
+      const Eigen::Vector3d w = OnPlane(camera, p, h);
+      x0 = std::min(x0, w.x());
+      y0 = std::min(y0, w.y());
+      x1 = std::max(x1, w.x());
+      y1 = std::max(y1, w.y());
+    }
+  }
+  if (x1 < x0) return;
+  const int gw = static_cast<int>((x1 - x0) / kCell) + 2;
+  const int gh = static_cast<int>((y1 - y0) / kCell) + 2;
+  if (gw > 4000 || gh > 4000) return;  // a box no camera here sees whole: leave the wall tops
+  const auto cell = [&](cv::Point px, double h) {
+    const Eigen::Vector3d w = OnPlane(camera, px, h);
+    return cv::Point(static_cast<int>(std::floor((w.x() - x0) / kCell)),
+                     static_cast<int>(std::floor((w.y() - y0) / kCell)));
+  };
+  const cv::Rect grid(0, 0, gw, gh);
+  cv::Mat floor = cv::Mat::zeros(gh, gw, CV_8UC1), table = floor.clone();
+  for (const cv::Point& p : box_px) {
+    if (!(aff.at<uchar>(p) & kPlaceOn)) continue;
+    const cv::Point c = cell(p, kBoxFloorTopM);
+    if (grid.contains(c)) floor.at<uchar>(c) = 255;
+  }
+  // Table pixels near the box: those whose point on z = 0 falls in the grid.
+  const cv::Rect near = cv::boundingRect(box_px);
+  const cv::Rect around = cv::Rect(near.x - near.width / 4, near.y - near.height / 4,
+                                   near.width * 3 / 2, near.height * 3 / 2) &
+                          cv::Rect(0, 0, inst.cols, inst.rows);
+  for (int y = around.y; y < around.y + around.height; ++y) {
+    const uint16_t* in = inst.ptr<uint16_t>(y);
+    for (int x = around.x; x < around.x + around.width; ++x) {
+      if (in[x]) continue;
+      const cv::Point c = cell({x, y}, 0.0);
+      if (grid.contains(c)) table.at<uchar>(c) = 255;
+    }
+  }
+  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
+  cv::morphologyEx(floor, floor, cv::MORPH_CLOSE, k3);
+  cv::morphologyEx(table, table, cv::MORPH_CLOSE, k3);
+  const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
+  for (const cv::Point& p : box_px) {
+    if (aff.at<uchar>(p) & kPlaceOn) continue;
+    double z = kBoxWallTopM;
+    for (; z > 0; z -= 0.001) {
+      const cv::Point c = cell(p, z);
+      if (!grid.contains(c)) break;
+      if (floor.at<uchar>(c)) {
+        if (z <= kBoxFloorTopM) break;
+      } else if (!table.at<uchar>(c)) {
+        break;
+      }
+    }
+    depth.at<float>(p) = static_cast<float>((X_CW * OnPlane(camera, p, std::max(z, 0.0))).z());
+  }
+}
+
 }  // namespace
 
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
@@ -199,6 +330,7 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     }
     for (float h : levels) plane(h).copyTo(depth, under == h);
   }
+  if (box_id) BoxWallDepth(pixels[box_id], inst, aff, camera, depth);
   for (auto& [id, o] : objs) {
     if (!o.entry) continue;
     const SurfaceModel& m = *o.entry->model;
@@ -207,6 +339,8 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     Eigen::Vector3d origin = OnPlane(camera, seen, o.support_z + m.height / 2);
     origin.z() = o.support_z;
     const bool turns = o.entry->cls == ObjectClass::kCuboid;
+    const bool round = o.entry->cls == ObjectClass::kCan || o.entry->cls == ObjectClass::kCup ||
+                       o.entry->cls == ObjectClass::kBowl || o.entry->cls == ObjectClass::kPlate;
     double yaw = 0;
     Fit best;
     const auto recentre = [&](Fit& f) {
@@ -281,19 +415,34 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       double z = o.support_z + m.height;
       for (; z > floor; z -= 0.001) {
         const Eigen::Vector3d p = OnPlane(camera, px, z);
-        if (cv::pointPolygonTest(hole, cv::Point2f(static_cast<float>(p.x()),
-                                                   static_cast<float>(p.y())), false) < 0)
+        if (cv::pointPolygonTest(
+                hole, cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())), false) < 0)
           break;
       }
       return static_cast<float>((X_CW * OnPlane(camera, px, std::max(z, floor))).z());
     };
-    for (int y = r.y; y < r.y + r.height; ++y) {
+    // Mask pixels the model's silhouette leaves out are mostly a side seen here but not where
+    // the entry was captured: where their ray enters the footprint's prism, else background.
+    // Round objects: every pixel cast against the profile, the rendered points aside (they
+    // were seen from elsewhere; a wall hidden there is missing, a wall hidden here may show).
+    const RoundProfile profile = round ? RoundProfile::Of(m) : RoundProfile();
+    const cv::Rect all = r | o.box;
+    for (int y = all.y; y < all.y + all.height; ++y) {
       const uint16_t* in = inst.ptr<uint16_t>(y);
       float* d = depth.ptr<float>(y);
-      for (int x = r.x; x < r.x + r.width; ++x) {
+      for (int x = all.x; x < all.x + all.width; ++x) {
         if (in[x] != id) continue;
+        if (!profile.empty()) {
+          const float cd = profile.Cast(camera, {x, y}, origin, o.support_z);
+          if (cd > 0) d[x] = cd;
+          continue;
+        }
         const cv::Point q(x - best.bbox.x, y - best.bbox.y);
-        if (!best.rendered.mask.at<uchar>(q)) continue;
+        if (!r.contains({x, y}) || !best.rendered.mask.at<uchar>(q)) {
+          const float wd = wall_depth({x, y});
+          if (wd > 0) d[x] = wd;
+          continue;
+        }
         float rd = best.rendered.depth.at<float>(q);
         if (rd <= 0) {
           rd = (best.rendered.affordance.at<uchar>(q) & kHole) ? hole_depth({x, y})

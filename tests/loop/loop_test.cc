@@ -326,10 +326,12 @@ TEST(Perception, UncertainMaskEdgesKeepSupportAndFootprint) {
 
 // Depth for RGB-only label maps from the pose dictionary's models: on a render, with the
 // renderer's masks, the synthesized heights against the true depth's — the table exactly, the
-// box floor to 2 mm, every object's top (95th percentile of its pixels' heights: what grasps
-// and stacking read) within 6 mm, its pixels' median error within 15 mm (walls and hole
-// interiors seen from another angle than the dictionary entry's are the weak part: 12 mm on
-// the cup, 9 mm on the can when this test was written; the top and the apple's 0).
+// box floor to 2 mm, its walls (tops and faces), every object's top (95th percentile of its
+// pixels' heights: what grasps and stacking read) within 6 mm, its pixels' median error within
+// 10 mm and 90th percentile within 15 mm. Before round objects were cast against their
+// profile, the cup's inner wall seen here but not where its entry was captured stood at the
+// rim: median 12 mm and 90th percentile 82 mm off on the cup, 94 mm on the can; now 0.8 and
+// 4.2 mm on the cup, 6.9 and 10.4 mm on the can.
 TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
   const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
     "box": {"asset": "box_a", "x": -0.25, "y": 0.0, "yaw_deg": 0},
@@ -357,6 +359,7 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
     return view.camera.Unproject(x, y, d.at<float>(y, x)).z();
   };
   std::map<int, std::vector<double>> err, synth_h, true_h;
+  std::vector<double> wall_err;
   double table_max = 0, floor_max = 0;
   for (int y = 0; y < depth.rows; y += 2) {
     for (int x = 0; x < depth.cols; x += 2) {
@@ -366,7 +369,11 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
       if (id == 0) {
         table_max = std::max(table_max, e);
       } else if (box) {
-        if (view.part.at<uchar>(y, x)) floor_max = std::max(floor_max, e);
+        if (view.part.at<uchar>(y, x)) {
+          floor_max = std::max(floor_max, e);
+        } else {
+          wall_err.push_back(e);
+        }
       } else {
         err[id].push_back(e);
         synth_h[id].push_back(z_at(depth, x, y));
@@ -376,10 +383,17 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
   }
   EXPECT_LT(table_max, 0.001);
   EXPECT_LT(floor_max, 0.002);
+  // The walls: their tops and the faces seen in perspective. With every wall pixel at the
+  // wall tops the median was 7.3 mm off and the 90th percentile 53 mm (a face stood over the
+  // compartment beside it); followed down to the seen floor and table, 0.1 and 2.9 mm.
+  ASSERT_FALSE(wall_err.empty());
+  EXPECT_LT(Quantile(wall_err, 0.5), 0.002);
+  EXPECT_LT(Quantile(wall_err, 0.9), 0.006);
   ASSERT_EQ(err.size(), 5u);
   for (auto& [id, e] : err) {
     std::sort(e.begin(), e.end());
-    EXPECT_LT(e[e.size() / 2], 0.015) << "object " << id;
+    EXPECT_LT(e[e.size() / 2], 0.010) << "object " << id;
+    EXPECT_LT(e[e.size() * 9 / 10], 0.015) << "object " << id;
     EXPECT_NEAR(Quantile(synth_h[id], 0.95), Quantile(true_h[id], 0.95), 0.006) << "object " << id;
   }
 }
