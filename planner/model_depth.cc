@@ -114,6 +114,21 @@ struct RoundProfile {
   }
   bool empty() const { return outer.empty(); }
 
+  /// Whether the ray through `px` passes through the object (its outer surface).
+  bool Hits(const Camera& camera, cv::Point px, const Eigen::Vector3d& axis,
+            double support_z) const {
+    const Eigen::Vector3d dir =
+        camera.X_WC.linear() * (camera.K.inverse() * Eigen::Vector3d(px.x, px.y, 1.0));
+    const Eigen::Vector3d c = camera.X_WC.translation();
+    if (std::abs(dir.z()) < 1e-9) return false;
+    for (int b = static_cast<int>(outer.size()) - 1; b >= 0; --b) {
+      const double t = (support_z + b * 0.001 - c.z()) / dir.z();
+      const Eigen::Vector3d p = c + t * dir;
+      if (std::hypot(p.x() - axis.x(), p.y() - axis.y()) <= outer[b]) return true;
+    }
+    return false;
+  }
+
   /// Where the ray through `px` first meets the object standing with its axis at `axis` on
   /// z = `support_z`, as optical-axis depth; 0 if it misses. Marched down in 1 mm: through the
   /// container's opening, it meets the inner wall where it leaves the inner radius.
@@ -377,6 +392,29 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
         }
       }
     }
+    // Round objects: the profile's own silhouette recentred on the mask (the entry's silhouette
+    // lacks the sides seen only here, which pulls the centroid off by up to a centimetre). Its
+    // pixels over other objects are left out of its centroid: they may hide it.
+    const RoundProfile profile = round ? RoundProfile::Of(m) : RoundProfile();
+    for (int it = 0; it < 3 && !profile.empty(); ++it) {
+      cv::Rect roi = m.ImageBox(origin, yaw) | o.box;
+      roi = cv::Rect(roi.x - 4, roi.y - 4, roi.width + 8, roi.height + 8) & full;
+      cv::Mat sil = cv::Mat::zeros(roi.size(), CV_8UC1);
+      for (int y = 0; y < roi.height; ++y) {
+        const uint16_t* in = inst.ptr<uint16_t>(roi.y + y) + roi.x;
+        for (int x = 0; x < roi.width; ++x) {
+          if ((in[x] == 0 || in[x] == id) &&
+              profile.Hits(camera, {roi.x + x, roi.y + y}, origin, o.support_z))
+            sil.at<uchar>(y, x) = 255;
+        }
+      }
+      if (cv::countNonZero(sil) == 0) break;
+      const cv::Point2d at = Centroid(sil, roi.tl());
+      const Eigen::Vector3d a = OnPlane(camera, at, o.support_z + m.height / 2);
+      const Eigen::Vector3d b = OnPlane(camera, seen, o.support_z + m.height / 2);
+      origin.x() += b.x() - a.x();
+      origin.y() += b.y() - a.y();
+    }
     best = RenderAt(m, origin, yaw, full_mask, o.box);
     const cv::Rect r = best.bbox & full;
     // An outer wall the model guessed (seen here, not where the entry was captured: negative
@@ -425,7 +463,6 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     // the entry was captured: where their ray enters the footprint's prism, else background.
     // Round objects: every pixel cast against the profile, the rendered points aside (they
     // were seen from elsewhere; a wall hidden there is missing, a wall hidden here may show).
-    const RoundProfile profile = round ? RoundProfile::Of(m) : RoundProfile();
     const cv::Rect all = r | o.box;
     for (int y = all.y; y < all.y + all.height; ++y) {
       const uint16_t* in = inst.ptr<uint16_t>(y);
