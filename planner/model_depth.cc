@@ -223,7 +223,7 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
 }  // namespace
 
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
-                        const PoseDictionary& dictionary) {
+                        const PoseDictionary& dictionary, std::map<int, Eigen::Vector2d>* axes) {
   const cv::Mat& inst = maps.instance;
   const cv::Size size = inst.size();
   const cv::Rect full(cv::Point(0, 0), size);
@@ -415,6 +415,7 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       origin.x() += b.x() - a.x();
       origin.y() += b.y() - a.y();
     }
+    if (axes) (*axes)[id] = origin.head<2>();
     best = RenderAt(m, origin, yaw, full_mask, o.box);
     const cv::Rect r = best.bbox & full;
     // An outer wall the model guessed (seen here, not where the entry was captured: negative

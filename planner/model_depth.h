@@ -21,8 +21,10 @@ constexpr double kBoxWallTopM = 0.070, kBoxFloorTopM = 0.005;
 /// surrounds it (the table, the box floor, or the object whose hole or place-on surface rings
 /// it). Mask pixels the model does not cover get the depth of the surface under them, so the
 /// layer builder treats them as background (PerceptionOptions::mask_margin_px). Objects without
-/// a dictionary model stay flat at their support.
+/// a dictionary model stay flat at their support. `axes` (optional) receives each fitted
+/// model's origin (world xy) by instance id, for LabelMaps::axis.
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
-                        const PoseDictionary& dictionary);
+                        const PoseDictionary& dictionary,
+                        std::map<int, Eigen::Vector2d>* axes = nullptr);
 
 }  // namespace simip::planner

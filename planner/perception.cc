@@ -480,8 +480,10 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
       const cv::Point c(box.x + box.width / 2, box.y + box.height / 2);
       const float bd = scene.background_depth.at<float>(c);
       const double support_z = bd > 0 ? scene.camera.Unproject(c.x, c.y, bd).z() : 0.0;
+      const auto axis = maps.axis.find(id);
       l.model =
-          SurfaceModel::FromPatch(l.base, box.tl(), scene.camera, support_z, l.cls, &l.origin_W);
+          SurfaceModel::FromPatch(l.base, box.tl(), scene.camera, support_z, l.cls, &l.origin_W,
+                                  axis != maps.axis.end() ? &axis->second : nullptr);
     }
     cv::Mat vis_patch = cv::Mat::zeros(l.bbox.size(), CV_8UC1);
     const cv::Rect inter = l.bbox & full;

@@ -108,6 +108,9 @@ struct LabelMaps {
   Identity identity;                               ///< names (empty maps: class-based names, "box")
   /// Pose per object id when the perception knows it (else read from depth, else lying).
   std::map<int, bool> vertical;
+  /// Per object id, where a perception that fitted a model to it put the model's origin (world
+  /// xy): the layer's 3-D model is built about it (else under the centre of its top surface).
+  std::map<int, Eigen::Vector2d> axis;
 };
 
 /// Builds the parsed scene (background inpainted, object layers with completion, affordances,

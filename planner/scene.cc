@@ -115,7 +115,8 @@ cv::Rect PlacedBox(cv::Size size, cv::Point2d centre) {
 std::shared_ptr<const SurfaceModel> SurfaceModel::FromPatch(const Appearance& a, cv::Point tl,
                                                             const Camera& camera, double support_z,
                                                             ObjectClass cls,
-                                                            Eigen::Vector3d* origin_W) {
+                                                            Eigen::Vector3d* origin_W,
+                                                            const Eigen::Vector2d* axis) {
   if (a.depth.empty() || a.mask.empty()) return nullptr;
   auto m = std::make_shared<SurfaceModel>();
   m->camera = camera;
@@ -146,6 +147,7 @@ std::shared_ptr<const SurfaceModel> SurfaceModel::FromPatch(const Appearance& a,
     }
   }
   c /= std::max(1, n_top);
+  if (axis) c = *axis;
   const Eigen::Vector3d origin(c.x(), c.y(), std::min(support_z, zmax - 0.002));
   m->height = static_cast<float>(zmax - origin.z());
   m->extrude = cls != ObjectClass::kApple;

@@ -49,10 +49,13 @@ struct SurfaceModel {
   float hole_floor = -1;  ///< containers: height of the lowest visible hole point, else −1
 
   /// From an appearance patch whose top-left is `tl` in the image of `camera`; `support_z` is the
-  /// height of the surface the object rests on. Null when the patch has too little depth.
+  /// height of the surface the object rests on. The origin goes under the centre of the top
+  /// surface, or under `axis` (world xy) when the perception fitted a model and knows it. Null
+  /// when the patch has too little depth.
   static std::shared_ptr<const SurfaceModel> FromPatch(const Appearance& a, cv::Point tl,
                                                        const Camera& camera, double support_z,
-                                                       ObjectClass cls, Eigen::Vector3d* origin_W);
+                                                       ObjectClass cls, Eigen::Vector3d* origin_W,
+                                                       const Eigen::Vector2d* axis = nullptr);
   /// Renders the object with its frame at `origin_W` turned by `yaw_rad` (CCW from above):
   /// bbox-sized patches; `bbox` receives the image box.
   Appearance Render(const Eigen::Vector3d& origin_W, double yaw_rad, cv::Rect* bbox) const;

@@ -212,7 +212,8 @@ ParsedScene LearnedPerception::Parse(const Observation& observation) const {
   const View& view = observation.view;
   LabelMaps maps =
       Labels(view.rgb, observation.has(kChannelDepth) ? view.depth : cv::Mat(), nullptr);
-  if (model_depth_) maps.depth = DepthFromModels(maps, view.camera, *options_.dictionary);
+  if (model_depth_)
+    maps.depth = DepthFromModels(maps, view.camera, *options_.dictionary, &maps.axis);
   // `--completion oracle`: the renderer's amodal masks, each given to the learned instance it
   // covers most of (at least half of the instance's pixels).
   std::map<int, cv::Mat> amodal;

@@ -16,6 +16,7 @@
 
 #include "core/errors.h"
 #include "core/io.h"
+#include "error_of.h"
 #include "planner/learned/completion_nets.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
@@ -24,18 +25,10 @@
 namespace simip::planner::learned {
 namespace {
 
+using testing::ErrorOf;
+
 const std::string kModels = std::string(SIMIP_SOURCE_DIR) + "/models/learned";
 const std::string kScene = std::string(SIMIP_SOURCE_DIR) + "/tests/data/completion/stacks.json";
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError";
-  return "";
-}
 
 // A partial convolution ignores what lies under its mask and renormalises what it sees: a
 // constant image with a hole gives the same output wherever the window holds a valid pixel.

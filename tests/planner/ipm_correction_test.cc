@@ -12,10 +12,13 @@
 
 #include "core/errors.h"
 #include "core/io.h"
+#include "error_of.h"
 #include "loop/metrics.h"
 
 namespace simip::planner::learned {
 namespace {
+
+using testing::ErrorOf;
 
 const std::string kModels = std::string(SIMIP_SOURCE_DIR) + "/models/learned";
 const std::string kData = std::string(SIMIP_SOURCE_DIR) + "/tests/data/ipm";
@@ -68,16 +71,6 @@ TEST_P(ShippedCorrection, ImprovesPsnrAndSsim) {
 }
 
 INSTANTIATE_TEST_SUITE_P(HeldOut, ShippedCorrection, ::testing::Values("000003", "000117"));
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError";
-  return "";
-}
 
 TEST(IpmCorrection, BadWeightsAndInputsAreInputErrors) {
   EXPECT_NE(
