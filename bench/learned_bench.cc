@@ -4,8 +4,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "loop/bench.h"
+#include "loop/closed_loop.h"
 #include "planner/learned/completion.h"
 #include "planner/learned/detector.h"
+#include "planner/model_depth.h"
+#include "planner/perception_factory.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
 #include "sim/spec/scene_spec.h"
@@ -78,6 +82,75 @@ BENCHMARK(BM_CompletionPerOccludedObject)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The first scenes of the `paper` set (seed 1), top view at 1024×768, as the bench renders them.
+const std::vector<sim::Capture>& PaperCaptures() {
+  static const std::vector<sim::Capture> caps = [] {
+    const auto& catalogue = sim::AssetCatalogue::Default();
+    sim::Renderer renderer(catalogue);
+    std::vector<sim::Capture> out;
+    for (int g = 0; g < 6; ++g) {
+      sim::World world(loop::BenchScene(1, g, catalogue, "paper"), catalogue);
+      world.Settle();
+      out.push_back(
+          sim::CaptureState(world.State(), catalogue, renderer, CameraRig::Default(1.0), false));
+    }
+    return out;
+  }();
+  return caps;
+}
+
+const planner::PoseDictionary& Dictionary() {
+  static const planner::PoseDictionary d =
+      planner::PoseDictionary::Load(std::string(SIMIP_SOURCE_DIR) + "/models/posedict");
+  return d;
+}
+
+// What `plan` and `bench` pay to perceive one scene with --perception ARG(1) (0 learned, RGB
+// only; 1 learned-rgbd) on ARG(0) torch threads: detector, segmenters, 3-D from the dictionary
+// (RGB only), learned completion and the layers. Time per scene = 1 / items_per_second.
+void BM_LearnedPerception(benchmark::State& state) {
+  planner::learned::SetTorchThreads(static_cast<int>(state.range(0)));
+  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const char* name = state.range(1) ? "learned-rgbd" : "learned";
+  planner::PerceptionOptions options;
+  options.dictionary = &Dictionary();
+  const auto perception = planner::MakePerception(name, options, kModels);
+  const auto& caps = PaperCaptures();
+  size_t k = 0;
+  for (auto _ : state) {
+    const sim::Capture& c = caps[k++ % caps.size()];
+    const planner::Observation obs =
+        planner::Observe(c.views[0], perception->channels(), loop::IdentityFromLabels(c.labels));
+    benchmark::DoNotOptimize(perception->Parse(obs));
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(name);
+}
+BENCHMARK(BM_LearnedPerception)
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// DepthFromModels alone (what RGB-only perception adds to find the 3-D shape), on the
+// renderer's label maps of the same scenes.
+void BM_DepthFromModels(benchmark::State& state) {
+  const auto& caps = PaperCaptures();
+  size_t k = 0;
+  for (auto _ : state) {
+    const sim::Capture& c = caps[k++ % caps.size()];
+    planner::LabelMaps maps;
+    maps.instance = c.views[0].instance;
+    maps.class_id = c.views[0].class_id;
+    maps.affordance = c.views[0].affordance;
+    maps.identity = loop::IdentityFromLabels(c.labels);
+    benchmark::DoNotOptimize(planner::DepthFromModels(maps, c.views[0].camera, Dictionary()));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_DepthFromModels)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace simip

@@ -10,18 +10,20 @@
 namespace simip::planner {
 namespace {
 
-/// Optical-axis depth of the plane z = h at every pixel of `camera` (0 where the ray misses).
-cv::Mat PlaneDepth(const Camera& camera, double h) {
-  cv::Mat d(camera.height, camera.width, CV_32FC1);
-  const Eigen::Matrix3d Kinv = camera.K.inverse();
-  const Eigen::Matrix3d R = camera.X_WC.linear();
+/// Optical-axis depth at every pixel of `camera` of the plane z = heights(pixel) (0 where the
+/// ray misses it).
+cv::Mat DepthOfHeights(const Camera& camera, const cv::Mat& heights) {
+  cv::Mat d(heights.size(), CV_32FC1);
+  // The ray's world z per unit depth is linear in the pixel: row 2 of R·K⁻¹.
+  const Eigen::RowVector3d r = (camera.X_WC.linear() * camera.K.inverse()).row(2);
   const double cz = camera.X_WC.translation().z();
   for (int v = 0; v < d.rows; ++v) {
+    const float* h = heights.ptr<float>(v);
     float* row = d.ptr<float>(v);
     for (int u = 0; u < d.cols; ++u) {
-      const Eigen::Vector3d dir = R * (Kinv * Eigen::Vector3d(u, v, 1.0));  // camera z = 1
-      row[u] = std::abs(dir.z()) > 1e-9 ? static_cast<float>((h - cz) / dir.z()) : 0.0f;
-      if (row[u] < 0) row[u] = 0;
+      const double dz = r(0) * u + r(1) * v + r(2);
+      const double t = std::abs(dz) > 1e-9 ? (h[u] - cz) / dz : 0.0;
+      row[u] = t > 0 ? static_cast<float>(t) : 0.0f;
     }
   }
   return d;
@@ -35,6 +37,27 @@ Eigen::Vector3d OnPlane(const Camera& camera, cv::Point2d px, double h) {
   const double t = (h - c.z()) / dir.z();
   return c + t * dir;
 }
+
+/// A viewing ray: its points on planes z = h, and their optical-axis depth (the direction's
+/// camera-frame z is 1, so depth is the ray parameter).
+struct Ray {
+  Eigen::Vector3d c, d;
+  bool valid() const { return std::abs(d.z()) > 1e-9; }
+  double DepthAt(double h) const { return (h - c.z()) / d.z(); }
+  Eigen::Vector2d At(double h) const { return c.head<2>() + DepthAt(h) * d.head<2>(); }
+};
+
+/// The rays of a camera, with K⁻¹ computed once.
+class Rays {
+ public:
+  explicit Rays(const Camera& camera)
+      : m_(camera.X_WC.linear() * camera.K.inverse()), c_(camera.X_WC.translation()) {}
+  Ray Through(cv::Point2d px) const { return {c_, m_ * Eigen::Vector3d(px.x, px.y, 1.0)}; }
+
+ private:
+  Eigen::Matrix3d m_;
+  Eigen::Vector3d c_;
+};
 
 const PoseEntry* EntryFor(const PoseDictionary& dict, const std::string& name, ObjectClass cls,
                           bool vertical) {
@@ -68,6 +91,32 @@ Fit RenderAt(const SurfaceModel& m, const Eigen::Vector3d& origin, double yaw, c
   return f;
 }
 
+/// IoU with `mask` (in `mask_box`) of a prismatic model's silhouette at a pose: the convex hull
+/// of its footprint at the support and at the top, projected. A cheap stand-in for Render in
+/// the yaw search (its silhouette is that hull for prismatic objects).
+double PrismIoU(const SurfaceModel& m, const Camera& camera, const Eigen::Vector3d& origin,
+                double yaw, const cv::Mat& mask, cv::Rect mask_box) {
+  std::vector<cv::Point2f> px;
+  for (const cv::Point2f& q : m.FootprintW(origin, yaw)) {
+    for (double z : {origin.z(), origin.z() + m.height}) {
+      if (const auto uv = camera.Project(Eigen::Vector3d(q.x, q.y, z)))
+        px.emplace_back(static_cast<float>(uv->x()), static_cast<float>(uv->y()));
+    }
+  }
+  if (px.size() < 3) return 0.0;
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(px, hull);
+  const cv::Rect hb = cv::boundingRect(hull);
+  const cv::Rect u = hb | mask_box;
+  cv::Mat a = cv::Mat::zeros(u.size(), CV_8UC1), b = a.clone();
+  std::vector<cv::Point> poly;
+  for (const cv::Point2f& q : hull) poly.emplace_back(cvRound(q.x) - u.x, cvRound(q.y) - u.y);
+  cv::fillConvexPoly(a, poly, 255);
+  mask(mask_box).copyTo(b(mask_box - u.tl()));
+  const double inter = cv::countNonZero(a & b), uni = cv::countNonZero(a | b);
+  return uni > 0 ? inter / uni : 0.0;
+}
+
 cv::Point2d Centroid(const cv::Mat& m, cv::Point tl) {
   const cv::Moments mo = cv::moments(m, true);
   if (mo.m00 <= 0) return cv::Point2d(tl);
@@ -80,7 +129,7 @@ cv::Point2d Centroid(const cv::Mat& m, cv::Point tl) {
 /// radius, so a dictionary entry captured elsewhere in the image still knows the sides seen
 /// here. Empty millimetres take the nearest filled one below (else above).
 struct RoundProfile {
-  std::vector<float> outer, inner;  // inner empty: no hole
+  std::vector<float> outer, inner;  // m; inner empty: no hole
   float hole_floor = -1;
 
   static RoundProfile Of(const SurfaceModel& m) {
@@ -101,6 +150,18 @@ struct RoundProfile {
       r.inner = std::move(inner);
       r.hole_floor = m.hole_floor;
     }
+    r.outer2.resize(n);
+    r.max_outer = 0;
+    for (int b = 0; b < n; ++b) {
+      r.outer2[b] = static_cast<double>(r.outer[b]) * r.outer[b];
+      r.max_outer = std::max(r.max_outer, static_cast<double>(r.outer[b]));
+    }
+    r.inner2.resize(r.inner.size());
+    for (size_t b = 0; b < r.inner.size(); ++b) {
+      // Millimetres at or below the hole floor are no opening.
+      r.inner2[b] =
+          b * 0.001 > r.hole_floor + 0.0005 ? static_cast<double>(r.inner[b]) * r.inner[b] : -1.0;
+    }
     return r;
   }
   static bool Fill(std::vector<float>& v) {
@@ -114,41 +175,34 @@ struct RoundProfile {
   }
   bool empty() const { return outer.empty(); }
 
-  /// Whether the ray through `px` passes through the object (its outer surface).
-  bool Hits(const Camera& camera, cv::Point px, const Eigen::Vector3d& axis,
-            double support_z) const {
-    const Eigen::Vector3d dir =
-        camera.X_WC.linear() * (camera.K.inverse() * Eigen::Vector3d(px.x, px.y, 1.0));
-    const Eigen::Vector3d c = camera.X_WC.translation();
-    if (std::abs(dir.z()) < 1e-9) return false;
-    for (int b = static_cast<int>(outer.size()) - 1; b >= 0; --b) {
-      const double t = (support_z + b * 0.001 - c.z()) / dir.z();
-      const Eigen::Vector3d p = c + t * dir;
-      if (std::hypot(p.x() - axis.x(), p.y() - axis.y()) <= outer[b]) return true;
+  /// Optical-axis depth where `ray` first meets the object standing with its axis at `axis` on
+  /// z = `support_z`; 0 if it misses. Marched down in 1 mm: through a container's opening it
+  /// meets the inner wall where it leaves the inner radius. With `outer_only`, the first point
+  /// inside the outer surface (the silhouette test).
+  double Cast(const Ray& ray, const Eigen::Vector3d& axis, double support_z,
+              bool outer_only = false) const {
+    if (!ray.valid()) return 0.0;
+    const int n = static_cast<int>(outer.size());
+    // The ray's xy is linear in z: p(b) = p0 + b * step. Rays that pass farther from the axis
+    // than the widest radius miss.
+    const Eigen::Vector2d p0 = ray.At(support_z) - axis.head<2>();
+    const Eigen::Vector2d step = (ray.At(support_z + 0.001) - axis.head<2>()) - p0;
+    const Eigen::Vector2d seg = step * (n - 1);
+    const double len2 = seg.squaredNorm();
+    const double t = len2 > 0 ? std::clamp(-p0.dot(seg) / len2, 0.0, 1.0) : 0.0;
+    if ((p0 + t * seg).squaredNorm() > max_outer * max_outer) return 0.0;
+    const bool hole = !outer_only && !inner2.empty();
+    for (int b = n - 1; b >= 0; --b) {
+      const double r2 = (p0 + b * step).squaredNorm();
+      if (hole && r2 <= inner2[b]) continue;
+      if (r2 <= outer2[b]) return ray.DepthAt(support_z + b * 0.001);
     }
-    return false;
+    return 0.0;
   }
 
-  /// Where the ray through `px` first meets the object standing with its axis at `axis` on
-  /// z = `support_z`, as optical-axis depth; 0 if it misses. Marched down in 1 mm: through the
-  /// container's opening, it meets the inner wall where it leaves the inner radius.
-  float Cast(const Camera& camera, cv::Point px, const Eigen::Vector3d& axis,
-             double support_z) const {
-    const Eigen::Vector3d dir =
-        camera.X_WC.linear() * (camera.K.inverse() * Eigen::Vector3d(px.x, px.y, 1.0));
-    const Eigen::Vector3d c = camera.X_WC.translation();
-    if (std::abs(dir.z()) < 1e-9) return 0.0f;
-    const int n = static_cast<int>(outer.size());
-    for (int b = n - 1; b >= 0; --b) {
-      const double z = support_z + b * 0.001;
-      const double t = (z - c.z()) / dir.z();
-      const Eigen::Vector3d p = c + t * dir;
-      const double rad = std::hypot(p.x() - axis.x(), p.y() - axis.y());
-      if (!inner.empty() && b * 0.001 > hole_floor + 0.0005 && rad <= inner[b]) continue;
-      if (rad <= outer[b]) return static_cast<float>(t * dir.dot(camera.X_WC.linear().col(2)));
-    }
-    return 0.0f;
-  }
+ private:
+  std::vector<double> outer2, inner2;
+  double max_outer = 0;
 };
 
 /// The box's wall pixels (not place-on) at their true depth, where `depth` has them all at the
@@ -159,12 +213,13 @@ struct RoundProfile {
 /// floor pixels on z = floor and the table pixels on z = 0. A wall top stops at once, a face
 /// where it meets the floor or the table.
 void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, const cv::Mat& aff,
-                  const Camera& camera, cv::Mat& depth) {
+                  const Rays& rays, cv::Mat& depth) {
   constexpr double kCell = 0.001;
   double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
   for (const cv::Point& p : box_px) {
+    const Ray ray = rays.Through(p);
     for (double h : {0.0, kBoxWallTopM}) {
-      const Eigen::Vector3d w = OnPlane(camera, p, h);
+      const Eigen::Vector2d w = ray.At(h);
       x0 = std::min(x0, w.x());
       y0 = std::min(y0, w.y());
       x1 = std::max(x1, w.x());
@@ -175,8 +230,7 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
   const int gw = static_cast<int>((x1 - x0) / kCell) + 2;
   const int gh = static_cast<int>((y1 - y0) / kCell) + 2;
   if (gw > 4000 || gh > 4000) return;  // a box no camera here sees whole: leave the wall tops
-  const auto cell = [&](cv::Point px, double h) {
-    const Eigen::Vector3d w = OnPlane(camera, px, h);
+  const auto cell = [&](const Eigen::Vector2d& w) {
     return cv::Point(static_cast<int>(std::floor((w.x() - x0) / kCell)),
                      static_cast<int>(std::floor((w.y() - y0) / kCell)));
   };
@@ -184,7 +238,7 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
   cv::Mat floor = cv::Mat::zeros(gh, gw, CV_8UC1), table = floor.clone();
   for (const cv::Point& p : box_px) {
     if (!(aff.at<uchar>(p) & kPlaceOn)) continue;
-    const cv::Point c = cell(p, kBoxFloorTopM);
+    const cv::Point c = cell(rays.Through(p).At(kBoxFloorTopM));
     if (grid.contains(c)) floor.at<uchar>(c) = 255;
   }
   // Table pixels near the box: those whose point on z = 0 falls in the grid.
@@ -196,27 +250,29 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
     const uint16_t* in = inst.ptr<uint16_t>(y);
     for (int x = around.x; x < around.x + around.width; ++x) {
       if (in[x]) continue;
-      const cv::Point c = cell({x, y}, 0.0);
+      const cv::Point c = cell(rays.Through(cv::Point(x, y)).At(0.0));
       if (grid.contains(c)) table.at<uchar>(c) = 255;
     }
   }
   const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
   cv::morphologyEx(floor, floor, cv::MORPH_CLOSE, k3);
   cv::morphologyEx(table, table, cv::MORPH_CLOSE, k3);
-  const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
   for (const cv::Point& p : box_px) {
     if (aff.at<uchar>(p) & kPlaceOn) continue;
-    double z = kBoxWallTopM;
-    for (; z > 0; z -= 0.001) {
-      const cv::Point c = cell(p, z);
+    const Ray ray = rays.Through(p);
+    const Eigen::Vector2d top = ray.At(kBoxWallTopM), step = ray.At(kBoxWallTopM - 0.001) - top;
+    const int floor_mm = static_cast<int>(std::lround(kBoxFloorTopM * 1000));
+    int mm = static_cast<int>(std::lround(kBoxWallTopM * 1000));
+    for (Eigen::Vector2d w = top; mm > 0; --mm, w += step) {
+      const cv::Point c = cell(w);
       if (!grid.contains(c)) break;
       if (floor.at<uchar>(c)) {
-        if (z <= kBoxFloorTopM) break;
+        if (mm <= floor_mm) break;
       } else if (!table.at<uchar>(c)) {
         break;
       }
     }
-    depth.at<float>(p) = static_cast<float>((X_CW * OnPlane(camera, p, std::max(z, 0.0))).z());
+    depth.at<float>(p) = static_cast<float>(ray.DepthAt(mm * 0.001));
   }
 }
 
@@ -227,6 +283,7 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   const cv::Mat& inst = maps.instance;
   const cv::Size size = inst.size();
   const cv::Rect full(cv::Point(0, 0), size);
+  const Rays rays(camera);
   // Surface heights: table, box floor and wall tops.
   cv::Mat height = cv::Mat::zeros(size, CV_32FC1);
   std::map<int, std::vector<cv::Point>> pixels;
@@ -326,26 +383,10 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   for (auto& [id, o] : objs) surface_of(id);
 
   // Under every object, the surface it rests on; then each model rendered over its mask.
-  cv::Mat depth = cv::Mat::zeros(size, CV_32FC1);
-  {
-    std::map<float, cv::Mat> planes;
-    auto plane = [&](float h) -> const cv::Mat& {
-      auto it = planes.find(h);
-      if (it == planes.end()) it = planes.emplace(h, PlaneDepth(camera, h)).first;
-      return it->second;
-    };
-    cv::Mat under = height.clone();
-    for (const auto& [id, o] : objs) {
-      under(o.box).setTo(static_cast<float>(o.support_z), o.mask);
-    }
-    std::set<float> levels;
-    for (int y = 0; y < size.height; ++y) {
-      const float* h = under.ptr<float>(y);
-      for (int x = 0; x < size.width; ++x) levels.insert(h[x]);
-    }
-    for (float h : levels) plane(h).copyTo(depth, under == h);
-  }
-  if (box_id) BoxWallDepth(pixels[box_id], inst, aff, camera, depth);
+  cv::Mat under = height.clone();
+  for (const auto& [id, o] : objs) under(o.box).setTo(static_cast<float>(o.support_z), o.mask);
+  cv::Mat depth = DepthOfHeights(camera, under);
+  if (box_id) BoxWallDepth(pixels[box_id], inst, aff, rays, depth);
   for (auto& [id, o] : objs) {
     if (!o.entry) continue;
     const SurfaceModel& m = *o.entry->model;
@@ -369,10 +410,11 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     best = RenderAt(m, origin, yaw, full_mask, o.box);
     recentre(best);
     if (turns) {
+      double best_iou = -1;
       for (int deg = 0; deg < 180; deg += 6) {
-        Fit f = RenderAt(m, origin, deg * M_PI / 180, full_mask, o.box);
-        if (f.iou > best.iou) {
-          best = std::move(f);
+        const double iou = PrismIoU(m, camera, origin, deg * M_PI / 180, full_mask, o.box);
+        if (iou > best_iou) {
+          best_iou = iou;
           yaw = deg * M_PI / 180;
         }
       }
@@ -383,11 +425,11 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     }
     if (turns) {
       const double y0 = yaw;
-      best = RenderAt(m, origin, yaw, full_mask, o.box);
+      double best_iou = PrismIoU(m, camera, origin, yaw, full_mask, o.box);
       for (int d = -3; d <= 3; ++d) {
-        Fit f = RenderAt(m, origin, y0 + d * M_PI / 180, full_mask, o.box);
-        if (f.iou > best.iou) {
-          best = std::move(f);
+        const double iou = PrismIoU(m, camera, origin, y0 + d * M_PI / 180, full_mask, o.box);
+        if (iou > best_iou) {
+          best_iou = iou;
           yaw = y0 + d * M_PI / 180;
         }
       }
@@ -404,7 +446,8 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
         const uint16_t* in = inst.ptr<uint16_t>(roi.y + y) + roi.x;
         for (int x = 0; x < roi.width; ++x) {
           if ((in[x] == 0 || in[x] == id) &&
-              profile.Hits(camera, {roi.x + x, roi.y + y}, origin, o.support_z))
+              profile.Cast(rays.Through(cv::Point(roi.x + x, roi.y + y)), origin, o.support_z,
+                           /*outer_only=*/true) > 0)
             sil.at<uchar>(y, x) = 255;
         }
       }
@@ -422,15 +465,28 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     // depth, or none) is where the pixel's ray enters the footprint's prism, sampled top-down in
     // 1 mm.
     const std::vector<cv::Point2f> foot = m.FootprintW(origin, yaw);
-    const Eigen::Isometry3d X_CW = camera.X_WC.inverse();
+    float fx0 = 1e9f, fy0 = 1e9f, fx1 = -1e9f, fy1 = -1e9f;
+    for (const cv::Point2f& q : foot) {
+      fx0 = std::min(fx0, q.x);
+      fy0 = std::min(fy0, q.y);
+      fx1 = std::max(fx1, q.x);
+      fy1 = std::max(fy1, q.y);
+    }
     const auto wall_depth = [&](cv::Point px) -> float {
       if (foot.size() < 3 || !m.extrude) return 0.0f;
+      const Ray ray = rays.Through(px);
+      if (!ray.valid()) return 0.0f;
+      const Eigen::Vector2d a = ray.At(o.support_z + m.height), b = ray.At(o.support_z);
+      // Rays whose path over the object's height misses the footprint's box miss it.
+      if (std::max(a.x(), b.x()) < fx0 || std::min(a.x(), b.x()) > fx1 ||
+          std::max(a.y(), b.y()) < fy0 || std::min(a.y(), b.y()) > fy1)
+        return 0.0f;
       for (double z = o.support_z + m.height; z > o.support_z; z -= 0.001) {
-        const Eigen::Vector3d p = OnPlane(camera, px, z);
+        const Eigen::Vector2d w = ray.At(z);
         if (cv::pointPolygonTest(foot,
-                                 cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())),
+                                 cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())),
                                  false) >= 0)
-          return static_cast<float>((X_CW * p).z());
+          return static_cast<float>(ray.DepthAt(z));
       }
       return 0.0f;
     };
@@ -450,15 +506,17 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     }
     const auto hole_depth = [&](cv::Point px) -> float {
       if (hole.size() < 3) return wall_depth(px);
+      const Ray ray = rays.Through(px);
+      if (!ray.valid()) return 0.0f;
       const double floor = o.support_z + m.hole_floor;
       double z = o.support_z + m.height;
       for (; z > floor; z -= 0.001) {
-        const Eigen::Vector3d p = OnPlane(camera, px, z);
+        const Eigen::Vector2d w = ray.At(z);
         if (cv::pointPolygonTest(
-                hole, cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())), false) < 0)
+                hole, cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())), false) < 0)
           break;
       }
-      return static_cast<float>((X_CW * OnPlane(camera, px, std::max(z, floor))).z());
+      return static_cast<float>(ray.DepthAt(std::max(z, floor)));
     };
     // Mask pixels the model's silhouette leaves out are mostly a side seen here but not where
     // the entry was captured: where their ray enters the footprint's prism, else background.
@@ -471,8 +529,8 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       for (int x = all.x; x < all.x + all.width; ++x) {
         if (in[x] != id) continue;
         if (!profile.empty()) {
-          const float cd = profile.Cast(camera, {x, y}, origin, o.support_z);
-          if (cd > 0) d[x] = cd;
+          const double cd = profile.Cast(rays.Through(cv::Point(x, y)), origin, o.support_z);
+          if (cd > 0) d[x] = static_cast<float>(cd);
           continue;
         }
         const cv::Point q(x - best.bbox.x, y - best.bbox.y);
