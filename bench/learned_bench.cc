@@ -1,5 +1,5 @@
-// The learned networks on a render (libtorch, one thread as in the bench workers). Run:
-// build/bench/learned_bench
+// The learned networks on renders (libtorch; the thread count is each benchmark's first
+// argument, one as in the bench workers). Run: build/bench/learned_bench
 #include <benchmark/benchmark.h>
 
 #include <opencv2/imgproc.hpp>
@@ -117,13 +117,13 @@ void BM_LearnedPerception(benchmark::State& state) {
   options.dictionary = &Dictionary();
   const auto perception = planner::MakePerception(name, options, kModels);
   const auto& caps = PaperCaptures();
+  const auto observe = [&](size_t k) {
+    const sim::Capture& c = caps[k % caps.size()];
+    return planner::Observe(c.views[0], perception->channels(), loop::IdentityFromLabels(c.labels));
+  };
+  benchmark::DoNotOptimize(perception->Parse(observe(0)));  // warm-up: first torch calls
   size_t k = 0;
-  for (auto _ : state) {
-    const sim::Capture& c = caps[k++ % caps.size()];
-    const planner::Observation obs =
-        planner::Observe(c.views[0], perception->channels(), loop::IdentityFromLabels(c.labels));
-    benchmark::DoNotOptimize(perception->Parse(obs));
-  }
+  for (auto _ : state) benchmark::DoNotOptimize(perception->Parse(observe(k++)));
   state.SetItemsProcessed(state.iterations());
   state.SetLabel(name);
 }
@@ -135,9 +135,11 @@ BENCHMARK(BM_LearnedPerception)
     ->UseRealTime();
 
 // DepthFromModels alone (what RGB-only perception adds to find the 3-D shape), on the
-// renderer's label maps of the same scenes.
+// renderer's label maps of the same scenes, one thread.
 void BM_DepthFromModels(benchmark::State& state) {
+  cv::setNumThreads(1);
   const auto& caps = PaperCaptures();
+  const planner::PoseDictionary& dictionary = Dictionary();
   size_t k = 0;
   for (auto _ : state) {
     const sim::Capture& c = caps[k++ % caps.size()];
@@ -146,7 +148,7 @@ void BM_DepthFromModels(benchmark::State& state) {
     maps.class_id = c.views[0].class_id;
     maps.affordance = c.views[0].affordance;
     maps.identity = loop::IdentityFromLabels(c.labels);
-    benchmark::DoNotOptimize(planner::DepthFromModels(maps, c.views[0].camera, Dictionary()));
+    benchmark::DoNotOptimize(planner::DepthFromModels(maps, c.views[0].camera, dictionary));
   }
   state.SetItemsProcessed(state.iterations());
 }

@@ -75,19 +75,11 @@ const PoseEntry* EntryFor(const PoseDictionary& dict, const std::string& name, O
 struct Fit {
   Appearance rendered;
   cv::Rect bbox;
-  double iou = -1;
 };
 
-Fit RenderAt(const SurfaceModel& m, const Eigen::Vector3d& origin, double yaw, const cv::Mat& mask,
-             cv::Rect mask_box) {
+Fit RenderAt(const SurfaceModel& m, const Eigen::Vector3d& origin, double yaw) {
   Fit f;
   f.rendered = m.Render(origin, yaw, &f.bbox);
-  const cv::Rect u = f.bbox | mask_box;
-  cv::Mat a = cv::Mat::zeros(u.size(), CV_8UC1), b = a.clone();
-  f.rendered.mask.copyTo(a(f.bbox - u.tl()));
-  mask(mask_box).copyTo(b(mask_box - u.tl()));
-  const double inter = cv::countNonZero(a & b), uni = cv::countNonZero(a | b);
-  f.iou = uni > 0 ? inter / uni : 0;
   return f;
 }
 
@@ -128,42 +120,64 @@ cv::Point2d Centroid(const cv::Mat& m, cv::Point tl) {
 /// containers, the inner one (largest of its hole points). Any view of a round wall gives its
 /// radius, so a dictionary entry captured elsewhere in the image still knows the sides seen
 /// here. Empty millimetres take the nearest filled one below (else above).
-struct RoundProfile {
-  std::vector<float> outer, inner;  // m; inner empty: no hole
-  float hole_floor = -1;
-
+class RoundProfile {
+ public:
   static RoundProfile Of(const SurfaceModel& m) {
     RoundProfile r;
     if (m.height <= 0) return r;
     const int n = static_cast<int>(m.height * 1000) + 1;
     const auto bin = [n](float z) { return std::clamp(static_cast<int>(z * 1000), 0, n - 1); };
-    r.outer.assign(n, -1.0f);
-    std::vector<float> inner(n, -1.0f);
+    std::vector<float> outer(n, -1.0f), inner(n, -1.0f);
     for (size_t i = 0; i < m.p_O.size(); ++i) {
       const cv::Point3f& q = m.p_O[i];
       const float rad = std::hypot(q.x, q.y);
-      r.outer[bin(q.z)] = std::max(r.outer[bin(q.z)], rad);
+      outer[bin(q.z)] = std::max(outer[bin(q.z)], rad);
       if (m.aff[i] & kHole) inner[bin(q.z)] = std::max(inner[bin(q.z)], rad);
     }
-    if (!Fill(r.outer)) return RoundProfile();
+    if (!Fill(outer)) return r;
+    for (float v : outer) {
+      r.outer2_.push_back(static_cast<double>(v) * v);
+      r.max_outer_ = std::max(r.max_outer_, static_cast<double>(v));
+    }
     if (m.hole_floor >= 0 && Fill(inner)) {
-      r.inner = std::move(inner);
-      r.hole_floor = m.hole_floor;
-    }
-    r.outer2.resize(n);
-    r.max_outer = 0;
-    for (int b = 0; b < n; ++b) {
-      r.outer2[b] = static_cast<double>(r.outer[b]) * r.outer[b];
-      r.max_outer = std::max(r.max_outer, static_cast<double>(r.outer[b]));
-    }
-    r.inner2.resize(r.inner.size());
-    for (size_t b = 0; b < r.inner.size(); ++b) {
-      // Millimetres at or below the hole floor are no opening.
-      r.inner2[b] =
-          b * 0.001 > r.hole_floor + 0.0005 ? static_cast<double>(r.inner[b]) * r.inner[b] : -1.0;
+      // The opening: the millimetres more than half a millimetre above the hole floor.
+      for (int b = 0; b < n; ++b) {
+        const bool open = b * 0.001 > m.hole_floor + 0.0005;
+        r.inner2_.push_back(open ? static_cast<double>(inner[b]) * inner[b] : -1.0);
+      }
     }
     return r;
   }
+
+  bool empty() const { return outer2_.empty(); }
+
+  /// Optical-axis depth where `ray` first meets the object standing with its axis at `axis_W`
+  /// (world) on z = `support_z`; 0 if it misses. Marched down in 1 mm: through a container's
+  /// opening it meets the inner wall where it leaves the inner radius. With `outer_only`, the
+  /// first point inside the outer surface (the silhouette test).
+  double Cast(const Ray& ray, const Eigen::Vector3d& axis_W, double support_z,
+              bool outer_only = false) const {
+    if (!ray.valid()) return 0.0;
+    const int n = static_cast<int>(outer2_.size());
+    // The ray's xy is linear in z: p(b) = p0 + b * step. Rays that pass farther from the axis
+    // than the widest radius miss.
+    const Eigen::Vector2d p0 = ray.At(support_z) - axis_W.head<2>();
+    const Eigen::Vector2d step = (ray.At(support_z + 0.001) - axis_W.head<2>()) - p0;
+    const Eigen::Vector2d seg = step * (n - 1);
+    const double len2 = seg.squaredNorm();
+    const double t = len2 > 0 ? std::clamp(-p0.dot(seg) / len2, 0.0, 1.0) : 0.0;
+    if ((p0 + t * seg).squaredNorm() > max_outer_ * max_outer_) return 0.0;
+    const bool hole = !outer_only && !inner2_.empty();
+    for (int b = n - 1; b >= 0; --b) {
+      const double r2 = (p0 + b * step).squaredNorm();
+      if (hole && r2 <= inner2_[b]) continue;
+      if (r2 <= outer2_[b]) return ray.DepthAt(support_z + b * 0.001);
+    }
+    return 0.0;
+  }
+
+ private:
+  /// Empty millimetres (< 0) take the nearest filled one below, else above; false if none is.
   static bool Fill(std::vector<float>& v) {
     const auto first = std::find_if(v.begin(), v.end(), [](float x) { return x >= 0; });
     if (first == v.end()) return false;
@@ -173,51 +187,24 @@ struct RoundProfile {
     }
     return true;
   }
-  bool empty() const { return outer.empty(); }
 
-  /// Optical-axis depth where `ray` first meets the object standing with its axis at `axis` on
-  /// z = `support_z`; 0 if it misses. Marched down in 1 mm: through a container's opening it
-  /// meets the inner wall where it leaves the inner radius. With `outer_only`, the first point
-  /// inside the outer surface (the silhouette test).
-  double Cast(const Ray& ray, const Eigen::Vector3d& axis, double support_z,
-              bool outer_only = false) const {
-    if (!ray.valid()) return 0.0;
-    const int n = static_cast<int>(outer.size());
-    // The ray's xy is linear in z: p(b) = p0 + b * step. Rays that pass farther from the axis
-    // than the widest radius miss.
-    const Eigen::Vector2d p0 = ray.At(support_z) - axis.head<2>();
-    const Eigen::Vector2d step = (ray.At(support_z + 0.001) - axis.head<2>()) - p0;
-    const Eigen::Vector2d seg = step * (n - 1);
-    const double len2 = seg.squaredNorm();
-    const double t = len2 > 0 ? std::clamp(-p0.dot(seg) / len2, 0.0, 1.0) : 0.0;
-    if ((p0 + t * seg).squaredNorm() > max_outer * max_outer) return 0.0;
-    const bool hole = !outer_only && !inner2.empty();
-    for (int b = n - 1; b >= 0; --b) {
-      const double r2 = (p0 + b * step).squaredNorm();
-      if (hole && r2 <= inner2[b]) continue;
-      if (r2 <= outer2[b]) return ray.DepthAt(support_z + b * 0.001);
-    }
-    return 0.0;
-  }
-
- private:
-  std::vector<double> outer2, inner2;
-  double max_outer = 0;
+  std::vector<double> outer2_, inner2_;  // squared radii per millimetre; inner2_ empty: no hole
+  double max_outer_ = 0;
 };
 
 /// The box's wall pixels (not place-on) at their true depth, where `depth` has them all at the
 /// wall tops: a wall's inner face seen in perspective would otherwise stand 70 mm high over the
 /// compartment next to it, a phantom obstacle up to centimetres wide (and an outer face over the
 /// table). A solid column cannot stand where the ground under it is seen, so each wall pixel's
-/// ray is followed down from the wall tops until it leaves the seen ground: a 1 mm grid of the
-/// floor pixels on z = floor and the table pixels on z = 0. A wall top stops at once, a face
-/// where it meets the floor or the table.
+/// ray is followed down from the wall tops until it leaves the seen ground: a grid (1 mm, or a
+/// pixel's footprint when larger) of the floor pixels on z = floor and the table pixels on
+/// z = 0. A wall top stops at once, a face where it meets the floor or the table.
 void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, const cv::Mat& aff,
-                  const Rays& rays, cv::Mat& depth) {
-  constexpr double kCell = 0.001;
+                  const Camera& camera, const Rays& rays, cv::Mat& depth) {
   double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
   for (const cv::Point& p : box_px) {
     const Ray ray = rays.Through(p);
+    if (!ray.valid()) return;
     for (double h : {0.0, kBoxWallTopM}) {
       const Eigen::Vector2d w = ray.At(h);
       x0 = std::min(x0, w.x());
@@ -226,20 +213,24 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
       y1 = std::max(y1, w.y());
     }
   }
-  if (x1 < x0) return;
+  if (box_px.empty() || !(x1 - x0 < 4.0 && y1 - y0 < 4.0)) return;  // no box a camera here sees
+  // Grid cells of 1 mm, or of a pixel's footprint on the floor when that is larger (low
+  // resolutions), so that the seen floor has no gaps the closing below cannot fill.
+  const Ray mid = rays.Through(box_px[box_px.size() / 2]);
+  const double px_m = mid.DepthAt(kBoxFloorTopM) * mid.d.norm() / camera.K(0, 0);
+  const double kCell = std::max(0.001, px_m);
   const int gw = static_cast<int>((x1 - x0) / kCell) + 2;
   const int gh = static_cast<int>((y1 - y0) / kCell) + 2;
-  if (gw > 4000 || gh > 4000) return;  // a box no camera here sees whole: leave the wall tops
   const auto cell = [&](const Eigen::Vector2d& w) {
     return cv::Point(static_cast<int>(std::floor((w.x() - x0) / kCell)),
                      static_cast<int>(std::floor((w.y() - y0) / kCell)));
   };
   const cv::Rect grid(0, 0, gw, gh);
-  cv::Mat floor = cv::Mat::zeros(gh, gw, CV_8UC1), table = floor.clone();
+  cv::Mat floor_seen = cv::Mat::zeros(gh, gw, CV_8UC1), table_seen = floor_seen.clone();
   for (const cv::Point& p : box_px) {
     if (!(aff.at<uchar>(p) & kPlaceOn)) continue;
     const cv::Point c = cell(rays.Through(p).At(kBoxFloorTopM));
-    if (grid.contains(c)) floor.at<uchar>(c) = 255;
+    if (grid.contains(c)) floor_seen.at<uchar>(c) = 255;
   }
   // Table pixels near the box: those whose point on z = 0 falls in the grid.
   const cv::Rect near = cv::boundingRect(box_px);
@@ -251,24 +242,25 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
     for (int x = around.x; x < around.x + around.width; ++x) {
       if (in[x]) continue;
       const cv::Point c = cell(rays.Through(cv::Point(x, y)).At(0.0));
-      if (grid.contains(c)) table.at<uchar>(c) = 255;
+      if (grid.contains(c)) table_seen.at<uchar>(c) = 255;
     }
   }
   const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
-  cv::morphologyEx(floor, floor, cv::MORPH_CLOSE, k3);
-  cv::morphologyEx(table, table, cv::MORPH_CLOSE, k3);
+  cv::morphologyEx(floor_seen, floor_seen, cv::MORPH_CLOSE, k3);
+  cv::morphologyEx(table_seen, table_seen, cv::MORPH_CLOSE, k3);
+  constexpr int kWallTopMm = static_cast<int>(kBoxWallTopM * 1000 + 0.5);
+  constexpr int kFloorMm = static_cast<int>(kBoxFloorTopM * 1000 + 0.5);
   for (const cv::Point& p : box_px) {
     if (aff.at<uchar>(p) & kPlaceOn) continue;
     const Ray ray = rays.Through(p);
     const Eigen::Vector2d top = ray.At(kBoxWallTopM), step = ray.At(kBoxWallTopM - 0.001) - top;
-    const int floor_mm = static_cast<int>(std::lround(kBoxFloorTopM * 1000));
-    int mm = static_cast<int>(std::lround(kBoxWallTopM * 1000));
+    int mm = kWallTopMm;
     for (Eigen::Vector2d w = top; mm > 0; --mm, w += step) {
       const cv::Point c = cell(w);
       if (!grid.contains(c)) break;
-      if (floor.at<uchar>(c)) {
-        if (mm <= floor_mm) break;
-      } else if (!table.at<uchar>(c)) {
+      if (floor_seen.at<uchar>(c)) {
+        if (mm <= kFloorMm) break;
+      } else if (!table_seen.at<uchar>(c)) {
         break;
       }
     }
@@ -386,7 +378,7 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   cv::Mat under = height.clone();
   for (const auto& [id, o] : objs) under(o.box).setTo(static_cast<float>(o.support_z), o.mask);
   cv::Mat depth = DepthOfHeights(camera, under);
-  if (box_id) BoxWallDepth(pixels[box_id], inst, aff, rays, depth);
+  if (box_id) BoxWallDepth(pixels[box_id], inst, aff, camera, rays, depth);
   for (auto& [id, o] : objs) {
     if (!o.entry) continue;
     const SurfaceModel& m = *o.entry->model;
@@ -407,7 +399,7 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       origin.x() += b.x() - a.x();
       origin.y() += b.y() - a.y();
     };
-    best = RenderAt(m, origin, yaw, full_mask, o.box);
+    best = RenderAt(m, origin, yaw);
     recentre(best);
     if (turns) {
       double best_iou = -1;
@@ -420,7 +412,7 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       }
     }
     for (int it = 0; it < 2; ++it) {
-      best = RenderAt(m, origin, yaw, full_mask, o.box);
+      best = RenderAt(m, origin, yaw);
       recentre(best);
     }
     if (turns) {
@@ -436,16 +428,23 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     }
     // Round objects: the profile's own silhouette recentred on the mask (the entry's silhouette
     // lacks the sides seen only here, which pulls the centroid off by up to a centimetre). Its
-    // pixels over other objects are left out of its centroid: they may hide it.
+    // pixels over other objects and the box's walls are left out of its centroid: they may
+    // hide it. Over the table or what it rests on, nothing does.
     const RoundProfile profile = round ? RoundProfile::Of(m) : RoundProfile();
+    const auto may_hide = [&](int owner, uchar bits) {
+      if (owner == 0 || owner == id) return false;
+      if (owner == box_id) return !(bits & kPlaceOn);
+      return owner != o.support;
+    };
     for (int it = 0; it < 3 && !profile.empty(); ++it) {
       cv::Rect roi = m.ImageBox(origin, yaw) | o.box;
       roi = cv::Rect(roi.x - 4, roi.y - 4, roi.width + 8, roi.height + 8) & full;
       cv::Mat sil = cv::Mat::zeros(roi.size(), CV_8UC1);
       for (int y = 0; y < roi.height; ++y) {
         const uint16_t* in = inst.ptr<uint16_t>(roi.y + y) + roi.x;
+        const uchar* bits = aff.ptr<uchar>(roi.y + y) + roi.x;
         for (int x = 0; x < roi.width; ++x) {
-          if ((in[x] == 0 || in[x] == id) &&
+          if (!may_hide(in[x], bits[x]) &&
               profile.Cast(rays.Through(cv::Point(roi.x + x, roi.y + y)), origin, o.support_z,
                            /*outer_only=*/true) > 0)
             sil.at<uchar>(y, x) = 255;
@@ -459,7 +458,21 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       origin.y() += b.y() - a.y();
     }
     if (axes) (*axes)[id] = origin.head<2>();
-    best = RenderAt(m, origin, yaw, full_mask, o.box);
+    if (!profile.empty()) {
+      // Every pixel cast against the profile, the entry's points aside (they were seen from
+      // elsewhere: a wall hidden there is missing, a wall hidden here may show).
+      for (int y = o.box.y; y < o.box.y + o.box.height; ++y) {
+        const uint16_t* in = inst.ptr<uint16_t>(y);
+        float* row = depth.ptr<float>(y);
+        for (int x = o.box.x; x < o.box.x + o.box.width; ++x) {
+          if (in[x] != id) continue;
+          const double cd = profile.Cast(rays.Through(cv::Point(x, y)), origin, o.support_z);
+          if (cd > 0) row[x] = static_cast<float>(cd);
+        }
+      }
+      continue;
+    }
+    best = RenderAt(m, origin, yaw);
     const cv::Rect r = best.bbox & full;
     // An outer wall the model guessed (seen here, not where the entry was captured: negative
     // depth, or none) is where the pixel's ray enters the footprint's prism, sampled top-down in
@@ -520,19 +533,12 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
     };
     // Mask pixels the model's silhouette leaves out are mostly a side seen here but not where
     // the entry was captured: where their ray enters the footprint's prism, else background.
-    // Round objects: every pixel cast against the profile, the rendered points aside (they
-    // were seen from elsewhere; a wall hidden there is missing, a wall hidden here may show).
     const cv::Rect all = r | o.box;
     for (int y = all.y; y < all.y + all.height; ++y) {
       const uint16_t* in = inst.ptr<uint16_t>(y);
       float* d = depth.ptr<float>(y);
       for (int x = all.x; x < all.x + all.width; ++x) {
         if (in[x] != id) continue;
-        if (!profile.empty()) {
-          const double cd = profile.Cast(rays.Through(cv::Point(x, y)), origin, o.support_z);
-          if (cd > 0) d[x] = static_cast<float>(cd);
-          continue;
-        }
         const cv::Point q(x - best.bbox.x, y - best.bbox.y);
         if (!r.contains({x, y}) || !best.rendered.mask.at<uchar>(q)) {
           const float wd = wall_depth({x, y});

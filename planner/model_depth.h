@@ -15,14 +15,18 @@ constexpr double kBoxWallTopM = 0.070, kBoxFloorTopM = 0.005;
 
 /// A depth image (CV_32FC1, metres along the optical axis) for label maps that have none: what
 /// an RGB-only perception knows of the scene's 3-D shape. The table is the plane z = 0; the
-/// box's place-on pixels are its floor, its other pixels its wall tops; every other object is
-/// its pose-dictionary model (by name, else by class; the pose the maps give) rendered where it
-/// best covers its mask — yaw searched for cuboids, position by centroid — resting on what
-/// surrounds it (the table, the box floor, or the object whose hole or place-on surface rings
-/// it). Mask pixels the model does not cover get the depth of the surface under them, so the
-/// layer builder treats them as background (PerceptionOptions::mask_margin_px). Objects without
-/// a dictionary model stay flat at their support. `axes` (optional) receives each fitted
-/// model's origin (world xy) by instance id, for LabelMaps::axis.
+/// box's place-on pixels are its floor, its other pixels its walls (tops, and faces where the
+/// ray meets the floor or table seen around them); every other object is its pose-dictionary
+/// model (by name, else by class; the pose the maps give) placed where it best covers its mask,
+/// resting on what surrounds it (the table, the box floor, or the object whose hole or place-on
+/// surface rings it). Round objects (can, cup, bowl, plate) are surfaces of revolution fitted by
+/// their silhouette's centroid and ray-cast; others are rendered (yaw searched for cuboids,
+/// position by centroid) and their mask pixels the rendering leaves out ray-cast into the
+/// footprint's prism. Mask pixels no model covers get the depth of the surface under them, so
+/// the layer builder treats them as background (PerceptionOptions::mask_margin_px). Objects
+/// without a dictionary model stay flat at their support. `axes` (optional) receives each
+/// fitted model's origin (world xy) by instance id, for LabelMaps::axis; entries of other ids
+/// are left as they are.
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
                         const PoseDictionary& dictionary,
                         std::map<int, Eigen::Vector2d>* axes = nullptr);

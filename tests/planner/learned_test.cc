@@ -14,6 +14,7 @@
 #include "core/errors.h"
 #include "core/io.h"
 #include "core/labels.h"
+#include "error_of.h"
 #include "planner/learned/detector.h"
 #include "planner/learned/learned_perception.h"
 #include "planner/perception_factory.h"
@@ -21,6 +22,8 @@
 
 namespace simip::planner::learned {
 namespace {
+
+using testing::ErrorOf;
 
 const std::string kModels = std::string(SIMIP_SOURCE_DIR) + "/models/learned";
 const std::string kData = std::string(SIMIP_SOURCE_DIR) + "/tests/data/learned";
@@ -111,38 +114,29 @@ class BadWeights : public ::testing::Test {
     std::ofstream(p, std::ios::binary) << bytes;
     return p;
   }
-  std::string Expect(const std::function<void()>& f) {
-    try {
-      f();
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    ADD_FAILURE() << "no InputError";
-    return "";
-  }
   std::filesystem::path dir_;
 };
 
 TEST_F(BadWeights, MissingEmptyGarbageTruncatedAndMismatchedAreInputErrors) {
   const std::string missing = (dir_ / "none.pt").string();
-  EXPECT_NE(Expect([&] { Detector d(missing); }).find("weights file missing"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Detector d(missing); }).find("weights file missing"), std::string::npos);
   const std::string empty = Write("empty.pt", "");
-  EXPECT_NE(Expect([&] { Detector d(empty); }).find("empty"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Detector d(empty); }).find("empty"), std::string::npos);
   const std::string garbage = Write("garbage.pt", std::string(4096, 'x'));
-  EXPECT_NE(Expect([&] { Segmenter s(garbage); }).find("not a readable weights file"),
+  EXPECT_NE(ErrorOf([&] { Segmenter s(garbage); }).find("not a readable weights file"),
             std::string::npos);
   const std::string whole = ReadFile(kModels + "/detector.pt");
   const std::string cut = Write("cut.pt", whole.substr(0, whole.size() / 2));
-  EXPECT_NE(Expect([&] { Detector d(cut); }).find(cut), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Detector d(cut); }).find(cut), std::string::npos);
   // A segmenter file where a detector is expected, and the other way round.
-  EXPECT_NE(Expect([&] { Detector d(kModels + "/segmenter.pt"); }).find("mismatched"),
+  EXPECT_NE(ErrorOf([&] { Detector d(kModels + "/segmenter.pt"); }).find("mismatched"),
             std::string::npos);
-  EXPECT_NE(Expect([&] { Segmenter s(kModels + "/detector.pt"); }).find("mismatched"),
+  EXPECT_NE(ErrorOf([&] { Segmenter s(kModels + "/detector.pt"); }).find("mismatched"),
             std::string::npos);
   // The box segmenter's file is not the object segmenter's, nor the reverse.
-  EXPECT_NE(Expect([&] { Segmenter s(kModels + "/box_segmenter.pt"); }).find("a box segmenter"),
+  EXPECT_NE(ErrorOf([&] { Segmenter s(kModels + "/box_segmenter.pt"); }).find("a box segmenter"),
             std::string::npos);
-  EXPECT_NE(Expect([&] {
+  EXPECT_NE(ErrorOf([&] {
               Segmenter s(kModels + "/segmenter.pt", true);
             }).find("expected a box segmenter"),
             std::string::npos);
@@ -150,15 +144,15 @@ TEST_F(BadWeights, MissingEmptyGarbageTruncatedAndMismatchedAreInputErrors) {
   std::filesystem::create_directories(dir_ / "partial");
   std::filesystem::copy_file(kModels + "/detector.pt", dir_ / "partial" / "detector.pt");
   std::filesystem::copy_file(kModels + "/segmenter.pt", dir_ / "partial" / "segmenter.pt");
-  EXPECT_NE(Expect([&] {
+  EXPECT_NE(ErrorOf([&] {
               LearnedModels m((dir_ / "partial").string());
             }).find("box_segmenter.pt: weights file missing"),
             std::string::npos);
-  EXPECT_NE(Expect([&] {
+  EXPECT_NE(ErrorOf([&] {
               LearnedModels m((dir_ / "no_such_dir").string());
             }).find("models folder missing"),
             std::string::npos);
-  EXPECT_NE(Expect([&] {
+  EXPECT_NE(ErrorOf([&] {
               MakePerception("learnt", PerceptionOptions{}, kModels);
             }).find("unknown perception"),
             std::string::npos);
