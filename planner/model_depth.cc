@@ -268,6 +268,209 @@ void BoxWallDepth(const std::vector<cv::Point>& box_px, const cv::Mat& inst, con
   }
 }
 
+/// An object of the label maps: its mask, what it rests on and its dictionary entry.
+struct Obj {
+  cv::Rect box;  // the mask's bounding box grown by 6 px
+  cv::Mat mask;  // box-sized
+  int support = 0;
+  double support_z = 0, top_z = 0, hole_z = -1, surface_z = 0;
+  const PoseEntry* entry = nullptr;
+  bool done = false;
+};
+
+/// What the fitting and painting read of the image.
+struct Image {
+  const Camera& camera;
+  const Rays& rays;
+  const cv::Mat& inst;
+  const cv::Mat& aff;
+  int box_id;
+};
+
+struct ModelPose {
+  Eigen::Vector3d origin;  // world, on the support
+  double yaw = 0;
+};
+
+/// Moves `origin` so that a silhouette centroid `at` lands on the mask's `seen` (both on the
+/// plane halfway up the object).
+void Recentre(const Image& im, const Obj& o, const SurfaceModel& m, cv::Point2d at,
+              cv::Point2d seen, Eigen::Vector3d& origin) {
+  const Eigen::Vector3d a = OnPlane(im.camera, at, o.support_z + m.height / 2);
+  const Eigen::Vector3d b = OnPlane(im.camera, seen, o.support_z + m.height / 2);
+  origin.x() += b.x() - a.x();
+  origin.y() += b.y() - a.y();
+}
+
+/// The entry's model placed on the mask: its rendered silhouette's centroid on the mask's, yaw
+/// (cuboids, `turns`) the prism silhouette's best IoU in 6° steps, then ±3° in 1°.
+ModelPose FitByEntry(const Image& im, int id, const Obj& o, const SurfaceModel& m, bool turns) {
+  const cv::Mat full_mask = im.inst == id;
+  const cv::Point2d seen = Centroid(o.mask, o.box.tl());
+  ModelPose pose;
+  pose.origin = OnPlane(im.camera, seen, o.support_z + m.height / 2);
+  pose.origin.z() = o.support_z;
+  const auto recentre = [&] {
+    const Fit f = RenderAt(m, pose.origin, pose.yaw);
+    Recentre(im, o, m, Centroid(f.rendered.mask, f.bbox.tl()), seen, pose.origin);
+  };
+  const auto best_yaw = [&](int from_deg, int to_deg, int step_deg, double base) {
+    double best_iou = -1, yaw = pose.yaw;
+    for (int deg = from_deg; deg < to_deg; deg += step_deg) {
+      const double y = base + deg * M_PI / 180;
+      const double iou = PrismIoU(m, im.camera, pose.origin, y, full_mask, o.box);
+      if (iou > best_iou) {
+        best_iou = iou;
+        yaw = y;
+      }
+    }
+    return yaw;
+  };
+  recentre();
+  if (turns) pose.yaw = best_yaw(0, 180, 6, 0.0);
+  for (int it = 0; it < 2; ++it) recentre();
+  if (turns) {
+    // The current yaw first: it stays unless another is strictly better.
+    const double y0 = pose.yaw;
+    const double iou0 = PrismIoU(m, im.camera, pose.origin, y0, full_mask, o.box);
+    const double y = best_yaw(-3, 4, 1, y0);
+    if (PrismIoU(m, im.camera, pose.origin, y, full_mask, o.box) > iou0) pose.yaw = y;
+  }
+  return pose;
+}
+
+/// Round objects: the profile's own silhouette recentred on the mask, three times (the entry's
+/// silhouette lacks the sides seen only here, which pulls the centroid off by up to a
+/// centimetre). Its pixels over other objects and the box's walls are left out of its
+/// centroid: they may hide it. Over the table or what it rests on, nothing does.
+Eigen::Vector3d RefitRound(const Image& im, int id, const Obj& o, const SurfaceModel& m,
+                           const RoundProfile& profile, const ModelPose& pose) {
+  const cv::Rect full(0, 0, im.inst.cols, im.inst.rows);
+  const cv::Point2d seen = Centroid(o.mask, o.box.tl());
+  const auto may_hide = [&](int owner, uchar bits) {
+    if (owner == 0 || owner == id) return false;
+    if (owner == im.box_id) return !(bits & kPlaceOn);
+    return owner != o.support;
+  };
+  Eigen::Vector3d origin = pose.origin;
+  for (int it = 0; it < 3; ++it) {
+    cv::Rect roi = m.ImageBox(origin, pose.yaw) | o.box;
+    roi = cv::Rect(roi.x - 4, roi.y - 4, roi.width + 8, roi.height + 8) & full;
+    cv::Mat sil = cv::Mat::zeros(roi.size(), CV_8UC1);
+    for (int y = 0; y < roi.height; ++y) {
+      const uint16_t* in = im.inst.ptr<uint16_t>(roi.y + y) + roi.x;
+      const uchar* bits = im.aff.ptr<uchar>(roi.y + y) + roi.x;
+      for (int x = 0; x < roi.width; ++x) {
+        if (!may_hide(in[x], bits[x]) &&
+            profile.Cast(im.rays.Through(cv::Point(roi.x + x, roi.y + y)), origin, o.support_z,
+                         /*outer_only=*/true) > 0)
+          sil.at<uchar>(y, x) = 255;
+      }
+    }
+    if (cv::countNonZero(sil) == 0) break;
+    Recentre(im, o, m, Centroid(sil, roi.tl()), seen, origin);
+  }
+  return origin;
+}
+
+/// A round object's mask pixels cast against its profile, the entry's points aside (they were
+/// seen from elsewhere: a wall hidden there is missing, a wall hidden here may show).
+void PaintRound(const Image& im, int id, const Obj& o, const RoundProfile& profile,
+                const Eigen::Vector3d& origin, cv::Mat& depth) {
+  for (int y = o.box.y; y < o.box.y + o.box.height; ++y) {
+    const uint16_t* in = im.inst.ptr<uint16_t>(y);
+    float* row = depth.ptr<float>(y);
+    for (int x = o.box.x; x < o.box.x + o.box.width; ++x) {
+      if (in[x] != id) continue;
+      const double cd = profile.Cast(im.rays.Through(cv::Point(x, y)), origin, o.support_z);
+      if (cd > 0) row[x] = static_cast<float>(cd);
+    }
+  }
+}
+
+/// Any other object: the entry's model rendered at its pose. An outer wall the model guessed
+/// (seen here, not where the entry was captured: negative depth, or none) and mask pixels its
+/// silhouette leaves out are where the pixel's ray enters the footprint's prism, sampled
+/// top-down in 1 mm; a hole's pixels go down from the rim until the ray leaves the hole's
+/// prism (the inner wall) or reaches its floor.
+void PaintModel(const Image& im, int id, const Obj& o, const SurfaceModel& m, const ModelPose& pose,
+                cv::Mat& depth) {
+  const Eigen::Vector3d& origin = pose.origin;
+  const Fit best = RenderAt(m, origin, pose.yaw);
+  const cv::Rect r = best.bbox & cv::Rect(0, 0, im.inst.cols, im.inst.rows);
+  const std::vector<cv::Point2f> foot = m.FootprintW(origin, pose.yaw);
+  float fx0 = 1e9f, fy0 = 1e9f, fx1 = -1e9f, fy1 = -1e9f;
+  for (const cv::Point2f& q : foot) {
+    fx0 = std::min(fx0, q.x);
+    fy0 = std::min(fy0, q.y);
+    fx1 = std::max(fx1, q.x);
+    fy1 = std::max(fy1, q.y);
+  }
+  const auto wall_depth = [&](cv::Point px) -> float {
+    if (foot.size() < 3 || !m.extrude) return 0.0f;
+    const Ray ray = im.rays.Through(px);
+    if (!ray.valid()) return 0.0f;
+    const Eigen::Vector2d a = ray.At(o.support_z + m.height), b = ray.At(o.support_z);
+    // Rays whose path over the object's height misses the footprint's box miss it.
+    if (std::max(a.x(), b.x()) < fx0 || std::min(a.x(), b.x()) > fx1 ||
+        std::max(a.y(), b.y()) < fy0 || std::min(a.y(), b.y()) > fy1)
+      return 0.0f;
+    for (double z = o.support_z + m.height; z > o.support_z; z -= 0.001) {
+      const Eigen::Vector2d w = ray.At(z);
+      if (cv::pointPolygonTest(
+              foot, cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())), false) >= 0)
+        return static_cast<float>(ray.DepthAt(z));
+    }
+    return 0.0f;
+  };
+  std::vector<cv::Point2f> hole;
+  if (m.hole_floor >= 0) {
+    const double cs = std::cos(pose.yaw), sn = std::sin(pose.yaw);
+    std::vector<cv::Point2f> pts;
+    for (size_t i = 0; i < m.p_O.size(); ++i) {
+      if (!(m.aff[i] & kHole)) continue;
+      const cv::Point3f& q = m.p_O[i];
+      pts.emplace_back(static_cast<float>(origin.x() + cs * q.x - sn * q.y),
+                       static_cast<float>(origin.y() + sn * q.x + cs * q.y));
+    }
+    if (pts.size() >= 3) cv::convexHull(pts, hole);
+  }
+  const auto hole_depth = [&](cv::Point px) -> float {
+    if (hole.size() < 3) return wall_depth(px);
+    const Ray ray = im.rays.Through(px);
+    if (!ray.valid()) return 0.0f;
+    const double floor = o.support_z + m.hole_floor;
+    double z = o.support_z + m.height;
+    for (; z > floor; z -= 0.001) {
+      const Eigen::Vector2d w = ray.At(z);
+      if (cv::pointPolygonTest(
+              hole, cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())), false) < 0)
+        break;
+    }
+    return static_cast<float>(ray.DepthAt(std::max(z, floor)));
+  };
+  const cv::Rect all = r | o.box;
+  for (int y = all.y; y < all.y + all.height; ++y) {
+    const uint16_t* in = im.inst.ptr<uint16_t>(y);
+    float* row = depth.ptr<float>(y);
+    for (int x = all.x; x < all.x + all.width; ++x) {
+      if (in[x] != id) continue;
+      const cv::Point q(x - best.bbox.x, y - best.bbox.y);
+      if (!r.contains({x, y}) || !best.rendered.mask.at<uchar>(q)) {
+        const float wd = wall_depth({x, y});
+        if (wd > 0) row[x] = wd;
+        continue;
+      }
+      float rd = best.rendered.depth.at<float>(q);
+      if (rd <= 0) {
+        rd = (best.rendered.affordance.at<uchar>(q) & kHole) ? hole_depth({x, y})
+                                                             : wall_depth({x, y});
+      }
+      if (rd > 0) row[x] = rd;
+    }
+  }
+}
+
 }  // namespace
 
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
@@ -301,14 +504,6 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   }
   // What each object rests on: the most frequent owner of a 4 px ring around its mask (table
   // 0, the box, or another object — then only its hole or place-on pixels count).
-  struct Obj {
-    cv::Rect box;
-    cv::Mat mask;  // box-sized
-    int support = 0;
-    double support_z = 0, top_z = 0, hole_z = -1, surface_z = 0;
-    const PoseEntry* entry = nullptr;
-    bool done = false;
-  };
   std::map<int, Obj> objs;
   for (const auto& [id, px] : pixels) {
     if (id == box_id) continue;
@@ -379,179 +574,21 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   for (const auto& [id, o] : objs) under(o.box).setTo(static_cast<float>(o.support_z), o.mask);
   cv::Mat depth = DepthOfHeights(camera, under);
   if (box_id) BoxWallDepth(pixels[box_id], inst, aff, camera, rays, depth);
+  const Image image{camera, rays, inst, aff, box_id};
   for (auto& [id, o] : objs) {
     if (!o.entry) continue;
     const SurfaceModel& m = *o.entry->model;
-    const cv::Mat full_mask = inst == id;
-    const cv::Point2d seen = Centroid(o.mask, o.box.tl());
-    Eigen::Vector3d origin = OnPlane(camera, seen, o.support_z + m.height / 2);
-    origin.z() = o.support_z;
-    const bool turns = o.entry->cls == ObjectClass::kCuboid;
-    const bool round = o.entry->cls == ObjectClass::kCan || o.entry->cls == ObjectClass::kCup ||
-                       o.entry->cls == ObjectClass::kBowl || o.entry->cls == ObjectClass::kPlate;
-    double yaw = 0;
-    Fit best;
-    const auto recentre = [&](Fit& f) {
-      // Move the model so its silhouette's centroid lands on the mask's.
-      const cv::Point2d at = Centroid(f.rendered.mask, f.bbox.tl());
-      const Eigen::Vector3d a = OnPlane(camera, at, o.support_z + m.height / 2);
-      const Eigen::Vector3d b = OnPlane(camera, seen, o.support_z + m.height / 2);
-      origin.x() += b.x() - a.x();
-      origin.y() += b.y() - a.y();
-    };
-    best = RenderAt(m, origin, yaw);
-    recentre(best);
-    if (turns) {
-      double best_iou = -1;
-      for (int deg = 0; deg < 180; deg += 6) {
-        const double iou = PrismIoU(m, camera, origin, deg * M_PI / 180, full_mask, o.box);
-        if (iou > best_iou) {
-          best_iou = iou;
-          yaw = deg * M_PI / 180;
-        }
-      }
-    }
-    for (int it = 0; it < 2; ++it) {
-      best = RenderAt(m, origin, yaw);
-      recentre(best);
-    }
-    if (turns) {
-      const double y0 = yaw;
-      double best_iou = PrismIoU(m, camera, origin, yaw, full_mask, o.box);
-      for (int d = -3; d <= 3; ++d) {
-        const double iou = PrismIoU(m, camera, origin, y0 + d * M_PI / 180, full_mask, o.box);
-        if (iou > best_iou) {
-          best_iou = iou;
-          yaw = y0 + d * M_PI / 180;
-        }
-      }
-    }
-    // Round objects: the profile's own silhouette recentred on the mask (the entry's silhouette
-    // lacks the sides seen only here, which pulls the centroid off by up to a centimetre). Its
-    // pixels over other objects and the box's walls are left out of its centroid: they may
-    // hide it. Over the table or what it rests on, nothing does.
+    const ObjectClass cls = o.entry->cls;
+    const bool round = cls == ObjectClass::kCan || cls == ObjectClass::kCup ||
+                       cls == ObjectClass::kBowl || cls == ObjectClass::kPlate;
     const RoundProfile profile = round ? RoundProfile::Of(m) : RoundProfile();
-    const auto may_hide = [&](int owner, uchar bits) {
-      if (owner == 0 || owner == id) return false;
-      if (owner == box_id) return !(bits & kPlaceOn);
-      return owner != o.support;
-    };
-    for (int it = 0; it < 3 && !profile.empty(); ++it) {
-      cv::Rect roi = m.ImageBox(origin, yaw) | o.box;
-      roi = cv::Rect(roi.x - 4, roi.y - 4, roi.width + 8, roi.height + 8) & full;
-      cv::Mat sil = cv::Mat::zeros(roi.size(), CV_8UC1);
-      for (int y = 0; y < roi.height; ++y) {
-        const uint16_t* in = inst.ptr<uint16_t>(roi.y + y) + roi.x;
-        const uchar* bits = aff.ptr<uchar>(roi.y + y) + roi.x;
-        for (int x = 0; x < roi.width; ++x) {
-          if (!may_hide(in[x], bits[x]) &&
-              profile.Cast(rays.Through(cv::Point(roi.x + x, roi.y + y)), origin, o.support_z,
-                           /*outer_only=*/true) > 0)
-            sil.at<uchar>(y, x) = 255;
-        }
-      }
-      if (cv::countNonZero(sil) == 0) break;
-      const cv::Point2d at = Centroid(sil, roi.tl());
-      const Eigen::Vector3d a = OnPlane(camera, at, o.support_z + m.height / 2);
-      const Eigen::Vector3d b = OnPlane(camera, seen, o.support_z + m.height / 2);
-      origin.x() += b.x() - a.x();
-      origin.y() += b.y() - a.y();
-    }
-    if (axes) (*axes)[id] = origin.head<2>();
+    ModelPose pose = FitByEntry(image, id, o, m, cls == ObjectClass::kCuboid);
+    if (!profile.empty()) pose.origin = RefitRound(image, id, o, m, profile, pose);
+    if (axes) (*axes)[id] = pose.origin.head<2>();
     if (!profile.empty()) {
-      // Every pixel cast against the profile, the entry's points aside (they were seen from
-      // elsewhere: a wall hidden there is missing, a wall hidden here may show).
-      for (int y = o.box.y; y < o.box.y + o.box.height; ++y) {
-        const uint16_t* in = inst.ptr<uint16_t>(y);
-        float* row = depth.ptr<float>(y);
-        for (int x = o.box.x; x < o.box.x + o.box.width; ++x) {
-          if (in[x] != id) continue;
-          const double cd = profile.Cast(rays.Through(cv::Point(x, y)), origin, o.support_z);
-          if (cd > 0) row[x] = static_cast<float>(cd);
-        }
-      }
-      continue;
-    }
-    best = RenderAt(m, origin, yaw);
-    const cv::Rect r = best.bbox & full;
-    // An outer wall the model guessed (seen here, not where the entry was captured: negative
-    // depth, or none) is where the pixel's ray enters the footprint's prism, sampled top-down in
-    // 1 mm.
-    const std::vector<cv::Point2f> foot = m.FootprintW(origin, yaw);
-    float fx0 = 1e9f, fy0 = 1e9f, fx1 = -1e9f, fy1 = -1e9f;
-    for (const cv::Point2f& q : foot) {
-      fx0 = std::min(fx0, q.x);
-      fy0 = std::min(fy0, q.y);
-      fx1 = std::max(fx1, q.x);
-      fy1 = std::max(fy1, q.y);
-    }
-    const auto wall_depth = [&](cv::Point px) -> float {
-      if (foot.size() < 3 || !m.extrude) return 0.0f;
-      const Ray ray = rays.Through(px);
-      if (!ray.valid()) return 0.0f;
-      const Eigen::Vector2d a = ray.At(o.support_z + m.height), b = ray.At(o.support_z);
-      // Rays whose path over the object's height misses the footprint's box miss it.
-      if (std::max(a.x(), b.x()) < fx0 || std::min(a.x(), b.x()) > fx1 ||
-          std::max(a.y(), b.y()) < fy0 || std::min(a.y(), b.y()) > fy1)
-        return 0.0f;
-      for (double z = o.support_z + m.height; z > o.support_z; z -= 0.001) {
-        const Eigen::Vector2d w = ray.At(z);
-        if (cv::pointPolygonTest(foot,
-                                 cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())),
-                                 false) >= 0)
-          return static_cast<float>(ray.DepthAt(z));
-      }
-      return 0.0f;
-    };
-    // Inside a hole: down from the rim until the ray leaves the hole's prism (the inner wall)
-    // or reaches its floor.
-    std::vector<cv::Point2f> hole;
-    if (m.hole_floor >= 0) {
-      const double cs = std::cos(yaw), sn = std::sin(yaw);
-      std::vector<cv::Point2f> pts;
-      for (size_t i = 0; i < m.p_O.size(); ++i) {
-        if (!(m.aff[i] & kHole)) continue;
-        const cv::Point3f& q = m.p_O[i];
-        pts.emplace_back(static_cast<float>(origin.x() + cs * q.x - sn * q.y),
-                         static_cast<float>(origin.y() + sn * q.x + cs * q.y));
-      }
-      if (pts.size() >= 3) cv::convexHull(pts, hole);
-    }
-    const auto hole_depth = [&](cv::Point px) -> float {
-      if (hole.size() < 3) return wall_depth(px);
-      const Ray ray = rays.Through(px);
-      if (!ray.valid()) return 0.0f;
-      const double floor = o.support_z + m.hole_floor;
-      double z = o.support_z + m.height;
-      for (; z > floor; z -= 0.001) {
-        const Eigen::Vector2d w = ray.At(z);
-        if (cv::pointPolygonTest(
-                hole, cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())), false) < 0)
-          break;
-      }
-      return static_cast<float>(ray.DepthAt(std::max(z, floor)));
-    };
-    // Mask pixels the model's silhouette leaves out are mostly a side seen here but not where
-    // the entry was captured: where their ray enters the footprint's prism, else background.
-    const cv::Rect all = r | o.box;
-    for (int y = all.y; y < all.y + all.height; ++y) {
-      const uint16_t* in = inst.ptr<uint16_t>(y);
-      float* d = depth.ptr<float>(y);
-      for (int x = all.x; x < all.x + all.width; ++x) {
-        if (in[x] != id) continue;
-        const cv::Point q(x - best.bbox.x, y - best.bbox.y);
-        if (!r.contains({x, y}) || !best.rendered.mask.at<uchar>(q)) {
-          const float wd = wall_depth({x, y});
-          if (wd > 0) d[x] = wd;
-          continue;
-        }
-        float rd = best.rendered.depth.at<float>(q);
-        if (rd <= 0) {
-          rd = (best.rendered.affordance.at<uchar>(q) & kHole) ? hole_depth({x, y})
-                                                               : wall_depth({x, y});
-        }
-        if (rd > 0) d[x] = rd;
-      }
+      PaintRound(image, id, o, profile, pose.origin, depth);
+    } else {
+      PaintModel(image, id, o, m, pose, depth);
     }
   }
   return depth;
