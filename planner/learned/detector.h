@@ -64,7 +64,9 @@ class Segmenter {
   Segmenter(const Segmenter&) = delete;
   Segmenter& operator=(const Segmenter&) = delete;
 
-  /// One CropMasks per box (crop = CropAround(box)), run as one batch.
+  /// One CropMasks per box (crop = CropAround(box)), run as one batch; the logits are the mean
+  /// over the crop and its flips (horizontal, vertical and double; the box segmenter horizontal
+  /// only).
   std::vector<CropMasks> Segment(const cv::Mat& bgr, const std::vector<Detection>& dets) const;
 
  private:
