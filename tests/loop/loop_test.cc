@@ -353,8 +353,19 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
   maps.affordance = view.affordance;
   maps.identity = IdentityFromLabels(cap.labels);
   for (const auto& o : cap.labels.objects) maps.vertical[o.id] = o.vertical;
-  const cv::Mat depth = planner::DepthFromModels(maps, view.camera, Dict());
+  std::map<int, Eigen::Vector2d> axes;
+  const cv::Mat depth = planner::DepthFromModels(maps, view.camera, Dict(), &axes);
   ASSERT_EQ(depth.size(), view.depth.size());
+  // Where the models were fitted (the layers' models are built about it): every object has an
+  // origin; round ones and the apple within 2 mm of their true position (0.0–0.6 mm when this
+  // was written). The standing cuboid's is 20 mm off while its depth is right (below); why is
+  // not known yet, so it is not asserted.
+  for (const auto& o : cap.labels.objects) {
+    if (o.cls == ObjectClass::kBox) continue;
+    ASSERT_TRUE(axes.count(o.id)) << o.name;
+    if (o.cls == ObjectClass::kCuboid) continue;
+    EXPECT_LT((axes[o.id] - o.X_WO.translation().head<2>()).norm(), 0.002) << o.name;
+  }
   const auto z_at = [&](const cv::Mat& d, int x, int y) {
     return view.camera.Unproject(x, y, d.at<float>(y, x)).z();
   };
