@@ -357,14 +357,31 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
   const cv::Mat depth = planner::DepthFromModels(maps, view.camera, Dict(), &axes);
   ASSERT_EQ(depth.size(), view.depth.size());
   // Where the models were fitted (the layers' models are built about it): every object has an
-  // origin; round ones and the apple within 2 mm of their true position (0.0–0.6 mm when this
-  // was written). The standing cuboid's is 20 mm off while its depth is right (below); why is
-  // not known yet, so it is not asserted.
+  // origin, within 3 mm of the centre of its top surface as the true depth shows it (the
+  // models' convention; 0.3–1.2 mm when this was written. Not the body frame: a standing
+  // cuboid's is 20 mm from its top's centre).
   for (const auto& o : cap.labels.objects) {
     if (o.cls == ObjectClass::kBox) continue;
     ASSERT_TRUE(axes.count(o.id)) << o.name;
-    if (o.cls == ObjectClass::kCuboid) continue;
-    EXPECT_LT((axes[o.id] - o.X_WO.translation().head<2>()).norm(), 0.002) << o.name;
+    std::vector<Eigen::Vector3d> pts;
+    double top = -1;
+    for (int y = 0; y < view.depth.rows; ++y) {
+      for (int x = 0; x < view.depth.cols; ++x) {
+        if (view.instance.at<uint16_t>(y, x) != o.id) continue;
+        pts.push_back(view.camera.Unproject(x, y, view.depth.at<float>(y, x)));
+        top = std::max(top, pts.back().z());
+      }
+    }
+    Eigen::Vector2d c(0, 0);
+    int n = 0;
+    for (const auto& p : pts) {
+      if (p.z() < top - 0.002) continue;
+      c += p.head<2>();
+      ++n;
+    }
+    ASSERT_GT(n, 0) << o.name;
+    c /= n;
+    EXPECT_LT((axes[o.id] - c).norm(), 0.003) << o.name;
   }
   const auto z_at = [&](const cv::Mat& d, int x, int y) {
     return view.camera.Unproject(x, y, d.at<float>(y, x)).z();
