@@ -15,8 +15,10 @@
 #include "planner/learned/dataset.h"
 #include "sim/dataset/coco.h"
 #ifdef SIMIP_HAVE_TORCH
+#include "planner/learned/ipm_correction.h"
 #include "planner/learned/learned_perception.h"
 #include "planner/learned/train.h"
+#include "planner/perception_factory.h"
 #endif
 
 namespace simip::app {
@@ -97,6 +99,9 @@ int RunTrain(const TrainArgs& args) {
   o.threads = args.threads;
   o.batch = args.batch;
   o.init = args.init;
+  o.view = args.view;
+  if (args.view == "ipm-corrected")
+    o.ipm_weights = (args.models.empty() ? DefaultModelsDir() : args.models) + "/ipm_correction.pt";
   RateProgress progress("train " + args.network, args.common.quiet);
   o.progress = [&](int64_t done, int64_t total, double loss) {
     char b[48];
@@ -128,9 +133,16 @@ int RunEval(const EvalArgs& args) {
                      "expected learned or learned-rgbd, got '" + args.perception + "'");
   }
   const bool rgbd = args.perception == "learned-rgbd";
+  if (rgbd && args.view != "top")
+    throw InputError("--view", 0, "", "IPM views have no depth: evaluate them with learned");
   const std::string models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   const auto images = L::LoadDataset(args.data, args.split);
-  const auto models = std::make_shared<const L::LearnedModels>(models_dir, args.threads);
+  const auto models = std::make_shared<const L::LearnedModels>(
+      planner::PerceptionModelsDir(models_dir, args.view), args.threads);
+  std::unique_ptr<const L::IpmCorrector> corrector;
+  if (args.view == "ipm-corrected")
+    corrector =
+        std::make_unique<const L::IpmCorrector>(models_dir + "/ipm_correction.pt", args.threads);
   planner::PoseDictionary dict;
   if (std::filesystem::exists(DefaultPosedictDir() + "/posedict.json"))
     dict = planner::PoseDictionary::Load(DefaultPosedictDir());
@@ -148,7 +160,7 @@ int RunEval(const EvalArgs& args) {
   RateProgress progress("eval", args.common.quiet);
   int done = 0;
   for (const auto& im : images) {
-    const cv::Mat rgb = L::ReadImage(im.rgb, CV_8UC3);
+    const cv::Mat rgb = L::ViewImage(im, args.view, corrector.get());
     const cv::Mat gt_inst = L::ReadImage(im.instance, CV_16UC1);
     const cv::Mat gt_aff = L::ReadImage(im.affordance, CV_8UC1);
     cv::Mat depth;
@@ -244,6 +256,7 @@ int RunEval(const EvalArgs& args) {
   };
   Json m;
   m["perception"] = args.perception;
+  m["view"] = args.view;
   m["data"] = args.data;
   m["split"] = args.split;
   m["models"] = models_dir;

@@ -86,7 +86,7 @@ int RunPlan(const PlanArgs& args) {
   popt.dictionary = &dict;
   const auto perception = planner::MakePerception(
       args.perception, popt, args.models.empty() ? DefaultModelsDir() : args.models,
-      args.completion);
+      args.completion, args.view);
 
   // The top view: a picture and its camera alone (--rgb), or a render of the scene.
   View view;

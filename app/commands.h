@@ -116,7 +116,7 @@ struct BenchArgs {
   std::string posedict;
   bool no_timing = false;
   std::string perception = "oracle";
-  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
   std::string completion = "on";  ///< learned | oracle | on (simip-nocompletion: off)
   std::string scene_set = "random";
   int folds = 1;
@@ -183,7 +183,9 @@ struct TrainArgs {
   CommonOptions common;
   std::string network;            ///< detector | segmenter | box-segmenter | ipm
   std::vector<std::string> data;  ///< dataset folders (comma-separated or repeated)
-  std::string init;               ///< ipm: start from these weights
+  std::string init;               ///< start from these weights (fine-tuning)
+  std::string view = "top";       ///< detector/segmenters: top | ipm | ipm-corrected
+  std::string models;             ///< ipm-corrected: the folder with ipm_correction.pt
   std::string split = "train";
   int epochs = 10;
   int threads = 1;
@@ -200,6 +202,7 @@ struct EvalArgs {
   std::string models;
   std::string split = "test";
   std::string perception = "learned";
+  std::string view = "top";  ///< perception: top | ipm | ipm-corrected
   int threads = 1;
 };
 /// `simip eval`: the paper's Table II metrics (metrics.json) and COCO results (detections.json).

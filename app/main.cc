@@ -302,7 +302,15 @@ int main(int argc, char** argv) {
   c_train->add_option("--epochs", train.epochs, "epochs")->check(CLI::Range(1, 10000));
   c_train->add_option("--threads", train.threads, "torch threads")->check(CLI::Range(1, 64));
   c_train->add_option("--batch", train.batch, "batch size")->check(CLI::Range(1, 1024));
-  c_train->add_option("--init", train.init, "ipm: fine-tune from these weights");
+  c_train->add_option("--init", train.init, "fine-tune from these weights");
+  c_train
+      ->add_option("--view", train.view,
+                   "detector/segmenters: train on the top render, the IPM top view or the "
+                   "corrected IPM view (labels of the top view)")
+      ->check(CLI::IsMember({"top", "ipm", "ipm-corrected"}))
+      ->capture_default_str();
+  c_train->add_option("--models", train.models,
+                      "--view ipm-corrected: the folder with ipm_correction.pt");
 
   simip::app::EvalArgs eval;
   auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");
@@ -320,6 +328,12 @@ int main(int argc, char** argv) {
   c_eval->add_option("--perception", eval.perception, "learned | learned-rgbd")
       ->capture_default_str();
   c_eval->add_option("--threads", eval.threads, "torch threads")->check(CLI::Range(1, 64));
+  c_eval
+      ->add_option("--view", eval.view,
+                   "perception: what the networks see — the top render, the IPM top view or "
+                   "the corrected IPM view (ipm_correction.pt of --models)")
+      ->check(CLI::IsMember({"top", "ipm", "ipm-corrected"}))
+      ->capture_default_str();
 
   if (argc > 1 && argv[1][0] != '-') {
     try {

@@ -184,9 +184,10 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   popt.completion = opt.method.completion;
   popt.dictionary = dictionary;
   const std::unique_ptr<planner::Perception> perception_ptr =
-      opt.external ? nullptr
-                   : planner::MakePerception(opt.perception, popt, opt.models_dir,
-                                             opt.method.completion ? opt.completion : "off");
+      opt.external
+          ? nullptr
+          : planner::MakePerception(opt.perception, popt, opt.models_dir,
+                                    opt.method.completion ? opt.completion : "off", opt.view);
   const bool same_ids = perception_ptr && perception_ptr->name() == "oracle";  // layer = body id
   run.perception = perception_ptr ? perception_ptr->name() : "external";
   if (opt.external) run.method = opt.external->name;

@@ -1,5 +1,7 @@
 #include "planner/perception_factory.h"
 
+#include <filesystem>
+
 #include "core/errors.h"
 #ifdef SIMIP_HAVE_TORCH
 #include "planner/learned/completion.h"
@@ -16,9 +18,13 @@ void CheckCompletion(const std::string& completion) {
   }
 }
 
+std::string PerceptionModelsDir(const std::string& models_dir, const std::string& view) {
+  return view == "ipm-corrected" ? models_dir + "/ipm" : models_dir;
+}
+
 std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOptions options,
                                            const std::string& models_dir,
-                                           const std::string& completion) {
+                                           const std::string& completion, const std::string& view) {
   CheckCompletion(completion);
   const bool learned = name == "learned" || name == "learned-rgbd" || name == "learned-flat";
   if (name != "oracle" && !learned) {
@@ -32,7 +38,17 @@ std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOp
 #ifdef SIMIP_HAVE_TORCH
   // The perception's weights first: their errors name the detector, the first file needed.
   std::shared_ptr<const learned::LearnedModels> models;
-  if (learned) models = std::make_shared<const learned::LearnedModels>(models_dir);
+  if (learned) {
+    const std::string dir = PerceptionModelsDir(models_dir, view);
+    if (dir != models_dir && !std::filesystem::is_directory(dir)) {
+      throw InputError(dir, 0, "",
+                       "the networks for --view " + view +
+                           " are missing (train them with `simip train detector|segmenter|"
+                           "box-segmenter --view " +
+                           view + "`; models/README.md)");
+    }
+    models = std::make_shared<const learned::LearnedModels>(dir);
+  }
   if (learned_completion)
     options.completer = std::make_shared<learned::LearnedCompleter>(models_dir);
   if (!learned) return std::make_unique<OraclePerception>(options);

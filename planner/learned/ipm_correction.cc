@@ -91,6 +91,27 @@ cv::Mat IpmCorrector::Correct(const std::vector<cv::Mat>& warped, const cv::Mat&
   return out;
 }
 
+cv::Mat ViewImage(const DatasetImage& im, const std::string& view, const IpmCorrector* corrector) {
+  if (view == "top") return ReadImage(im.rgb, CV_8UC3);
+  if (view != "ipm" && view != "ipm-corrected")
+    throw InputError("--view", 0, "", "unknown view '" + view + "' (" + kDatasetViews + ")");
+  if (im.ipm_sides.size() != 4 || im.ipm_rgb.empty()) {
+    throw InputError(im.rgb, 0, "",
+                     "no IPM views for --view " + view +
+                         " (make the dataset with `simip generate --cameras all --scale 0.5`)");
+  }
+  const cv::Mat blend = ReadImage(im.ipm_rgb, CV_8UC3);
+  if (view == "ipm") return blend;
+  if (!corrector) throw InputError("--view", 0, "", "ipm-corrected needs the correction weights");
+  std::vector<cv::Mat> warped;
+  for (const auto& f : im.ipm_sides) {
+    warped.push_back(ReadImage(f, CV_8UC3));
+    if (warped.back().size() != blend.size())
+      throw InputError(f, 0, "", "IPM side view of another size than the blend");
+  }
+  return corrector->Correct(warped, blend);
+}
+
 TrainResult TrainIpmCorrection(const TrainOptions& o) {
   const auto t0 = Clock::now();
   if (o.data_dirs.empty()) throw InputError("--data", 0, "", "at least one dataset is required");

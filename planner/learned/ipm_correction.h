@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "planner/learned/dataset.h"
 #include "planner/learned/train.h"
 
 namespace simip::planner::learned {
@@ -34,6 +35,16 @@ class IpmCorrector {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The valid views of a dataset image (ViewImage, `simip train|eval --view`).
+inline constexpr const char* kDatasetViews = "top | ipm | ipm-corrected";
+
+/// What a dataset image shows under `view`: its top render (`top`), the IPM top view of its
+/// side cameras (`ipm`, the `ipm_rgb_file`), or that view corrected by `corrector`
+/// (`ipm-corrected`; null is refused), BGR at the size of the image's label images. Throws
+/// InputError for an unknown view or a dataset without IPM views.
+cv::Mat ViewImage(const DatasetImage& image, const std::string& view,
+                  const IpmCorrector* corrector);
 
 /// `simip train ipm`: L1 on random 256×192 crops of the 512×384 pairs of `simip generate
 /// --cameras all --scale 0.5` output (the images' `ipm_side_files` and `ipm_rgb_file` against

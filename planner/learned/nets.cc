@@ -176,8 +176,8 @@ int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::
   }
   if (!cfg.equal(config)) {
     throw InputError(path, 0, "",
-                     "checkpoint of another configuration (network, epochs, seed, threads or "
-                     "batch); delete it to start over");
+                     "checkpoint of another configuration (network, epochs, seed, threads, "
+                     "batch or view); delete it to start over");
   }
   try {
     torch::serialize::InputArchive m, op;

@@ -52,11 +52,38 @@ std::vector<DatasetImage> LoadAll(const TrainOptions& o) {
   return all;
 }
 
-std::vector<DetSample> LoadDetSamples(const std::vector<DatasetImage>& images) {
+/// The picture each dataset image is trained on (TrainOptions::view), one at a time.
+class InputImages {
+ public:
+  explicit InputImages(const TrainOptions& o) : view_(o.view) {
+    if (view_ == "ipm-corrected") {
+      if (o.ipm_weights.empty())
+        throw InputError("--view", 0, "", "ipm-corrected needs the IPM correction's weights");
+      corrector_ = std::make_unique<IpmCorrector>(o.ipm_weights, std::max(1, o.threads));
+    } else if (view_ != "top" && view_ != "ipm") {
+      throw InputError("--view", 0, "", "unknown view '" + view_ + "' (" + kDatasetViews + ")");
+    }
+  }
+  cv::Mat operator()(const DatasetImage& im) const {
+    cv::Mat bgr = ViewImage(im, view_, corrector_.get());
+    if (bgr.cols != im.camera.width || bgr.rows != im.camera.height) {
+      throw InputError(im.rgb, 0, "",
+                       "the " + view_ + " view is not the size of the top view's labels");
+    }
+    return bgr;
+  }
+
+ private:
+  std::string view_;
+  std::unique_ptr<IpmCorrector> corrector_;
+};
+
+std::vector<DetSample> LoadDetSamples(const std::vector<DatasetImage>& images,
+                                      const InputImages& input) {
   std::vector<DetSample> out;
   out.reserve(images.size());
   for (const auto& im : images) {
-    const cv::Mat bgr = ReadImage(im.rgb, CV_8UC3);
+    const cv::Mat bgr = input(im);
     DetSample s;
     s.image = ((DetectorInput(bgr) + 0.5) * 255.0).round().to(torch::kUInt8);
     const float sx = static_cast<float>(kDetW) / bgr.cols / kDetStride;
@@ -78,13 +105,13 @@ cv::Mat BinaryCrop(const cv::Mat& mask255, cv::Rect crop, int size) {
 }
 
 // Crops of every object (the object segmenter) or of the box only (`box`, at kBoxSegSize).
-std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images, uint64_t seed,
-                                      bool box) {
+std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images,
+                                      const InputImages& input, uint64_t seed, bool box) {
   const int size = box ? kBoxSegSize : kSegSize;
   std::vector<SegSample> out;
   for (size_t n = 0; n < images.size(); ++n) {
     const auto& im = images[n];
-    const cv::Mat bgr = ReadImage(im.rgb, CV_8UC3);
+    const cv::Mat bgr = input(im);
     const cv::Mat inst = ReadImage(im.instance, CV_16UC1);
     const cv::Mat aff = ReadImage(im.affordance, CV_8UC1);
     std::mt19937_64 rng = EpochRng(seed ^ 0xc0ffee, static_cast<int>(n));
@@ -138,9 +165,12 @@ void DrawGaussian(float* hm, float cx, float cy, float sx, float sy) {
 
 TrainResult Train(const TrainOptions& o) {
   const auto t0 = Clock::now();
+  if (o.view != "top" && o.kind != "detector" && o.kind != "segmenter" &&
+      o.kind != "box-segmenter") {
+    throw InputError("--view", 0, "", "only the detector and the segmenters take --view");
+  }
   if (o.kind == "ipm") return TrainIpmCorrection(o);
   if (o.kind == "completion-mask" || o.kind == "completion-content") return TrainCompletion(o);
-  if (!o.init.empty()) throw InputError("--init", 0, "", "only `simip train ipm` takes --init");
   if (o.kind != "detector" && o.kind != "segmenter" && o.kind != "box-segmenter") {
     throw InputError("train", 0, "",
                      "unknown network '" + o.kind +
@@ -172,25 +202,32 @@ TrainResult Train(const TrainOptions& o) {
   const double base_lr = 1e-3;
   torch::optim::Adam optim(net->parameters(), torch::optim::AdamOptions(base_lr));
   const std::string ckpt = o.out + ".ckpt";
-  const auto config = torch::tensor(
-      {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs), static_cast<int64_t>(o.seed),
-       static_cast<int64_t>(o.threads), static_cast<int64_t>(o.batch)},
-      torch::kInt64);
+  std::vector<int64_t> cfg = {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs),
+                              static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
+                              static_cast<int64_t>(o.batch)};
+  if (o.view != "top") cfg.push_back(o.view == "ipm" ? 1 : 2);  // older checkpoints: top
+  const auto config = torch::tensor(cfg, torch::kInt64);
+  const InputImages input(o);
   TrainResult result;
   result.epochs = o.epochs;
   if (std::filesystem::exists(ckpt)) {
     result.start_epoch = LoadCheckpoint(ckpt, config, *net, optim);
     if (o.log)
       o.log("resuming from " + ckpt + " after epoch " + std::to_string(result.start_epoch));
+  } else if (!o.init.empty()) {
+    if (ReadWeightsWidth(o.init, kind) != width)
+      throw InputError(o.init, 0, "", "initial weights of another width");
+    LoadWeights(*net, kind, o.init);
+    if (o.log) o.log("starting from " + o.init);
   }
 
   const auto images = LoadAll(o);
   std::vector<DetSample> dsamples;
   std::vector<SegSample> ssamples;
   if (det) {
-    dsamples = LoadDetSamples(images);
+    dsamples = LoadDetSamples(images, input);
   } else {
-    ssamples = LoadSegSamples(images, o.seed, box);
+    ssamples = LoadSegSamples(images, input, o.seed, box);
   }
   const size_t n = det ? dsamples.size() : ssamples.size();
   result.samples = static_cast<int64_t>(n);

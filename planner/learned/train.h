@@ -12,9 +12,14 @@ struct TrainOptions {
   std::vector<std::string> data_dirs;
   std::string split = "train";
   std::string out;  ///< weights file; the checkpoint is `out + ".ckpt"`
-  /// Start from these weights instead of a random initialisation (fine-tuning; IPM correction
-  /// only); ignored when resuming from a checkpoint.
+  /// Start from these weights instead of a random initialisation (fine-tuning); ignored when
+  /// resuming from a checkpoint.
   std::string init;
+  /// What the detector and segmenters are trained on: the top render (`top`), the IPM top
+  /// view (`ipm`) or that view corrected (`ipm-corrected`, with the correction weights
+  /// `ipm_weights`); the labels are the top view's either way (ViewImage).
+  std::string view = "top";
+  std::string ipm_weights;
   int epochs = 10;
   uint64_t seed = 0;
   int threads = 1;

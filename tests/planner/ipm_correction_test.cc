@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -14,6 +16,7 @@
 #include "core/io.h"
 #include "error_of.h"
 #include "loop/metrics.h"
+#include "planner/learned/learned_perception.h"
 
 namespace simip::planner::learned {
 namespace {
@@ -70,6 +73,55 @@ TEST_P(ShippedCorrection, ImprovesPsnrAndSsim) {
   EXPECT_EQ(corrector.Correct(big, blend_big).size(), cv::Size(1024, 768));
 }
 
+// Mean over the true objects of the IoU with the predicted instance overlapping it most.
+double InstanceMiou(const cv::Mat& predicted, const cv::Mat& truth) {
+  double sum = 0;
+  int n = 0;
+  for (int id = 1; id < 256; ++id) {
+    const cv::Mat g = truth == id;
+    const int ga = cv::countNonZero(g);
+    if (ga == 0) continue;
+    std::map<int, int> overlap;
+    for (int y = 0; y < truth.rows; ++y) {
+      for (int x = 0; x < truth.cols; ++x) {
+        if (g.at<uchar>(y, x) && predicted.at<uint16_t>(y, x))
+          ++overlap[predicted.at<uint16_t>(y, x)];
+      }
+    }
+    double best = 0;
+    for (const auto& [pid, inter] : overlap) {
+      const int pa = cv::countNonZero(predicted == pid);
+      best = std::max(best, static_cast<double>(inter) / (ga + pa - inter));
+    }
+    sum += best;
+    ++n;
+  }
+  return n ? sum / n : 0;
+}
+
+// The networks trained on corrected views (models/learned/ipm, `--view ipm-corrected`) parse
+// the held-out corrected views better than the networks trained on true top views: instance
+// mIoU against the true top view's labels, on both pairs and on their mean.
+TEST(IpmCorrection, ViewNetworksParseCorrectedViewsBetter) {
+  const IpmCorrector corrector(kModels + "/ipm_correction.pt");
+  const LearnedModels top_models(kModels), view_models(kModels + "/ipm");
+  double top_sum = 0, view_sum = 0;
+  for (const char* id : {"000003", "000117"}) {
+    const Pair p = LoadPair(id);
+    const cv::Mat truth = cv::imread(kData + "/" + id + "/instance.png", cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(truth.type(), CV_16UC1);
+    const cv::Mat corrected = corrector.Correct(p.sides, p.blend);
+    const double top_nets = InstanceMiou(top_models.Run(corrected).instance, truth);
+    const double view_nets = InstanceMiou(view_models.Run(corrected).instance, truth);
+    EXPECT_GT(view_nets, top_nets) << id;
+    std::printf("%s: instance mIoU %.3f (top-view networks) → %.3f\n", id, top_nets, view_nets);
+    top_sum += top_nets;
+    view_sum += view_nets;
+  }
+  EXPECT_GT(view_sum / 2, top_sum / 2 + 0.02);
+  EXPECT_GT(view_sum / 2, 0.7);
+}
+
 INSTANTIATE_TEST_SUITE_P(HeldOut, ShippedCorrection, ::testing::Values("000003", "000117"));
 
 TEST(IpmCorrection, BadWeightsAndInputsAreInputErrors) {
@@ -93,6 +145,43 @@ TEST(IpmCorrection, BadWeightsAndInputsAreInputErrors) {
   EXPECT_NE(ErrorOf([&] { TrainIpmCorrection(o); }).find("annotations"), std::string::npos);
 }
 
+DatasetImage BundledImage(const std::string& id) {
+  DatasetImage im;
+  const std::string dir = kData + "/" + id;
+  im.rgb = dir + "/top.png";
+  im.ipm_rgb = dir + "/blend.png";
+  for (int k = 0; k < 4; ++k) im.ipm_sides.push_back(dir + "/side" + std::to_string(k) + ".png");
+  return im;
+}
+
+// What a dataset image shows the networks under each view (`simip train|eval --view`): the top
+// render, the blend, or the blend corrected exactly as the loop corrects it.
+TEST(IpmCorrection, ViewImageOfADatasetImage) {
+  const DatasetImage im = BundledImage("000003");
+  const Pair p = LoadPair("000003");
+  const IpmCorrector c(kModels + "/ipm_correction.pt");
+  EXPECT_EQ(cv::norm(ViewImage(im, "top", nullptr), p.top, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(ViewImage(im, "ipm", nullptr), p.blend, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(ViewImage(im, "ipm-corrected", &c), c.Correct(p.sides, p.blend), cv::NORM_INF),
+            0);
+  EXPECT_NE(ErrorOf([&] { ViewImage(im, "ipm-corrected", nullptr); }).find("correction weights"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ViewImage(im, "sideways", &c); }).find("unknown view 'sideways'"),
+            std::string::npos);
+  DatasetImage top_only = im;
+  top_only.ipm_sides.clear();
+  EXPECT_NE(ErrorOf([&] { ViewImage(top_only, "ipm", nullptr); }).find("--cameras all"),
+            std::string::npos);
+  // Only the perception networks are trained on another view.
+  TrainOptions o;
+  o.kind = "ipm";
+  o.view = "ipm-corrected";
+  o.data_dirs = {kData};
+  o.out = (std::filesystem::temp_directory_path() / "ipm_never.pt").string();
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("only the detector and the segmenters"),
+            std::string::npos);
+}
+
 // `--view ipm` with a perception that reads label images is refused (exit 2), as is an unknown
 // view; a clean error line, no crash.
 TEST(IpmCorrection, ViewOptionErrorsExit2) {
@@ -101,7 +190,9 @@ TEST(IpmCorrection, ViewOptionErrorsExit2) {
   const std::string scene = std::string(SIMIP_SOURCE_DIR) + "/scenes/six_objects.json";
   const std::pair<const char*, const char*> cases[] = {
       {"--view ipm --perception oracle", "error: --view: the ipm view is made from side cameras"},
-      {"--view sideways --perception learned", "error: --view: unknown view 'sideways'"}};
+      {"--view sideways --perception learned", "error: --view: unknown view 'sideways'"},
+      {"--view ipm-corrected --perception learned --models /nonexistent",
+       "error: /nonexistent/ipm: the networks for --view ipm-corrected are missing"}};
   for (const auto& [args, expect] : cases) {
     const std::string cmd = std::string(SIMIP_BINARY_DIR) + "/simip plan " + scene + " " + args +
                             " --out " + dir + "/out 2> " + dir + "/err.txt";
