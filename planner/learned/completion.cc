@@ -196,20 +196,32 @@ cv::Mat LearnedCompleter::CompleteContent(const cv::Mat& bgr, const cv::Mat& vis
   const cv::Rect box = cv::boundingRect((visible != 0) | (hole != 0));
   if (box.area() == 0 || cv::countNonZero(hole) == 0) return out;
   const cv::Rect crop = CompletionCrop(box);
+  const cv::Rect inter = crop & cv::Rect(0, 0, bgr.cols, bgr.rows);
+  // The inpainting at the image's resolution; PCNet-C's residual at 64×64, scaled up onto it.
+  cv::Mat bgr_c = cv::Mat::zeros(crop.size(), CV_8UC3),
+          vis_c = cv::Mat::zeros(crop.size(), CV_8UC1);
+  bgr(inter).copyTo(bgr_c(inter - crop.tl()));
+  visible(inter).copyTo(vis_c(inter - crop.tl()));
+  const cv::Mat inpainted = InpaintFromVisible(bgr_c, vis_c);
+  const cv::Rect whole(0, 0, crop.width, crop.height);
   const cv::Mat hole64 = CropResize(hole != 0, crop, cv::INTER_AREA, kCompSize) > 0;
+  const cv::Mat inpainted64 = CropResize(inpainted, whole, cv::INTER_AREA, kCompSize);
   auto [x, m] = ContentInput(CropResize(bgr, crop, cv::INTER_AREA, kCompSize),
-                             CropMask(visible, crop), hole64);
-  torch::Tensor y;
+                             CropMask(visible, crop), hole64, inpainted64);
+  torch::Tensor residual;
   {
     torch::NoGradGuard g;
-    y = impl_->content_net->forward(x.unsqueeze(0), m.unsqueeze(0))[0];
+    residual = (impl_->content_net->forward(x.unsqueeze(0), m.unsqueeze(0))[0] - x.slice(0, 4, 7))
+                   .permute({1, 2, 0})
+                   .contiguous();
   }
-  const auto u8 = (y.clamp(0, 1) * 255).round().to(torch::kUInt8).permute({1, 2, 0}).contiguous();
-  const cv::Mat small(kCompSize, kCompSize, CV_8UC3, u8.data_ptr<uint8_t>());
-  cv::Mat big;
-  cv::resize(small, big, crop.size(), 0, 0, cv::INTER_LINEAR);
-  const cv::Rect inter = crop & cv::Rect(0, 0, bgr.cols, bgr.rows);
-  big(inter - crop.tl()).copyTo(out(inter), hole(inter) != 0);
+  const cv::Mat small(kCompSize, kCompSize, CV_32FC3, residual.data_ptr<float>());
+  cv::Mat up, filled;
+  cv::resize(small, up, crop.size(), 0, 0, cv::INTER_LINEAR);
+  inpainted.convertTo(filled, CV_32FC3, 1.0 / 255.0);
+  filled += up;
+  filled.convertTo(filled, CV_8UC3, 255.0);  // saturating
+  filled(inter - crop.tl()).copyTo(out(inter), hole(inter) != 0);
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "planner/learned/completion_nets.h"
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/photo.hpp>
 
 namespace simip::planner::learned {
 
@@ -61,6 +62,9 @@ PcnetCImpl::PcnetCImpl(int w) : width(w) {
         register_module(LayerName("d", k), PartialConv(prev + skip, outs[k], 3, 1, !last, 0.2)));
     prev = outs[k];
   }
+  torch::NoGradGuard g;  // the residual starts at zero
+  dec.back()->conv->weight.zero_();
+  dec.back()->conv->bias.zero_();
 }
 
 torch::Tensor PcnetCImpl::forward(const torch::Tensor& x, const torch::Tensor& mask) {
@@ -79,7 +83,7 @@ torch::Tensor PcnetCImpl::forward(const torch::Tensor& x, const torch::Tensor& m
     m = torch::cat({F::interpolate(m, up), ms[skip]}, 1);
     std::tie(y, m) = dec[k]->forward(y, m);
   }
-  return torch::sigmoid(y);
+  return x.slice(1, 4, 7) + y;
 }
 
 SnConvImpl::SnConvImpl(int in, int out, int kernel, int stride_)
@@ -109,7 +113,7 @@ torch::Tensor SnConvImpl::forward(const torch::Tensor& x) {
 }
 
 PatchGanImpl::PatchGanImpl(int w) {
-  const int ch[5] = {kCompContentIn, w, 2 * w, 4 * w, 8 * w};
+  const int ch[5] = {4, w, 2 * w, 4 * w, 8 * w};  // BGR + hole
   for (int k = 0; k < 4; ++k)
     layers.push_back(register_module(LayerName("c", k), SnConv(ch[k], ch[k + 1], 5, 2)));
   layers.push_back(register_module("score", SnConv(8 * w, 1, 3, 1)));
@@ -142,10 +146,18 @@ torch::Tensor MaskInput(const cv::Mat& bgr, const cv::Mat& modal, const cv::Mat&
 }
 
 std::pair<torch::Tensor, torch::Tensor> ContentInput(const cv::Mat& bgr, const cv::Mat& visible,
-                                                     const cv::Mat& hole) {
+                                                     const cv::Mat& hole,
+                                                     const cv::Mat& inpainted) {
   const auto valid = 1 - Plane(hole);
-  const auto x = torch::cat({Bgr(bgr) * valid, Plane(visible) * valid}, 0);
-  return {x, valid.expand({kCompContentIn, -1, -1}).contiguous()};
+  const auto x = torch::cat({Bgr(bgr) * valid, Plane(visible) * valid, Bgr(inpainted)}, 0);
+  const auto m = torch::cat({valid.expand({4, -1, -1}), torch::ones({3, bgr.rows, bgr.cols})}, 0);
+  return {x, m.contiguous()};
+}
+
+cv::Mat InpaintFromVisible(const cv::Mat& bgr, const cv::Mat& visible) {
+  cv::Mat out;
+  cv::inpaint(bgr, visible == 0, out, 3.0, cv::INPAINT_NS);
+  return out;
 }
 
 }  // namespace simip::planner::learned

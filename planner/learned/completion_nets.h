@@ -15,8 +15,9 @@ namespace simip::planner::learned {
 constexpr int kCompSize = 64;
 /// PCNet-M input: the modal mask, the occluders' mask, the RGB with the occluders erased.
 constexpr int kCompMaskIn = 5;
-/// PCNet-C input: the RGB with the hole erased and the visible object mask.
-constexpr int kCompContentIn = 4;
+/// PCNet-C input: the RGB with the hole erased, the visible object mask, and the crop inpainted
+/// from the visible object (InpaintFromVisible), over which PCNet-C predicts a residual.
+constexpr int kCompContentIn = 7;
 
 /// Partial convolution (Liu et al. 2018) with a multi-channel validity mask: the convolution
 /// sees only valid inputs, renormalised by the valid fraction of its window, and the output is
@@ -35,7 +36,8 @@ TORCH_MODULE(PartialConv);
 
 /// PCNet-C: the paper's 6-level partial-convolution U-Net (stride-2 encoder, nearest-upsampling
 /// decoder with skips; the last layer without BatchNorm and ReLU), at widths w·(1,2,4,8,8,8)
-/// instead of 64…512. Predicts BGR in [0, 1].
+/// instead of 64…512. Predicts a BGR residual over the input's inpainted planes (its last
+/// layer starts at zero: an untrained PCNet-C is the inpainting).
 struct PcnetCImpl : torch::nn::Module {
   explicit PcnetCImpl(int width = 16);
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask);
@@ -74,9 +76,13 @@ torch::Tensor Bgr(const cv::Mat& bgr);
 /// PCNet-M input planes [5,S,S] of crop-sized CV_8UC3 BGR and CV_8UC1 masks (non-zero = set):
 /// the modal mask, the occluders' mask, BGR with the occluders erased.
 torch::Tensor MaskInput(const cv::Mat& bgr, const cv::Mat& modal, const cv::Mat& occluder);
-/// PCNet-C input planes [4,S,S] and validity mask [4,S,S]: BGR with the hole erased and the
-/// visible object mask; valid everywhere but the hole.
+/// PCNet-C input planes [7,S,S] and validity mask [7,S,S]: BGR with the hole erased and the
+/// visible object mask, valid everywhere but the hole; then `inpainted` (BGR), valid
+/// everywhere.
 std::pair<torch::Tensor, torch::Tensor> ContentInput(const cv::Mat& bgr, const cv::Mat& visible,
-                                                     const cv::Mat& hole);
+                                                     const cv::Mat& hole, const cv::Mat& inpainted);
+/// `bgr` with every pixel outside `visible` filled from the visible object's pixels (OpenCV's
+/// Navier-Stokes inpainting, radius 3): what PCNet-C refines.
+cv::Mat InpaintFromVisible(const cv::Mat& bgr, const cv::Mat& visible);
 
 }  // namespace simip::planner::learned

@@ -189,8 +189,8 @@ TrainResult TrainCompletion(const TrainOptions& o) {
           xs.push_back(MaskInput(bgr, visible, occluder));
           ys.push_back(Plane(modal));
         } else {
-          const cv::Mat hole = modal & eraser;
-          auto [x, m] = ContentInput(bgr, modal & ~eraser, hole);
+          const cv::Mat hole = modal & eraser, visible = modal & ~eraser;
+          auto [x, m] = ContentInput(bgr, visible, hole, InpaintFromVisible(bgr, visible));
           xs.push_back(x);
           ms.push_back(m);
           ys.push_back(Bgr(bgr));

@@ -74,6 +74,32 @@ TEST(SnConv, NormalisesTheLargestSingularValue) {
   EXPECT_NEAR(estimate / sigma, 1.0, 1e-3);
 }
 
+// PCNet-C predicts a residual over the inpainted planes of its input, starting at zero: an
+// untrained PCNet-C returns the inpainting exactly, whatever the hole.
+TEST(PcnetC, StartsAsTheInpainting) {
+  torch::manual_seed(3);
+  PcnetC net(8);
+  net->eval();
+  cv::Mat bgr(kCompSize, kCompSize, CV_8UC3),
+      visible = cv::Mat::zeros(kCompSize, kCompSize, CV_8UC1);
+  cv::randu(bgr, 0, 255);
+  cv::circle(visible, {32, 32}, 20, 255, -1);
+  const cv::Mat hole = visible.clone();
+  hole.colRange(0, 40).setTo(0);
+  visible.setTo(0, hole);
+  const cv::Mat inpainted = InpaintFromVisible(bgr, visible);
+  const auto [x, m] = ContentInput(bgr, visible, hole, inpainted);
+  ASSERT_EQ(x.size(0), kCompContentIn);
+  torch::NoGradGuard g;
+  const auto y = net->forward(x.unsqueeze(0), m.unsqueeze(0))[0];
+  EXPECT_TRUE(torch::equal(y, Bgr(inpainted)));
+  // The inpainting keeps the visible pixels.
+  cv::Mat diff, ch[3];
+  cv::absdiff(inpainted, bgr, diff);
+  cv::split(diff, ch);
+  EXPECT_EQ(cv::countNonZero(((ch[0] | ch[1] | ch[2]) != 0) & (visible != 0)), 0);
+}
+
 struct Occlusion {
   std::string name;
   int id = 0;
@@ -161,6 +187,13 @@ TEST(ShippedCompletion, BeatsNoCompletionOnRenderedStacks) {
     const double l1 = HoleL1(filled, o.free, o.hidden), l1_none = HoleL1(none, o.free, o.hidden);
     EXPECT_LT(l1, 0.5 * l1_none) << "L1 " << l1 << " vs " << l1_none << " without completion";
     EXPECT_LT(l1, 0.12);
+    // PCNet-C refines the inpainting from the visible object: no worse than it.
+    const cv::Rect near =
+        (cv::boundingRect(o.visible | o.hidden) + cv::Size(16, 16) - cv::Point(8, 8)) &
+        cv::Rect(0, 0, r.bgr.cols, r.bgr.rows);
+    const cv::Mat inpainted = InpaintFromVisible(r.bgr(near), o.visible(near));
+    const double l1_inpaint = HoleL1(inpainted, o.free(near), o.hidden(near));
+    EXPECT_LE(l1, l1_inpaint) << "L1 " << l1 << " vs " << l1_inpaint << " inpainted";
   }
   EXPECT_EQ(under.size(), 2u) << "the scene must hide part of the bowl and the blue cup";
   for (const auto& [name, id] : r.ids) {
