@@ -100,6 +100,7 @@ int RunTrain(const TrainArgs& args) {
   o.batch = args.batch;
   o.init = args.init;
   o.view = args.view;
+  o.coords = args.coords;
   if (args.view == "ipm-corrected")
     o.ipm_weights = (args.models.empty() ? DefaultModelsDir() : args.models) + "/ipm_correction.pt";
   RateProgress progress("train " + args.network, args.common.quiet);

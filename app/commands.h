@@ -186,6 +186,7 @@ struct TrainArgs {
   std::string init;               ///< start from these weights (fine-tuning)
   std::string view = "top";       ///< detector/segmenters: top | ipm | ipm-corrected
   std::string models;             ///< ipm-corrected: the folder with ipm_correction.pt
+  bool coords = false;            ///< segmenters: read image coordinates too
   std::string split = "train";
   int epochs = 10;
   int threads = 1;

@@ -311,6 +311,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   c_train->add_option("--models", train.models,
                       "--view ipm-corrected: the folder with ipm_correction.pt");
+  c_train->add_flag("--image-coords", train.coords,
+                    "segmenters: also read each crop pixel's position in the image (CoordConv; "
+                    "for views whose errors depend on where an object stands)");
 
   simip::app::EvalArgs eval;
   auto* c_eval = app.add_subcommand("eval", "perception metrics (Table II) on a dataset split");

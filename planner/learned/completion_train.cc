@@ -107,7 +107,6 @@ TrainResult TrainCompletion(const TrainOptions& o) {
   const bool mask = o.kind == "completion-mask";
   if (!mask && o.kind != "completion-content")
     throw InputError("train", 0, "", "unknown network '" + o.kind + "'");
-  if (!o.init.empty()) throw InputError("--init", 0, "", "only `simip train ipm` takes --init");
   if (o.data_dirs.empty()) throw InputError("--data", 0, "", "at least one dataset is required");
   if (o.out.empty()) throw InputError("--out", 0, "", "a weights file is required");
   if (o.epochs < 1) throw InputError("--epochs", 0, "", "must be ≥ 1");
@@ -145,6 +144,15 @@ TrainResult TrainCompletion(const TrainOptions& o) {
     result.start_epoch = LoadCheckpoint(ckpt, config, *net, optim, optim_d.get());
     if (o.log)
       o.log("resuming from " + ckpt + " after epoch " + std::to_string(result.start_epoch));
+  } else if (!o.init.empty()) {  // fine-tuning: the network's weights; the critic starts afresh
+    if (ReadWeightsWidth(o.init, kind) != width)
+      throw InputError(o.init, 0, "", "initial weights of another width");
+    if (mask) {
+      LoadWeights(*mnet, kind, o.init);
+    } else {
+      LoadWeights(*gan->g, kind, o.init);
+    }
+    if (o.log) o.log("starting from " + o.init);
   }
   std::vector<DatasetImage> images;
   for (const auto& d : o.data_dirs) {

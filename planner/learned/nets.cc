@@ -227,6 +227,10 @@ const char* KindName(int64_t k) {
       return "a mask completion (PCNet-M)";
     case NetKind::kCompletionContent:
       return "a content completion (PCNet-C)";
+    case NetKind::kSegmenterXY:
+      return "a segmenter with image coordinates";
+    case NetKind::kBoxSegmenterXY:
+      return "a box segmenter with image coordinates";
   }
   return "something else";
 }
@@ -247,7 +251,7 @@ torch::serialize::InputArchive OpenArchive(const std::string& path) {
   return ar;
 }
 
-int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, NetKind kind) {
+torch::Tensor ReadMeta(torch::serialize::InputArchive& ar, const std::string& path) {
   torch::Tensor meta;
   try {
     ar.read("meta", meta);
@@ -263,6 +267,11 @@ int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, N
                      "weights format version " + std::to_string(meta[1].item<int64_t>()) +
                          ", expected " + std::to_string(kWeightsVersion));
   }
+  return meta;
+}
+
+int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, NetKind kind) {
+  const torch::Tensor meta = ReadMeta(ar, path);
   const int64_t k = meta[2].item<int64_t>();
   if (k != static_cast<int64_t>(kind)) {
     throw InputError(path, 0, "",
@@ -279,6 +288,11 @@ int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, N
 int ReadWeightsWidth(const std::string& path, NetKind kind) {
   auto ar = OpenArchive(path);
   return static_cast<int>(CheckMeta(ar, path, kind));
+}
+
+NetKind ReadWeightsKind(const std::string& path) {
+  auto ar = OpenArchive(path);
+  return static_cast<NetKind>(ReadMeta(ar, path)[2].item<int64_t>());
 }
 
 void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& path) {
@@ -306,6 +320,35 @@ void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& pat
       throw InputError(path, 0, "", "mismatched weights: shape of '" + p.key() + "'");
     }
   }
+}
+
+void InitWeights(torch::nn::Module& net, NetKind kind, int width, int in_channels,
+                 const std::string& path) {
+  NetKind file_kind = ReadWeightsKind(path);
+  const bool widen = (kind == NetKind::kSegmenterXY && file_kind == NetKind::kSegmenter) ||
+                     (kind == NetKind::kBoxSegmenterXY && file_kind == NetKind::kBoxSegmenter);
+  if (!widen) file_kind = kind;
+  if (ReadWeightsWidth(path, file_kind) != width)
+    throw InputError(path, 0, "", "initial weights of another width");
+  if (!widen) {
+    LoadWeights(net, kind, path);
+    return;
+  }
+  SegmenterNet old(width, in_channels - kSegCoords);
+  LoadWeights(*old, file_kind, path);
+  torch::NoGradGuard g;
+  auto from = old->named_parameters();
+  for (auto& p : net.named_parameters()) {
+    const torch::Tensor& src = from[p.key()];
+    if (src.sizes() == p.value().sizes()) {
+      p.value().copy_(src);
+    } else {
+      p.value().zero_();
+      p.value().slice(1, 0, src.size(1)).copy_(src);
+    }
+  }
+  auto bufs = old->named_buffers();
+  for (auto& b : net.named_buffers()) b.value().copy_(bufs[b.key()]);
 }
 
 torch::Tensor DetectorInput(const cv::Mat& bgr) {
@@ -337,6 +380,19 @@ torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls) {
   const int c = static_cast<int>(cls) - 1;
   if (c >= 0 && c < kDetClasses) planes[c].fill_(1.0f);
   return torch::cat({rgb, planes}, 0);
+}
+
+torch::Tensor CoordPlanes(cv::Rect crop, cv::Size image, int size) {
+  const double sx = static_cast<double>(crop.width) / size,
+               sy = static_cast<double>(crop.height) / size;
+  auto xs = torch::empty({size});
+  auto ys = torch::empty({size});
+  for (int k = 0; k < size; ++k) {
+    xs[k] = static_cast<float>(2.0 * (crop.x + (k + 0.5) * sx) / image.width - 1.0);
+    ys[k] = static_cast<float>(2.0 * (crop.y + (k + 0.5) * sy) / image.height - 1.0);
+  }
+  return torch::stack(
+      {xs.view({1, size}).expand({size, size}), ys.view({size, 1}).expand({size, size})});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -407,13 +463,16 @@ std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int
 struct Segmenter::Impl {
   SegmenterNet net{nullptr};
   int size = kSegSize;
-  bool box = false;  // the box segmenter (192x192 crops)
+  bool box = false;     // the box segmenter (192x192 crops)
+  bool coords = false;  // reads the crop's image position too
 };
 
 Segmenter::Segmenter(const std::string& path, bool box) : impl_(std::make_unique<Impl>()) {
-  const NetKind kind = box ? NetKind::kBoxSegmenter : NetKind::kSegmenter;
+  const NetKind xy = box ? NetKind::kBoxSegmenterXY : NetKind::kSegmenterXY;
+  impl_->coords = ReadWeightsKind(path) == xy;
+  const NetKind kind = impl_->coords ? xy : (box ? NetKind::kBoxSegmenter : NetKind::kSegmenter);
   const int w = ReadWeightsWidth(path, kind);
-  impl_->net = SegmenterNet(w);
+  impl_->net = SegmenterNet(w, kSegIn + (impl_->coords ? kSegCoords : 0));
   impl_->size = box ? kBoxSegSize : kSegSize;
   impl_->box = box;
   LoadWeights(*impl_->net, kind, path);
@@ -433,6 +492,10 @@ std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
     out[i].crop = CropAround(dets[i].bbox);
     inputs.push_back(
         SegmenterInput(CropResize(bgr, out[i].crop, cv::INTER_AREA, impl_->size), dets[i].cls));
+    if (impl_->coords) {
+      inputs.back() =
+          torch::cat({inputs.back(), CoordPlanes(out[i].crop, bgr.size(), impl_->size)}, 0);
+    }
   }
   // Test-time augmentation: the mean logits of the crops and their flips (training drew the
   // same flips): horizontal, vertical and double for objects, horizontal for the box (its crops

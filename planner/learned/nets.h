@@ -33,8 +33,14 @@ enum class NetKind : int64_t {
   kBoxSegmenter = 3,
   kIpmCorrection = 4,
   kCompletionMask = 5,
-  kCompletionContent = 6
+  kCompletionContent = 6,
+  /// Segmenters that also read each crop pixel's image position (kSegCoords planes).
+  kSegmenterXY = 7,
+  kBoxSegmenterXY = 8
 };
+/// Image-position planes of a segmenter with coordinates (CoordConv): x and y of each crop
+/// pixel, −1…1 from the image's left/top edge to its right/bottom edge.
+constexpr int kSegCoords = 2;
 constexpr int64_t kWeightsMagic = 0x5131D1;
 constexpr int64_t kWeightsVersion = 1;
 
@@ -104,8 +110,16 @@ void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::
 /// Reads the header of a weights file; throws InputError for a missing, empty, truncated or
 /// foreign file or another kind.
 int ReadWeightsWidth(const std::string& path, NetKind kind);
+/// The kind a weights file holds; throws InputError as ReadWeightsWidth for a bad file.
+NetKind ReadWeightsKind(const std::string& path);
 /// Loads parameters and buffers into `module`, checking every name and shape.
 void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& path);
+/// Initial weights for fine-tuning (`--init`): loads `path` into `net` of `kind`, `width` and
+/// `in_channels`; a segmenter file without image coordinates also initialises one with them
+/// (kSegmenterXY, kBoxSegmenterXY): the first convolution's extra input channels start at zero,
+/// so the widened network computes what the file's did. InputError for another kind or width.
+void InitWeights(torch::nn::Module& net, NetKind kind, int width, int in_channels,
+                 const std::string& path);
 
 /// Detector input: BGR image resized to 256×192, CHW float in [-0.5, 0.5].
 torch::Tensor DetectorInput(const cv::Mat& bgr);
@@ -113,5 +127,7 @@ torch::Tensor DetectorInput(const cv::Mat& bgr);
 cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation, int size = kSegSize);
 /// Segmenter input planes of one square crop: [10,S,S] float.
 torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls);
+/// The kSegCoords planes [2,S,S] of `crop` in an image of `image` size (kSegmenterXY).
+torch::Tensor CoordPlanes(cv::Rect crop, cv::Size image, int size);
 
 }  // namespace simip::planner::learned

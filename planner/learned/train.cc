@@ -35,6 +35,8 @@ struct SegSample {
   cv::Mat rgb;     // S×S CV_8UC3
   cv::Mat target;  // S×S CV_8UC1: bit 0 object, bits 1…4 grasp, place-on, obstruct, hole
   int cls;         // ObjectClass
+  cv::Rect crop;   // in the image
+  cv::Size image;
 };
 
 std::mt19937_64 EpochRng(uint64_t seed, int epoch) {
@@ -124,6 +126,8 @@ std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images,
       const cv::Rect crop = CropAround(cv::Rect2f(cx - w / 2, cy - h / 2, w, h));
       SegSample s;
       s.cls = static_cast<int>(ob.cls);
+      s.crop = crop;
+      s.image = bgr.size();
       s.rgb = CropResize(bgr, crop, cv::INTER_AREA, size);
       const cv::Rect r = crop & cv::Rect(0, 0, inst.cols, inst.rows);
       cv::Mat obj = cv::Mat::zeros(inst.size(), CV_8UC1);
@@ -182,9 +186,12 @@ TrainResult Train(const TrainOptions& o) {
   if (o.epochs < 1) throw InputError("--epochs", 0, "", "must be ≥ 1");
   const bool det = o.kind == "detector";
   const bool box = o.kind == "box-segmenter";
+  if (det && o.coords)
+    throw InputError("--image-coords", 0, "", "only the segmenters read image coordinates");
   const NetKind kind = det   ? NetKind::kDetector
-                       : box ? NetKind::kBoxSegmenter
-                             : NetKind::kSegmenter;
+                       : box ? (o.coords ? NetKind::kBoxSegmenterXY : NetKind::kBoxSegmenter)
+                             : (o.coords ? NetKind::kSegmenterXY : NetKind::kSegmenter);
+  const int in_channels = kSegIn + (o.coords ? kSegCoords : 0);
   at::set_num_threads(std::max(1, o.threads));
   cv::setNumThreads(1);
   torch::manual_seed(o.seed);
@@ -196,7 +203,7 @@ TrainResult Train(const TrainOptions& o) {
     dnet = DetectorNet(width);
     net = dnet.ptr();
   } else {
-    snet = SegmenterNet(width);
+    snet = SegmenterNet(width, in_channels);
     net = snet.ptr();
   }
   const double base_lr = 1e-3;
@@ -205,7 +212,8 @@ TrainResult Train(const TrainOptions& o) {
   std::vector<int64_t> cfg = {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs),
                               static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
                               static_cast<int64_t>(o.batch)};
-  if (o.view != "top") cfg.push_back(o.view == "ipm" ? 1 : 2);  // older checkpoints: top
+  if (o.view != "top" || o.coords) cfg.push_back(o.view == "top" ? 0 : o.view == "ipm" ? 1 : 2);
+  if (o.coords) cfg.push_back(1);  // older checkpoints: top view, no coordinates
   const auto config = torch::tensor(cfg, torch::kInt64);
   const InputImages input(o);
   TrainResult result;
@@ -215,9 +223,7 @@ TrainResult Train(const TrainOptions& o) {
     if (o.log)
       o.log("resuming from " + ckpt + " after epoch " + std::to_string(result.start_epoch));
   } else if (!o.init.empty()) {
-    if (ReadWeightsWidth(o.init, kind) != width)
-      throw InputError(o.init, 0, "", "initial weights of another width");
-    LoadWeights(*net, kind, o.init);
+    InitWeights(*net, kind, width, in_channels, o.init);
     if (o.log) o.log("starting from " + o.init);
   }
 
@@ -313,6 +319,7 @@ TrainResult Train(const TrainOptions& o) {
         for (size_t b = 0; b < batch.size(); ++b) {
           const SegSample& s = ssamples[batch[b]];
           auto xin = SegmenterInput(s.rgb, static_cast<ObjectClass>(s.cls));
+          if (o.coords) xin = torch::cat({xin, CoordPlanes(s.crop, s.image, s.rgb.rows)}, 0);
           auto t = torch::from_blob(s.target.data, {s.target.rows, s.target.cols}, torch::kUInt8)
                        .to(torch::kInt32);
           std::vector<torch::Tensor> planes;

@@ -20,6 +20,8 @@ struct TrainOptions {
   /// `ipm_weights`); the labels are the top view's either way (ViewImage).
   std::string view = "top";
   std::string ipm_weights;
+  /// Segmenters: also read each crop pixel's image position (kSegmenterXY; `--image-coords`).
+  bool coords = false;
   int epochs = 10;
   uint64_t seed = 0;
   int threads = 1;

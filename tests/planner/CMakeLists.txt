@@ -29,4 +29,7 @@ if(SIMIP_WITH_TORCH)
     SOURCES completion_test.cc
     LIBS simip::loop ${TORCH_LIBRARIES})
   add_dependencies(completion_test simip)
+  simip_test(nets_test LABEL unit
+    SOURCES nets_test.cc
+    LIBS simip::loop ${TORCH_LIBRARIES})
 endif()

@@ -140,6 +140,15 @@ TEST_F(BadWeights, MissingEmptyGarbageTruncatedAndMismatchedAreInputErrors) {
               Segmenter s(kModels + "/segmenter.pt", true);
             }).find("expected a box segmenter"),
             std::string::npos);
+  // The corrected view's segmenters read image coordinates: their files are theirs alone.
+  EXPECT_NE(ErrorOf([&] {
+              Segmenter s(kModels + "/ipm/segmenter.pt", true);
+            }).find("the file holds a segmenter with image coordinates"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              Segmenter s(kModels + "/ipm/box_segmenter.pt");
+            }).find("the file holds a box segmenter with image coordinates"),
+            std::string::npos);
   // A models folder without the box segmenter names the missing file.
   std::filesystem::create_directories(dir_ / "partial");
   std::filesystem::copy_file(kModels + "/detector.pt", dir_ / "partial" / "detector.pt");
