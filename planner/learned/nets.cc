@@ -383,14 +383,14 @@ torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls) {
 }
 
 torch::Tensor CoordPlanes(cv::Rect crop, cv::Size image, int size) {
-  const double sx = static_cast<double>(crop.width) / size,
-               sy = static_cast<double>(crop.height) / size;
-  auto xs = torch::empty({size});
-  auto ys = torch::empty({size});
-  for (int k = 0; k < size; ++k) {
-    xs[k] = static_cast<float>(2.0 * (crop.x + (k + 0.5) * sx) / image.width - 1.0);
-    ys[k] = static_cast<float>(2.0 * (crop.y + (k + 0.5) * sy) / image.height - 1.0);
-  }
+  // Pixel centres in double, as one tensor expression (this runs per crop in Segment()).
+  const auto k = torch::arange(size, torch::kDouble) + 0.5;
+  const auto xs =
+      (2.0 * (crop.x + k * (static_cast<double>(crop.width) / size)) / image.width - 1.0)
+          .to(torch::kFloat);
+  const auto ys =
+      (2.0 * (crop.y + k * (static_cast<double>(crop.height) / size)) / image.height - 1.0)
+          .to(torch::kFloat);
   return torch::stack(
       {xs.view({1, size}).expand({size, size}), ys.view({size, 1}).expand({size, size})});
 }
