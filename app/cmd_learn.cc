@@ -95,6 +95,9 @@ int RunTrain(const TrainArgs& args) {
   o.split = args.split;
   o.out = args.common.out;
   o.epochs = args.epochs;
+  o.lr = args.lr;
+  o.hole_l2 = args.hole_l2;
+  o.wrong_weight = args.wrong_weight;
   o.seed = args.common.seed;
   o.threads = args.threads;
   o.batch = args.batch;

@@ -189,6 +189,9 @@ struct TrainArgs {
   bool coords = false;            ///< segmenters: read image coordinates too
   std::string split = "train";
   int epochs = 10;
+  double lr = 0;            ///< 0: the network's own rate
+  double hole_l2 = 0;       ///< completion-content: weight of an L2 term on the hole
+  double wrong_weight = 0;  ///< ipm: extra L1 weight where the plain IPM is wrong
   int threads = 1;
   int batch = 16;
 };

@@ -300,6 +300,21 @@ int main(int argc, char** argv) {
   c_train->add_option("--data", train.data, "dataset folders (simip generate)")->required();
   c_train->add_option("--split", train.split, "split to train on")->capture_default_str();
   c_train->add_option("--epochs", train.epochs, "epochs")->check(CLI::Range(1, 10000));
+  c_train
+      ->add_option("--lr", train.lr,
+                   "Adam's rate (x0.1 for the last quarter of the epochs); default: the "
+                   "network's own (1e-3; 5e-4 for completion-content)")
+      ->check(CLI::Range(1e-7, 1.0));
+  c_train
+      ->add_option("--hole-l2", train.hole_l2,
+                   "completion-content: add this weight x each crop's mean squared error on "
+                   "its hole to the loss (default 0: L1 only)")
+      ->check(CLI::Range(0.0, 1e4));
+  c_train
+      ->add_option("--wrong-weight", train.wrong_weight,
+                   "ipm: the L1 loss weighs 1 + this on the pixels the plain IPM gets wrong "
+                   "(default 0: plain L1)")
+      ->check(CLI::Range(0.0, 1e4));
   c_train->add_option("--threads", train.threads, "torch threads")->check(CLI::Range(1, 64));
   c_train->add_option("--batch", train.batch, "batch size")->check(CLI::Range(1, 1024));
   c_train->add_option("--init", train.init, "fine-tune from these weights");

@@ -208,12 +208,16 @@ cv::Mat LearnedCompleter::CompleteContent(const cv::Mat& bgr, const cv::Mat& vis
   const cv::Mat inpainted64 = CropResize(inpainted, whole, cv::INTER_AREA, kCompSize);
   auto [x, m] = ContentInput(CropResize(bgr, crop, cv::INTER_AREA, kCompSize),
                              CropMask(visible, crop), hole64, inpainted64);
+  // Averaged over the four flips of the crop (as the segmenters are): one batch of four.
   torch::Tensor residual;
   {
     torch::NoGradGuard g;
-    residual = (impl_->content_net->forward(x.unsqueeze(0), m.unsqueeze(0))[0] - x.slice(0, 4, 7))
-                   .permute({1, 2, 0})
-                   .contiguous();
+    const auto flips = [](const torch::Tensor& t) {
+      return torch::stack({t, t.flip({2}), t.flip({1}), t.flip({1, 2})});
+    };
+    const torch::Tensor y = impl_->content_net->forward(flips(x), flips(m));
+    const torch::Tensor mean = (y[0] + y[1].flip({2}) + y[2].flip({1}) + y[3].flip({1, 2})) / 4;
+    residual = (mean - x.slice(0, 4, 7)).permute({1, 2, 0}).contiguous();
   }
   const cv::Mat small(kCompSize, kCompSize, CV_32FC3, residual.data_ptr<float>());
   cv::Mat up, filled;

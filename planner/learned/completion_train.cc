@@ -125,7 +125,7 @@ TrainResult TrainCompletion(const TrainOptions& o) {
     gan = Gan(width, 16);
     net = gan.ptr();
   }
-  const double base_lr = mask ? 1e-3 : 5e-4;
+  const double base_lr = o.lr > 0 ? o.lr : mask ? 1e-3 : 5e-4;
   torch::optim::Adam optim(mask ? mnet->parameters() : gan->g->parameters(),
                            torch::optim::AdamOptions(base_lr).betas({0.5, 0.999}));
   std::unique_ptr<torch::optim::Adam> optim_d;
@@ -134,10 +134,14 @@ TrainResult TrainCompletion(const TrainOptions& o) {
         gan->d->parameters(), torch::optim::AdamOptions(2e-4).betas({0.5, 0.999}));
   }
   const std::string ckpt = o.out + ".ckpt";
-  const auto config = torch::tensor(
-      {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs), static_cast<int64_t>(o.seed),
-       static_cast<int64_t>(o.threads), static_cast<int64_t>(o.batch)},
-      torch::kInt64);
+  std::vector<int64_t> cfg = {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs),
+                              static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
+                              static_cast<int64_t>(o.batch)};
+  if (o.lr > 0 || o.hole_l2 > 0) {  // older checkpoints: the default rate, no L2 term
+    cfg.push_back(LrKey(o.lr));
+    cfg.push_back(LrKey(o.hole_l2));
+  }
+  const auto config = torch::tensor(cfg, torch::kInt64);
   TrainResult result;
   result.epochs = o.epochs;
   if (std::filesystem::exists(ckpt)) {
@@ -230,6 +234,10 @@ TrainResult TrainCompletion(const TrainOptions& o) {
         const auto l_vis = (err * obj).sum() / (3 * obj.sum() + 1);
         const auto adv = -gan->d->forward(torch::cat({comp, hole}, 1)).mean();
         loss = 6 * l_hole + l_vis + 0.01 * adv;
+        if (o.hole_l2 > 0) {  // each crop's mean squared error on its hole, as the evaluation
+          const auto sq = ((out - y).square() * hole).sum({1, 2, 3});
+          loss = loss + o.hole_l2 * (sq / (3 * hole.sum({1, 2, 3}) + 1)).mean();
+        }
         optim.zero_grad();
         loss.backward();
         optim.step();
@@ -243,7 +251,7 @@ TrainResult TrainCompletion(const TrainOptions& o) {
     result.final_loss = epoch_loss / per_epoch;
     if (o.log) {
       char line[160];
-      std::snprintf(line, sizeof line, "epoch %d/%d: mean loss %.4f, lr %.0e, checkpoint %s",
+      std::snprintf(line, sizeof line, "epoch %d/%d: mean loss %.4f, lr %.1e, checkpoint %s",
                     epoch + 1, o.epochs, result.final_loss, lr, ckpt.c_str());
       o.log(line);
     }

@@ -122,14 +122,17 @@ TrainResult TrainIpmCorrection(const TrainOptions& o) {
   torch::manual_seed(o.seed);
   constexpr int width = 16;
   IpmNet net(width);
-  const double base_lr = 1e-3;
+  const double base_lr = o.lr > 0 ? o.lr : 1e-3;
   torch::optim::Adam optim(net->parameters(), torch::optim::AdamOptions(base_lr));
   const std::string ckpt = o.out + ".ckpt";
-  const auto config =
-      torch::tensor({static_cast<int64_t>(NetKind::kIpmCorrection), static_cast<int64_t>(o.epochs),
-                     static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
-                     static_cast<int64_t>(o.batch)},
-                    torch::kInt64);
+  std::vector<int64_t> cfg = {static_cast<int64_t>(NetKind::kIpmCorrection),
+                              static_cast<int64_t>(o.epochs), static_cast<int64_t>(o.seed),
+                              static_cast<int64_t>(o.threads), static_cast<int64_t>(o.batch)};
+  if (o.lr > 0 || o.wrong_weight > 0) {  // older checkpoints: the default rate, plain L1
+    cfg.push_back(LrKey(o.lr));
+    cfg.push_back(LrKey(o.wrong_weight));
+  }
+  const auto config = torch::tensor(cfg, torch::kInt64);
   TrainResult result;
   result.epochs = o.epochs;
   if (std::filesystem::exists(ckpt)) {
@@ -193,9 +196,18 @@ TrainResult TrainIpmCorrection(const TrainOptions& o) {
         bx.push_back(xs[i].slice(1, y0, y0 + kCropH).slice(2, x0, x0 + kCropW));
         by.push_back(ys[i].slice(1, y0, y0 + kCropH).slice(2, x0, x0 + kCropW));
       }
-      const auto pred = Forward(net, torch::stack(bx));
+      const auto xb = torch::stack(bx);
+      const auto pred = Forward(net, xb);
       const auto target = torch::stack(by).to(torch::kFloat32).div_(255.0);
-      const auto loss = torch::l1_loss(pred, target);
+      torch::Tensor loss;
+      if (o.wrong_weight > 0) {  // 1 + W where the plain IPM is off by > 0.1 in any channel
+        const auto blend = xb.slice(1, kIpmIn - 3, kIpmIn).to(torch::kFloat32).div_(255.0);
+        const auto wrong = (blend - target).abs().amax(1, true).gt(0.1);
+        const auto w = 1 + o.wrong_weight * wrong.to(torch::kFloat32);
+        loss = ((pred - target).abs() * w).sum() / (3 * w.sum());
+      } else {
+        loss = torch::l1_loss(pred, target);
+      }
       optim.zero_grad();
       loss.backward();
       optim.step();
@@ -208,7 +220,7 @@ TrainResult TrainIpmCorrection(const TrainOptions& o) {
     result.final_loss = epoch_loss / static_cast<double>(per_epoch);
     if (o.log) {
       char line[160];
-      std::snprintf(line, sizeof line, "epoch %d/%d: mean L1 %.4f, lr %.0e, checkpoint %s",
+      std::snprintf(line, sizeof line, "epoch %d/%d: mean L1 %.4f, lr %.1e, checkpoint %s",
                     epoch + 1, o.epochs, result.final_loss, lr, ckpt.c_str());
       o.log(line);
     }

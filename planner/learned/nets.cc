@@ -1,6 +1,7 @@
 #include "planner/learned/nets.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -131,6 +132,8 @@ torch::Tensor IpmNetImpl::forward(const torch::Tensor& x) {
   return head->forward(y);
 }
 
+int64_t LrKey(double lr) { return static_cast<int64_t>(std::llround(lr * 1e9)); }
+
 double SetEpochLr(torch::optim::Adam& optim, double base_lr, int epoch, int epochs) {
   const int decay_from = epochs > 1 ? epochs - std::max(1, epochs / 4) : epochs;
   const double lr = epoch >= decay_from ? base_lr * 0.1 : base_lr;
@@ -177,7 +180,7 @@ int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::
   if (!cfg.equal(config)) {
     throw InputError(path, 0, "",
                      "checkpoint of another configuration (network, epochs, seed, threads, "
-                     "batch or view); delete it to start over");
+                     "batch, view, rate or loss weights); delete it to start over");
   }
   try {
     torch::serialize::InputArchive m, op;

@@ -102,6 +102,10 @@ int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::
 /// quarter of the epochs, at least the last one when there are several) set on `optim` and
 /// returned, and the order of `n` samples shuffled by `rng`.
 double SetEpochLr(torch::optim::Adam& optim, double base_lr, int epoch, int epochs);
+
+/// A rate given with `--lr` as an integer for a checkpoint's configuration (nano-units), so
+/// that resuming with another rate is refused.
+int64_t LrKey(double lr);
 std::vector<size_t> ShuffledOrder(size_t n, std::mt19937_64& rng);
 
 /// Writes `module` with a header (magic, version, kind, width) to `path` atomically.

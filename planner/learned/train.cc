@@ -173,6 +173,10 @@ TrainResult Train(const TrainOptions& o) {
       o.kind != "box-segmenter") {
     throw InputError("--view", 0, "", "only the detector and the segmenters take --view");
   }
+  if (o.hole_l2 > 0 && o.kind != "completion-content")
+    throw InputError("--hole-l2", 0, "", "only completion-content has a hole to weigh");
+  if (o.wrong_weight > 0 && o.kind != "ipm")
+    throw InputError("--wrong-weight", 0, "", "only the IPM correction weighs pixels so");
   if (o.kind == "ipm") return TrainIpmCorrection(o);
   if (o.kind == "completion-mask" || o.kind == "completion-content") return TrainCompletion(o);
   if (o.kind != "detector" && o.kind != "segmenter" && o.kind != "box-segmenter") {
@@ -206,7 +210,7 @@ TrainResult Train(const TrainOptions& o) {
     snet = SegmenterNet(width, in_channels);
     net = snet.ptr();
   }
-  const double base_lr = 1e-3;
+  const double base_lr = o.lr > 0 ? o.lr : 1e-3;
   torch::optim::Adam optim(net->parameters(), torch::optim::AdamOptions(base_lr));
   const std::string ckpt = o.out + ".ckpt";
   std::vector<int64_t> cfg = {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs),
@@ -214,6 +218,7 @@ TrainResult Train(const TrainOptions& o) {
                               static_cast<int64_t>(o.batch)};
   if (o.view != "top" || o.coords) cfg.push_back(o.view == "top" ? 0 : o.view == "ipm" ? 1 : 2);
   if (o.coords) cfg.push_back(1);  // older checkpoints: top view, no coordinates
+  if (o.lr > 0) cfg.push_back(LrKey(o.lr));
   const auto config = torch::tensor(cfg, torch::kInt64);
   const InputImages input(o);
   TrainResult result;
@@ -355,7 +360,7 @@ TrainResult Train(const TrainOptions& o) {
     result.final_loss = epoch_loss / per_epoch;
     if (o.log) {
       char line[160];
-      std::snprintf(line, sizeof line, "epoch %d/%d: mean loss %.4f, lr %.0e, checkpoint %s",
+      std::snprintf(line, sizeof line, "epoch %d/%d: mean loss %.4f, lr %.1e, checkpoint %s",
                     epoch + 1, o.epochs, result.final_loss, lr, ckpt.c_str());
       o.log(line);
     }

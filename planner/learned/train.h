@@ -23,6 +23,15 @@ struct TrainOptions {
   /// Segmenters: also read each crop pixel's image position (kSegmenterXY; `--image-coords`).
   bool coords = false;
   int epochs = 10;
+  /// Adam's rate for the network (× 0.1 for the last quarter of the epochs); 0: the
+  /// network's own (1e-3; 5e-4 for PCNet-C). The completion critic keeps 2e-4.
+  double lr = 0;
+  /// completion-content: weight of each crop's mean squared error on its hole, added to the
+  /// L1 terms (0: none).
+  double hole_l2 = 0;
+  /// ipm: the L1 loss weighs 1 + this on the pixels the plain IPM gets wrong (any channel off
+  /// the top view by > 0.1: smears and the tops' true places); 0: plain L1.
+  double wrong_weight = 0;
   uint64_t seed = 0;
   int threads = 1;
   int batch = 16;

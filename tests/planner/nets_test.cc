@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "error_of.h"
 #include "planner/learned/train.h"
 
@@ -64,6 +66,44 @@ TEST(Nets, OnlySegmentersReadImageCoordinates) {
   o.out = "/nonexistent/never.pt";
   EXPECT_NE(ErrorOf([&] { Train(o); }).find("only the segmenters read image coordinates"),
             std::string::npos);
+}
+
+// The loss weights belong to one network each; any other is refused before data is read.
+TEST(Nets, LossWeightsBelongToTheirNetwork) {
+  TrainOptions o;
+  o.data_dirs = {"/nonexistent"};
+  o.out = "/nonexistent/never.pt";
+  o.kind = "completion-mask";
+  o.hole_l2 = 10;
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("--hole-l2: only completion-content"),
+            std::string::npos);
+  o.hole_l2 = 0;
+  o.kind = "segmenter";
+  o.wrong_weight = 4;
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("--wrong-weight: only the IPM correction"),
+            std::string::npos);
+  o.kind = "ipm";  // accepted: fails on the data instead
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("/nonexistent"), std::string::npos);
+}
+
+// A checkpoint remembers the rate it was trained with: resuming with another one is refused,
+// with the same one it resumes.
+TEST(Nets, CheckpointOfAnotherRateIsRefused) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "simip_lr_ckpt.pt.ckpt").string();
+  torch::nn::Linear net(2, 2);
+  torch::optim::Adam optim(net->parameters(), torch::optim::AdamOptions(1e-4));
+  const auto config = [](double lr) {
+    return torch::tensor({int64_t{1}, int64_t{5}, LrKey(lr)}, torch::kInt64);
+  };
+  SaveCheckpoint(path, config(1.5e-4), 3, *net, optim);
+  EXPECT_EQ(LoadCheckpoint(path, config(1.5e-4), *net, optim), 3);
+  EXPECT_NE(LrKey(1.5e-4), LrKey(1.4e-4));
+  EXPECT_NE(ErrorOf([&] {
+              LoadCheckpoint(path, config(2e-4), *net, optim);
+            }).find("checkpoint of another configuration"),
+            std::string::npos);
+  std::filesystem::remove(path);
 }
 
 }  // namespace
