@@ -220,8 +220,9 @@ TrainResult TrainIpmCorrection(const TrainOptions& o) {
     result.final_loss = epoch_loss / static_cast<double>(per_epoch);
     if (o.log) {
       char line[160];
-      std::snprintf(line, sizeof line, "epoch %d/%d: mean L1 %.4f, lr %.1e, checkpoint %s",
-                    epoch + 1, o.epochs, result.final_loss, lr, ckpt.c_str());
+      std::snprintf(line, sizeof line,
+                    "epoch %d/%d: mean (weighted) L1 %.4f, lr %.1e, checkpoint %s", epoch + 1,
+                    o.epochs, result.final_loss, lr, ckpt.c_str());
       o.log(line);
     }
   }
