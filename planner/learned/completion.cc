@@ -212,12 +212,9 @@ cv::Mat LearnedCompleter::CompleteContent(const cv::Mat& bgr, const cv::Mat& vis
   torch::Tensor residual;
   {
     torch::NoGradGuard g;
-    const auto flips = [](const torch::Tensor& t) {
-      return torch::stack({t, t.flip({2}), t.flip({1}), t.flip({1, 2})});
-    };
-    const torch::Tensor y = impl_->content_net->forward(flips(x), flips(m));
-    const torch::Tensor mean = (y[0] + y[1].flip({2}) + y[2].flip({1}) + y[3].flip({1, 2})) / 4;
-    residual = (mean - x.slice(0, 4, 7)).permute({1, 2, 0}).contiguous();
+    const torch::Tensor y = impl_->content_net->forward(WithFlips(x.unsqueeze(0), kAllFlips),
+                                                        WithFlips(m.unsqueeze(0), kAllFlips));
+    residual = (MeanOverFlips(y, kAllFlips)[0] - x.slice(0, 4, 7)).permute({1, 2, 0}).contiguous();
   }
   const cv::Mat small(kCompSize, kCompSize, CV_32FC3, residual.data_ptr<float>());
   cv::Mat up, filled;

@@ -398,6 +398,24 @@ torch::Tensor CoordPlanes(cv::Rect crop, cv::Size image, int size) {
       {xs.view({1, size}).expand({size, size}), ys.view({size, 1}).expand({size, size})});
 }
 
+torch::Tensor WithFlips(const torch::Tensor& batch,
+                        const std::vector<std::vector<int64_t>>& flips) {
+  std::vector<torch::Tensor> views = {batch};
+  for (const auto& dims : flips) views.push_back(batch.flip(dims));
+  return torch::cat(views);
+}
+
+torch::Tensor MeanOverFlips(const torch::Tensor& out,
+                            const std::vector<std::vector<int64_t>>& flips) {
+  const int64_t n = out.size(0) / static_cast<int64_t>(flips.size() + 1);
+  torch::Tensor sum = out.slice(0, 0, n);
+  for (size_t k = 0; k < flips.size(); ++k) {
+    const int64_t from = static_cast<int64_t>(k + 1) * n;
+    sum = sum + out.slice(0, from, from + n).flip(flips[k]);
+  }
+  return sum / static_cast<double>(flips.size() + 1);
+}
+
 // ---------------------------------------------------------------------------------------------
 
 void SetTorchThreads(int threads) { at::set_num_threads(std::max(1, threads)); }
@@ -503,19 +521,11 @@ std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
   // Test-time augmentation: the mean logits of the crops and their flips (training drew the
   // same flips): horizontal, vertical and double for objects, horizontal for the box (its crops
   // are 4x larger). Affordance mIoU on the clean held-out split 0.926 -> 0.932.
-  const torch::Tensor batch = torch::stack(inputs);
-  const int64_t n = batch.size(0);
-  std::vector<std::vector<int64_t>> flips = {{3}};
-  if (!impl_->box) flips = {{3}, {2}, {2, 3}};
-  std::vector<torch::Tensor> views = {batch};
-  for (const auto& dims : flips) views.push_back(batch.flip(dims));
-  const torch::Tensor all = impl_->net->forward(torch::cat(views));
-  torch::Tensor sum = all.slice(0, 0, n);
-  for (size_t k = 0; k < flips.size(); ++k) {
-    const int64_t from = static_cast<int64_t>(k + 1) * n;
-    sum = sum + all.slice(0, from, from + n).flip(flips[k]);
-  }
-  const torch::Tensor logits = (sum / static_cast<double>(views.size())).contiguous();
+  const std::vector<std::vector<int64_t>> flips =
+      impl_->box ? std::vector<std::vector<int64_t>>{{3}} : kAllFlips;
+  const torch::Tensor logits =
+      MeanOverFlips(impl_->net->forward(WithFlips(torch::stack(inputs), flips)), flips)
+          .contiguous();
   for (size_t i = 0; i < dets.size(); ++i) {
     for (int ch = 0; ch < kSegOut; ++ch) {
       cv::Mat small(impl_->size, impl_->size, CV_32FC1,

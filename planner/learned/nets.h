@@ -134,4 +134,12 @@ torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls);
 /// The kSegCoords planes [2,S,S] of `crop` in an image of `image` size (kSegmenterXY).
 torch::Tensor CoordPlanes(cv::Rect crop, cv::Size image, int size);
 
+/// Test-time augmentation over flips of an [N,C,H,W] batch, each flip a list of dims (3: left–
+/// right, 2: up–down). WithFlips: the batch followed by each flip of it, [(1+F)·N,C,H,W], for
+/// one forward; MeanOverFlips: the mean of that forward's outputs, each flipped back, [N,…].
+inline const std::vector<std::vector<int64_t>> kAllFlips = {{3}, {2}, {2, 3}};
+torch::Tensor WithFlips(const torch::Tensor& batch, const std::vector<std::vector<int64_t>>& flips);
+torch::Tensor MeanOverFlips(const torch::Tensor& out,
+                            const std::vector<std::vector<int64_t>>& flips);
+
 }  // namespace simip::planner::learned
