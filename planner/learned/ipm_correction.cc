@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <stdexcept>
 
 #include "core/errors.h"
 #include "planner/learned/dataset.h"
@@ -50,6 +51,24 @@ torch::Tensor Forward(IpmNet& net, const torch::Tensor& x_u8) {
   return blend + net->forward(x.sub(0.5));
 }
 
+/// The batch [N,15,H,W] followed by its three mirror images (kAllFlips' order), each with its
+/// side views' planes in the mirrored cameras' places (MirroredSideCamera).
+torch::Tensor WithMirroredRigs(const torch::Tensor& x) {
+  const torch::Tensor flipped = WithFlips(x, kAllFlips);
+  const int64_t n = x.size(0);
+  std::vector<torch::Tensor> parts = {flipped.slice(0, 0, n)};
+  for (int f = 0; f < 3; ++f) {
+    std::vector<int64_t> order;  // plane k of the mirrored input is plane order[k] of the flip
+    for (int cam = 0; cam < 4; ++cam) {
+      for (int k = 0; k < 3; ++k) order.push_back(3 * MirroredSideCamera(f, cam) + k);
+    }
+    for (int k = kIpmIn - 3; k < kIpmIn; ++k) order.push_back(k);
+    parts.push_back(flipped.slice(0, (f + 1) * n, (f + 2) * n)
+                        .index_select(1, torch::tensor(order, torch::kInt64)));
+  }
+  return torch::cat(parts);
+}
+
 std::mt19937_64 Rng(uint64_t seed, int epoch) {
   std::seed_seq s{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
                   static_cast<uint32_t>(epoch), 0x1b3u};
@@ -57,6 +76,13 @@ std::mt19937_64 Rng(uint64_t seed, int epoch) {
 }
 
 }  // namespace
+
+int MirroredSideCamera(int flip, int camera) {
+  static constexpr int kSwaps[3][4] = {{1, 0, 3, 2}, {3, 2, 1, 0}, {2, 3, 0, 1}};
+  if (flip < 0 || flip > 2 || camera < 0 || camera > 3)
+    throw std::out_of_range("MirroredSideCamera: flip 0..2, camera 0..3");
+  return kSwaps[flip][camera];
+}
 
 struct IpmCorrector::Impl {
   IpmNet net{nullptr};
@@ -82,7 +108,14 @@ cv::Mat IpmCorrector::Correct(const std::vector<cv::Mat>& warped, const cv::Mat&
   std::vector<cv::Mat> small;
   for (const cv::Mat& w : warped) small.push_back(ToSize(w, net_size));
   torch::NoGradGuard ng;
-  const auto y = Forward(impl_->net, Planes(small, ToSize(blend, net_size)).unsqueeze(0))[0];
+  const torch::Tensor x = Planes(small, ToSize(blend, net_size)).unsqueeze(0);
+  // Averaged over the rig's four mirror images, one at a time: a batch of four at this size
+  // makes activations beyond malloc's mmap threshold (core/runtime.cc), and page faults then
+  // cost more than the network.
+  const torch::Tensor xs = WithMirroredRigs(x);
+  std::vector<torch::Tensor> ys;
+  for (int64_t i = 0; i < xs.size(0); ++i) ys.push_back(Forward(impl_->net, xs.slice(0, i, i + 1)));
+  const torch::Tensor y = MeanOverFlips(torch::cat(ys), kAllFlips)[0];
   const auto u8 =
       y.clamp(0, 1).mul(255.0).round().to(torch::kUInt8).permute({1, 2, 0}).contiguous();
   cv::Mat out(kIpmH, kIpmW, CV_8UC3);

@@ -17,6 +17,13 @@ namespace simip::planner::learned {
 /// are resized to it and the output back.
 constexpr int kIpmW = 512, kIpmH = 384;
 
+/// The default rig (core/camera.h) is its own mirror image: side cameras at azimuths 45°, 135°,
+/// 225°, 315° and the top camera's principal point at the image centre. So the top view flipped
+/// left–right (`flip` 0), up–down (1) or both (2; the order of nets.h's kAllFlips) is what the
+/// rig sees of the mirrored scene, side camera `camera` then standing where this one names:
+/// 0↔1 and 2↔3 left–right, 0↔3 and 1↔2 up–down, 0↔2 and 1↔3 both.
+int MirroredSideCamera(int flip, int camera);
+
 /// U-Net from the four side views warped onto the table plane (each alone, black where unseen)
 /// and their blend to the true top view: the paper's §VI correction. The network predicts a
 /// residual over the blend.
@@ -28,7 +35,9 @@ class IpmCorrector {
   IpmCorrector(const IpmCorrector&) = delete;
   IpmCorrector& operator=(const IpmCorrector&) = delete;
   /// `warped`: four CV_8UC3 views (sim::IpmMapper::Warp), `blend` the IPM top view
-  /// (sim::IpmMapper::Map), all one size; returns the corrected top view at that size.
+  /// (sim::IpmMapper::Map), all one size; returns the corrected top view at that size: the mean
+  /// of the network's outputs on the input and on its three mirror images (MirroredSideCamera),
+  /// each flipped back, as the segmenters average over flips.
   cv::Mat Correct(const std::vector<cv::Mat>& warped, const cv::Mat& blend) const;
 
  private:

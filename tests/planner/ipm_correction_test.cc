@@ -12,11 +12,14 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/camera.h"
 #include "core/errors.h"
 #include "core/io.h"
+#include "core/view.h"
 #include "error_of.h"
 #include "loop/metrics.h"
 #include "planner/learned/learned_perception.h"
+#include "sim/render/ipm.h"
 
 namespace simip::planner::learned {
 namespace {
@@ -71,6 +74,69 @@ TEST_P(ShippedCorrection, ImprovesPsnrAndSsim) {
   cv::Mat blend_big;
   cv::resize(p.blend, blend_big, {1024, 768});
   EXPECT_EQ(corrector.Correct(big, blend_big).size(), cv::Size(1024, 768));
+}
+
+// The mirror images the correction averages over are the rig's: each side camera mirrored is
+// the camera MirroredSideCamera names, the top view flipped is the mirrored table, and so each
+// side camera's warped coverage flipped is the named camera's coverage.
+TEST(IpmCorrection, MirroredSideCamerasAreTheRigsMirrorImages) {
+  const CameraRig rig = CameraRig::Default(0.5);
+  const Eigen::Vector3d kMirror[3] = {{-1, 1, 1}, {1, -1, 1}, {-1, -1, 1}};  // kAllFlips' order
+  const int kCvFlip[3] = {1, 0, -1};
+  std::vector<Camera> cams(std::begin(rig.side), std::end(rig.side));
+  const sim::IpmMapper mapper(cams, rig.top);
+  std::vector<View> white;
+  for (const Camera& c : cams) {
+    View v;
+    v.camera = c;
+    v.rgb = cv::Mat(c.height, c.width, CV_8UC3, cv::Scalar::all(255));
+    white.push_back(v);
+  }
+  const std::vector<cv::Mat> covered = mapper.Warp(white);
+  for (int f = 0; f < 3; ++f) {
+    for (int c = 0; c < 4; ++c) {
+      const int m = MirroredSideCamera(f, c);
+      EXPECT_EQ(MirroredSideCamera(f, m), c);  // a mirror undoes itself
+      const Eigen::Vector3d p = rig.side[c].X_WC.translation().cwiseProduct(kMirror[f]);
+      EXPECT_LT((p - rig.side[m].X_WC.translation()).norm(), 1e-9) << f << " " << c;
+      cv::Mat flipped, differ;
+      cv::flip(covered[static_cast<size_t>(c)], flipped, kCvFlip[f]);
+      cv::compare(flipped, covered[static_cast<size_t>(m)], differ, cv::CMP_NE);
+      cv::cvtColor(differ, differ, cv::COLOR_BGR2GRAY);
+      // Only the coverage's one-pixel rim may differ (bilinear taps at the image edge).
+      EXPECT_LT(cv::countNonZero(differ), 0.005 * static_cast<double>(differ.total()))
+          << f << " " << c;
+    }
+    const Eigen::Vector3d q(0.21, -0.13, 0);
+    const auto a = rig.top.Project(q), b = rig.top.Project(q.cwiseProduct(kMirror[f]));
+    ASSERT_TRUE(a && b);
+    const double w = rig.top.width - 1, h = rig.top.height - 1;
+    EXPECT_NEAR(b->x(), f == 1 ? a->x() : w - a->x(), 1e-9);
+    EXPECT_NEAR(b->y(), f == 0 ? a->y() : h - a->y(), 1e-9);
+  }
+  EXPECT_THROW(MirroredSideCamera(3, 0), std::out_of_range);
+}
+
+// Averaged over the rig's mirror images, the correction of a mirrored capture is the mirrored
+// correction (to rounding: the four outputs are summed in another order).
+TEST(IpmCorrection, CorrectionOfAMirroredCaptureIsMirrored) {
+  const IpmCorrector corrector(kModels + "/ipm_correction.pt");
+  const Pair p = LoadPair("000117");
+  const cv::Mat out = corrector.Correct(p.sides, p.blend);
+  for (int f = 0; f < 3; ++f) {
+    const int code = f == 0 ? 1 : f == 1 ? 0 : -1;
+    std::vector<cv::Mat> sides(4);
+    for (int c = 0; c < 4; ++c)
+      cv::flip(p.sides[static_cast<size_t>(c)],
+               sides[static_cast<size_t>(MirroredSideCamera(f, c))], code);
+    cv::Mat blend, expect, diff;
+    cv::flip(p.blend, blend, code);
+    cv::flip(out, expect, code);
+    cv::absdiff(corrector.Correct(sides, blend), expect, diff);
+    double worst = 0;
+    cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+    EXPECT_LE(worst, 1) << f;
+  }
 }
 
 // Mean over the true objects of the IoU with the predicted instance overlapping it most.
