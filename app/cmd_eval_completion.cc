@@ -78,6 +78,8 @@ int RunEvalCompletion(const EvalArgs& args) {
   // measures PCNet-C alone; the masks are PCNet-M's with PCNet's order recovery.
   const char* names[3] = {"none", "inpaint", "learned"};
   Mean hole_l1[3], hole_l2[3], crop_l1[3], crop_l2[3], iou_hidden[2], iou_amodal[2];
+  // The resolution floor: the truth itself through PCNet-C's crop and back.
+  Mean floor_l1, floor_l2;
   // Pixels the box's walls hide are not scored: the box is background to the completion (never
   // an occluder) and the occluder-free render keeps it, so the truth there is the wall.
   int64_t box_hidden_px = 0;
@@ -133,6 +135,19 @@ int RunEvalCompletion(const EvalArgs& args) {
       t0 = Clock::now();
       filled[2] = completer.CompleteContent(bgr, visible, hidden);
       content_ms.Add(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      {
+        const cv::Rect c = L::CompletionCrop(cv::boundingRect(visible | hidden));
+        const cv::Rect img(0, 0, bgr.cols, bgr.rows), inter = c & img;
+        cv::Mat canvas = cv::Mat::zeros(c.size(), CV_8UC3), small, up, through = bgr.clone();
+        free(inter).copyTo(canvas(inter - c.tl()));
+        cv::resize(canvas, small, {completer.content_crop(), completer.content_crop()}, 0, 0,
+                   cv::INTER_AREA);
+        cv::resize(small, up, c.size(), 0, 0, cv::INTER_LINEAR);
+        up(inter - c.tl()).copyTo(through(inter), hidden(inter));
+        const auto [f1, f2] = Errors(through, free, hidden);
+        floor_l1.Add(f1);
+        floor_l2.Add(f2);
+      }
       const cv::Rect crop =
           L::CompletionCrop(cv::boundingRect(truth_amodal)) & cv::Rect(0, 0, bgr.cols, bgr.rows);
       cv::Mat truth_obj = cv::Mat::zeros(bgr.size(), CV_8UC3);
@@ -215,6 +230,11 @@ int RunEvalCompletion(const EvalArgs& args) {
                               {"crop_l1", crop_l1[k].ToJson()},
                               {"crop_l2", crop_l2[k].ToJson()}};
   }
+  m["content_resolution_floor"] = {
+      {"note", "the occluder-free truth through PCNet-C's crop (" +
+                   std::to_string(completer.content_crop()) + " px, as CompleteContent) and back"},
+      {"hole_l1", floor_l1.ToJson()},
+      {"hole_l2", floor_l2.ToJson()}};
   m["mask"]["none"] = {{"hidden_iou", iou_hidden[0].ToJson()},
                        {"amodal_iou", iou_amodal[0].ToJson()}};
   m["mask"]["learned"] = {{"hidden_iou", iou_hidden[1].ToJson()},
@@ -232,6 +252,9 @@ int RunEvalCompletion(const EvalArgs& args) {
           hole_l1[k].ToJson()["mean"].get<double>(), hole_l2[k].ToJson()["mean"].get<double>(),
           crop_l1[k].ToJson()["mean"].get<double>(), crop_l2[k].ToJson()["mean"].get<double>());
     }
+    std::printf("  (the truth through a %d px crop and back: hole L1 %.4f L2 %.4f)\n",
+                completer.content_crop(), floor_l1.ToJson()["mean"].get<double>(),
+                floor_l2.ToJson()["mean"].get<double>());
     std::printf(
         "  hidden-part mask IoU: none %.3f, learned %.3f; amodal IoU %.3f → %.3f\n",
         iou_hidden[0].ToJson()["mean"].get<double>(), iou_hidden[1].ToJson()["mean"].get<double>(),

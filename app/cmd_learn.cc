@@ -98,6 +98,7 @@ int RunTrain(const TrainArgs& args) {
   o.lr = args.lr;
   o.hole_l2 = args.hole_l2;
   o.wrong_weight = args.wrong_weight;
+  o.crop = args.crop;
   o.seed = args.common.seed;
   o.threads = args.threads;
   o.batch = args.batch;

@@ -192,6 +192,7 @@ struct TrainArgs {
   double lr = 0;            ///< 0: the network's own rate
   double hole_l2 = 0;       ///< completion-content: weight of an L2 term on the hole
   double wrong_weight = 0;  ///< ipm: extra L1 weight where the plain IPM is wrong
+  int crop = 0;             ///< completion-content: crop side (0: kCompSize)
   int threads = 1;
   int batch = 16;
 };

@@ -315,6 +315,9 @@ int main(int argc, char** argv) {
                    "ipm: the L1 loss weighs 1 + this on the pixels the plain IPM gets wrong "
                    "(default 0: plain L1)")
       ->check(CLI::Range(0.0, 1e4));
+  c_train->add_option("--crop", train.crop,
+                      "completion-content: side of the square crop PCNet-C reads: 64 (default), "
+                      "128, 192 or 256; kept in the weights, --init may hold another");
   c_train->add_option("--threads", train.threads, "torch threads")->check(CLI::Range(1, 64));
   c_train->add_option("--batch", train.batch, "batch size")->check(CLI::Range(1, 1024));
   c_train->add_option("--init", train.init, "fine-tune from these weights");

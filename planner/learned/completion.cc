@@ -53,6 +53,7 @@ cv::Rect CompletionCrop(const cv::Rect& box) {
 struct LearnedCompleter::Impl {
   SegmenterNet mask_net{nullptr};
   PcnetC content_net{nullptr};
+  int content_side = kCompSize;  // the crop side PCNet-C was trained at
   std::unique_ptr<Segmenter> segmenter;
 
   // PCNet-M on a batch of (bgr crop, modal, occluder) → P(object) per crop.
@@ -73,6 +74,7 @@ LearnedCompleter::LearnedCompleter(const std::string& dir) : impl_(std::make_uni
   LoadWeights(*impl_->mask_net, NetKind::kCompletionMask, mask_path);
   impl_->mask_net->eval();
   impl_->content_net = PcnetC(ReadWeightsWidth(content_path, NetKind::kCompletionContent));
+  impl_->content_side = ReadWeightsCrop(content_path, NetKind::kCompletionContent, kCompSize);
   LoadWeights(*impl_->content_net, NetKind::kCompletionContent, content_path);
   impl_->content_net->eval();
   impl_->segmenter = std::make_unique<Segmenter>(dir + "/segmenter.pt");
@@ -190,6 +192,8 @@ std::map<int, cv::Mat> LearnedCompleter::Amodal(const cv::Mat& bgr, const cv::Ma
   return out;
 }
 
+int LearnedCompleter::content_crop() const { return impl_->content_side; }
+
 cv::Mat LearnedCompleter::CompleteContent(const cv::Mat& bgr, const cv::Mat& visible,
                                           const cv::Mat& hole) const {
   cv::Mat out = bgr.clone();
@@ -197,26 +201,31 @@ cv::Mat LearnedCompleter::CompleteContent(const cv::Mat& bgr, const cv::Mat& vis
   if (box.area() == 0 || cv::countNonZero(hole) == 0) return out;
   const cv::Rect crop = CompletionCrop(box);
   const cv::Rect inter = crop & cv::Rect(0, 0, bgr.cols, bgr.rows);
-  // The inpainting at the image's resolution; PCNet-C's residual at 64×64, scaled up onto it.
+  // The inpainting at the image's resolution; PCNet-C's residual at its crop side, scaled up
+  // onto it.
+  const int S = impl_->content_side;
   cv::Mat bgr_c = cv::Mat::zeros(crop.size(), CV_8UC3),
           vis_c = cv::Mat::zeros(crop.size(), CV_8UC1);
   bgr(inter).copyTo(bgr_c(inter - crop.tl()));
   visible(inter).copyTo(vis_c(inter - crop.tl()));
   const cv::Mat inpainted = InpaintFromVisible(bgr_c, vis_c);
   const cv::Rect whole(0, 0, crop.width, crop.height);
-  const cv::Mat hole64 = CropResize(hole != 0, crop, cv::INTER_AREA, kCompSize) > 0;
-  const cv::Mat inpainted64 = CropResize(inpainted, whole, cv::INTER_AREA, kCompSize);
-  auto [x, m] = ContentInput(CropResize(bgr, crop, cv::INTER_AREA, kCompSize),
-                             CropMask(visible, crop), hole64, inpainted64);
-  // Averaged over the four flips of the crop (as the segmenters are): one batch of four.
+  const cv::Mat hole_s = CropResize(hole != 0, crop, cv::INTER_AREA, S) > 0;
+  const cv::Mat visible_s = CropResize(visible != 0, crop, cv::INTER_AREA, S) >= 128;
+  const cv::Mat inpainted_s = CropResize(inpainted, whole, cv::INTER_AREA, S);
+  auto [x, m] =
+      ContentInput(CropResize(bgr, crop, cv::INTER_AREA, S), visible_s, hole_s, inpainted_s);
+  // Averaged over the crop and its left–right flip: one batch of two (at 128 px the four flips
+  // of the segmenters cost twice as much and scored no better on the held-out occlusions).
   torch::Tensor residual;
   {
     torch::NoGradGuard g;
-    const torch::Tensor y = impl_->content_net->forward(WithFlips(x.unsqueeze(0), kAllFlips),
-                                                        WithFlips(m.unsqueeze(0), kAllFlips));
-    residual = (MeanOverFlips(y, kAllFlips)[0] - x.slice(0, 4, 7)).permute({1, 2, 0}).contiguous();
+    const std::vector<std::vector<int64_t>> flips = {{3}};
+    const torch::Tensor y = impl_->content_net->forward(WithFlips(x.unsqueeze(0), flips),
+                                                        WithFlips(m.unsqueeze(0), flips));
+    residual = (MeanOverFlips(y, flips)[0] - x.slice(0, 4, 7)).permute({1, 2, 0}).contiguous();
   }
-  const cv::Mat small(kCompSize, kCompSize, CV_32FC3, residual.data_ptr<float>());
+  const cv::Mat small(S, S, CV_32FC3, residual.data_ptr<float>());
   cv::Mat up, filled;
   cv::resize(small, up, crop.size(), 0, 0, cv::INTER_LINEAR);
   inpainted.convertTo(filled, CV_32FC3, 1.0 / 255.0);

@@ -17,6 +17,10 @@ namespace simip::planner::learned {
 
 class Segmenter;
 
+/// Side of the square object crop PCNet-M reads, and PCNet-C when its weights record no other
+/// (`simip train completion-content --crop`; the paper's is 256).
+constexpr int kCompSize = 64;
+
 /// The square region both networks read around an object box: 1.5 × its longer side + 8 px,
 /// centred on the box (may extend past the image; pixels there are black).
 cv::Rect CompletionCrop(const cv::Rect& box);
@@ -43,6 +47,8 @@ class LearnedCompleter : public Completer {
   /// PCNet-M alone: the whole-object mask (image-sized, 255 = object) of `modal` given the
   /// `occluder` pixels (both image-sized CV_8UC1).
   cv::Mat CompleteMask(const cv::Mat& bgr, const cv::Mat& modal, const cv::Mat& occluder) const;
+  /// The side of the square crop PCNet-C reads (its weights' ReadWeightsCrop).
+  int content_crop() const;
   /// PCNet-C alone: `bgr` with the `hole` pixels (image-sized CV_8UC1) of the object whose
   /// visible pixels are `visible` filled in.
   cv::Mat CompleteContent(const cv::Mat& bgr, const cv::Mat& visible, const cv::Mat& hole) const;

@@ -6,13 +6,11 @@
 
 #include <opencv2/core.hpp>
 
+#include "planner/learned/completion.h"
 #include "planner/learned/nets.h"
 
 namespace simip::planner::learned {
 
-/// Side of the square object crop both completion networks read (the paper's is 256; at 64 the
-/// metrics of the issue hold and a CPU trains it in minutes).
-constexpr int kCompSize = 64;
 /// PCNet-M input: the modal mask, the occluders' mask, the RGB with the occluders erased.
 constexpr int kCompMaskIn = 5;
 /// PCNet-C input: the RGB with the hole erased, the visible object mask, and the crop inpainted

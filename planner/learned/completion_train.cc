@@ -20,8 +20,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct ObjectCrop {
-  cv::Mat bgr;                    // kCompSize² CV_8UC3
-  cv::Mat modal;                  // kCompSize² CV_8UC1 (255)
+  cv::Mat bgr;                    // side² CV_8UC3
+  cv::Mat modal;                  // side² CV_8UC1 (255)
   std::vector<cv::Point> pixels;  // of `modal`
   double scale = 1;               // crop px per image px
 };
@@ -34,7 +34,7 @@ std::mt19937_64 SampleRng(uint64_t seed, int epoch, uint32_t salt) {
 
 // Every object's crop (the box is background, never completed) and every object's mask at
 // image scale (the erasers).
-void LoadCrops(const std::vector<DatasetImage>& images, std::vector<ObjectCrop>* crops,
+void LoadCrops(const std::vector<DatasetImage>& images, int side, std::vector<ObjectCrop>* crops,
                std::vector<cv::Mat>* erasers) {
   for (const auto& im : images) {
     const cv::Mat bgr = ReadImage(im.rgb, CV_8UC3);
@@ -46,11 +46,11 @@ void LoadCrops(const std::vector<DatasetImage>& images, std::vector<ObjectCrop>*
       if (tight.area() == 0) continue;
       const cv::Rect crop = CompletionCrop(tight);
       ObjectCrop c;
-      c.bgr = CropResize(bgr, crop, cv::INTER_AREA, kCompSize);
-      c.modal = CropResize(modal, crop, cv::INTER_AREA, kCompSize) >= 128;
+      c.bgr = CropResize(bgr, crop, cv::INTER_AREA, side);
+      c.modal = CropResize(modal, crop, cv::INTER_AREA, side) >= 128;
       cv::findNonZero(c.modal, c.pixels);
       if (c.pixels.size() < 20) continue;
-      c.scale = static_cast<double>(kCompSize) / crop.width;
+      c.scale = static_cast<double>(side) / crop.width;
       crops->push_back(std::move(c));
       erasers->push_back(modal(tight).clone());
     }
@@ -68,9 +68,10 @@ cv::Mat PlaceEraser(const ObjectCrop& c, const cv::Mat& eraser, std::mt19937_64&
   const cv::Point p = c.pixels[pick(rng)];
   const int x0 = p.x - w / 2 + static_cast<int>(std::lround(jitter(rng) * w));
   const int y0 = p.y - h / 2 + static_cast<int>(std::lround(jitter(rng) * h));
-  cv::Mat out = cv::Mat::zeros(kCompSize, kCompSize, CV_8UC1);
+  const int side = c.modal.rows;
+  cv::Mat out = cv::Mat::zeros(side, side, CV_8UC1);
   const cv::Rect placed(x0, y0, w, h);
-  const cv::Rect inter = placed & cv::Rect(0, 0, kCompSize, kCompSize);
+  const cv::Rect inter = placed & cv::Rect(0, 0, side, side);
   if (inter.area() > 0) e(inter - placed.tl()).copyTo(out(inter));
   return out;
 }
@@ -137,10 +138,12 @@ TrainResult TrainCompletion(const TrainOptions& o) {
   std::vector<int64_t> cfg = {static_cast<int64_t>(kind), static_cast<int64_t>(o.epochs),
                               static_cast<int64_t>(o.seed), static_cast<int64_t>(o.threads),
                               static_cast<int64_t>(o.batch)};
-  if (o.lr > 0 || o.hole_l2 > 0) {  // older checkpoints: the default rate, no L2 term
+  if (o.lr > 0 || o.hole_l2 > 0 || o.crop > 0) {  // older checkpoints: default rate, no L2
     cfg.push_back(LrKey(o.lr));
     cfg.push_back(LrKey(o.hole_l2));
   }
+  const int side = o.crop > 0 ? o.crop : kCompSize;
+  if (o.crop > 0) cfg.push_back(o.crop);
   const auto config = torch::tensor(cfg, torch::kInt64);
   TrainResult result;
   result.epochs = o.epochs;
@@ -165,7 +168,7 @@ TrainResult TrainCompletion(const TrainOptions& o) {
   }
   std::vector<ObjectCrop> crops;
   std::vector<cv::Mat> erasers;
-  LoadCrops(images, &crops, &erasers);
+  LoadCrops(images, side, &crops, &erasers);
   const size_t n = crops.size();
   result.samples = static_cast<int64_t>(n);
   const int B = std::max(1, o.batch);
@@ -260,7 +263,7 @@ TrainResult TrainCompletion(const TrainOptions& o) {
   if (mask) {
     SaveWeights(*mnet, kind, width, o.out);
   } else {
-    SaveWeights(*gan->g, kind, width, o.out);
+    SaveWeights(*gan->g, kind, width, o.out, side);
   }
   result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return result;

@@ -200,7 +200,7 @@ int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::
 }
 
 void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
-                 const torch::serialize::OutputArchive* extra) {
+                 int crop) {
   torch::serialize::OutputArchive ar;
   ar.write("meta", torch::tensor({kWeightsMagic, kWeightsVersion, static_cast<int64_t>(kind),
                                   static_cast<int64_t>(width)},
@@ -208,7 +208,7 @@ void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::
   torch::serialize::OutputArchive m;
   module.save(m);
   ar.write("model", m);
-  (void)extra;
+  if (crop > 0) ar.write("crop", torch::tensor({static_cast<int64_t>(crop)}, torch::kInt64));
   const std::string tmp = path + ".tmp";
   ar.save_to(tmp);
   std::filesystem::rename(tmp, path);
@@ -291,6 +291,19 @@ int64_t CheckMeta(torch::serialize::InputArchive& ar, const std::string& path, N
 int ReadWeightsWidth(const std::string& path, NetKind kind) {
   auto ar = OpenArchive(path);
   return static_cast<int>(CheckMeta(ar, path, kind));
+}
+
+int ReadWeightsCrop(const std::string& path, NetKind kind, int fallback) {
+  auto ar = OpenArchive(path);
+  CheckMeta(ar, path, kind);
+  torch::Tensor crop;
+  if (!ar.try_read("crop", crop)) return fallback;
+  if (crop.numel() != 1 || crop.scalar_type() != torch::kInt64)
+    throw InputError(path, 0, "", "bad crop size in header");
+  const int64_t c = crop.item<int64_t>();
+  if (c < 64 || c > 256 || c % 64 != 0)
+    throw InputError(path, 0, "", "bad crop size " + std::to_string(c) + " in header");
+  return static_cast<int>(c);
 }
 
 NetKind ReadWeightsKind(const std::string& path) {

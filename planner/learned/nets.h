@@ -108,12 +108,16 @@ double SetEpochLr(torch::optim::Adam& optim, double base_lr, int epoch, int epoc
 int64_t LrKey(double lr);
 std::vector<size_t> ShuffledOrder(size_t n, std::mt19937_64& rng);
 
-/// Writes `module` with a header (magic, version, kind, width) to `path` atomically.
+/// Writes `module` with a header (magic, version, kind, width) to `path` atomically, and the
+/// square input side it was trained at when `crop` > 0 (ReadWeightsCrop).
 void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
-                 const torch::serialize::OutputArchive* extra = nullptr);
+                 int crop = 0);
 /// Reads the header of a weights file; throws InputError for a missing, empty, truncated or
 /// foreign file or another kind.
 int ReadWeightsWidth(const std::string& path, NetKind kind);
+/// The square input side a weights file was trained at, `fallback` when it records none (files
+/// from before it did); throws InputError as ReadWeightsWidth for a bad file or side.
+int ReadWeightsCrop(const std::string& path, NetKind kind, int fallback);
 /// The kind a weights file holds; throws InputError as ReadWeightsWidth for a bad file.
 NetKind ReadWeightsKind(const std::string& path);
 /// Loads parameters and buffers into `module`, checking every name and shape.

@@ -175,6 +175,10 @@ TrainResult Train(const TrainOptions& o) {
   }
   if (o.hole_l2 > 0 && o.kind != "completion-content")
     throw InputError("--hole-l2", 0, "", "only completion-content has a hole to weigh");
+  if (o.crop > 0 && o.kind != "completion-content")
+    throw InputError("--crop", 0, "", "only completion-content reads crops of a chosen size");
+  if (o.crop > 0 && (o.crop > 256 || o.crop % 64 != 0))  // PCNet-C's six stride-2 levels
+    throw InputError("--crop", 0, "", "must be 64, 128, 192 or 256");
   if (o.wrong_weight > 0 && o.kind != "ipm")
     throw InputError("--wrong-weight", 0, "", "only the IPM correction weighs pixels so");
   if (o.kind == "ipm") return TrainIpmCorrection(o);

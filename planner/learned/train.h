@@ -32,6 +32,10 @@ struct TrainOptions {
   /// ipm: the L1 loss weighs 1 + this on the pixels the plain IPM gets wrong (any channel off
   /// the top view by > 0.1: smears and the tops' true places); 0: plain L1.
   double wrong_weight = 0;
+  /// completion-content: the side of the square crop PCNet-C reads (64, 128, 192 or 256;
+  /// kCompSize when 0), kept in the weights (ReadWeightsCrop); initial weights of another side
+  /// are fine-tuned to this one.
+  int crop = 0;
   uint64_t seed = 0;
   int threads = 1;
   int batch = 16;

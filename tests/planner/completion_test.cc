@@ -204,6 +204,40 @@ TEST(ShippedCompletion, BeatsNoCompletionOnRenderedStacks) {
   }
 }
 
+// PCNet-C runs at the crop side its weights were trained at (`simip train completion-content
+// --crop`): an untrained network saved at 128 px is read as one, and is the inpainting there,
+// so the hole is filled and nothing else changes.
+TEST(ShippedCompletion, ContentRunsAtItsWeightsCropSide) {
+  const std::string dir = (std::filesystem::temp_directory_path() / "simip_completion_c").string();
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"completion_mask.pt", "segmenter.pt"})
+    std::filesystem::copy_file(kModels + "/" + f, dir + "/" + f);
+  torch::manual_seed(5);
+  PcnetC net(8);
+  SaveWeights(*net, NetKind::kCompletionContent, 8, dir + "/completion_content.pt", 128);
+  const LearnedCompleter completer(dir);
+  EXPECT_EQ(completer.content_crop(), 128);
+  EXPECT_EQ(
+      LearnedCompleter(kModels).content_crop(),
+      ReadWeightsCrop(kModels + "/completion_content.pt", NetKind::kCompletionContent, kCompSize));
+  cv::Mat bgr(120, 160, CV_8UC3, cv::Scalar(200, 190, 180)),
+      visible = cv::Mat::zeros(120, 160, CV_8UC1);
+  cv::circle(bgr, {80, 60}, 30, cv::Scalar(40, 90, 220), -1);
+  cv::circle(visible, {80, 60}, 30, 255, -1);
+  cv::Mat hole = visible.clone();
+  hole.colRange(0, 90).setTo(0);
+  visible.setTo(0, hole);
+  const cv::Mat out = completer.CompleteContent(bgr, visible, hole);
+  ASSERT_EQ(out.size(), bgr.size());
+  cv::Mat diff;
+  cv::absdiff(out, bgr, diff);
+  cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+  EXPECT_EQ(cv::countNonZero(diff & ~hole), 0);  // only the hole is written
+  EXPECT_LT(cv::mean(diff, hole)[0], 40);        // with the object's colour, inpainted
+  std::filesystem::remove_all(dir);
+}
+
 TEST(ShippedCompletion, BadWeightsAreInputErrors) {
   const std::string dir = (std::filesystem::temp_directory_path() / "simip_completion_w").string();
   std::filesystem::remove_all(dir);

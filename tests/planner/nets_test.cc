@@ -84,6 +84,37 @@ TEST(Nets, LossWeightsBelongToTheirNetwork) {
             std::string::npos);
   o.kind = "ipm";  // accepted: fails on the data instead
   EXPECT_NE(ErrorOf([&] { Train(o); }).find("/nonexistent"), std::string::npos);
+  o.wrong_weight = 0;
+  o.crop = 128;
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("--crop: only completion-content"), std::string::npos);
+  o.kind = "completion-content";
+  o.crop = 100;
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("--crop: must be 64, 128, 192 or 256"),
+            std::string::npos);
+  o.crop = 128;  // accepted: fails on the data instead
+  EXPECT_NE(ErrorOf([&] { Train(o); }).find("/nonexistent"), std::string::npos);
+}
+
+// The crop side a network was trained at travels in its weights; files without it read as the
+// fallback, and a side no network reads is refused.
+TEST(Nets, WeightsRecordTheirCropSide) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "simip_crop_weights.pt").string();
+  torch::nn::Linear net(2, 2);
+  SaveWeights(*net, NetKind::kCompletionContent, 16, path, 128);
+  EXPECT_EQ(ReadWeightsCrop(path, NetKind::kCompletionContent, 64), 128);
+  SaveWeights(*net, NetKind::kCompletionContent, 16, path);
+  EXPECT_EQ(ReadWeightsCrop(path, NetKind::kCompletionContent, 64), 64);
+  EXPECT_NE(ErrorOf([&] {
+              ReadWeightsCrop(path, NetKind::kCompletionMask, 64);
+            }).find("expected a mask completion"),
+            std::string::npos);
+  SaveWeights(*net, NetKind::kCompletionContent, 16, path, 100);
+  EXPECT_NE(ErrorOf([&] {
+              ReadWeightsCrop(path, NetKind::kCompletionContent, 64);
+            }).find("bad crop size 100"),
+            std::string::npos);
+  std::filesystem::remove(path);
 }
 
 // A checkpoint remembers the rate it was trained with: resuming with another one is refused,
