@@ -241,18 +241,6 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
     c.verdict = Verdict::kOutsideImage;
     return c;
   }
-  // Perspective-aware layers (SurfaceModel) are checked where the object would really be;
-  // flat layers as in the paper, by shifting the patch.
-  const SurfaceModel* model = nullptr;
-  double yaw = a.rotate_deg * CV_PI / 180.0;
-  if (l->model) {
-    if (a.flip) {
-      model = dictionary_->Find(l->name, !l->vertical)->model.get();
-    } else {
-      model = l->model.get();
-      yaw += l->yaw_rad;
-    }
-  }
   const std::vector<int> sub = scene_.Subtree(a.object_id);
   const cv::Mat& aff = AffordanceWithout(a.object_id);
   const uchar v = aff.at<uchar>(a.target_px);
@@ -263,23 +251,18 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
   c.target_part = c.target_layer ? 0 : scene_.background_part.at<uchar>(a.target_px);
   c.into_hole = c.target_layer != 0 && (v & kHole);
   cv::Point2d centroid;
-  if (model) {
-    Eigen::Vector3d origin = OriginForTarget(scene_.camera, cv::Point2d(a.target_px),
-                                             DepthWithout(a.object_id, a.target_px));
-    if (c.into_hole) {
-      // Into a container: onto its floor, on its axis (ParsedScene::MoveSubtree does the same).
-      const Layer* t = scene_.Find(c.target_layer);
-      if (t && t->model && t->model->hole_floor >= 0) {
-        origin = t->origin_W + Eigen::Vector3d(0, 0, t->model->hole_floor);
-      }
-    }
+  // Perspective-aware layers (SurfaceModel) are checked where the object would really be;
+  // flat layers as in the paper, by shifting the patch.
+  Eigen::Vector3d origin;
+  double yaw = 0;
+  if (const SurfaceModel* model = Placed(a, c, &origin, &yaw)) {
     c.placed_bbox = model->ImageBox(origin, yaw);
     if ((c.placed_bbox & image) != c.placed_bbox) {
       c.verdict = Verdict::kOutsideImage;
       return c;
     }
     c.conflict_px = CountConflict3D(*model, origin, yaw, c.placed_bbox, a.object_id, aff,
-                                    exact ? -1 : threshold_);
+                                    exact ? -1 : threshold_, options_.clearance_m);
     const auto o = scene_.camera.Project(origin);
     centroid = o ? cv::Point2d(o->x(), o->y()) : cv::Point2d(a.target_px);
   } else {
@@ -310,9 +293,42 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
   return c;
 }
 
+const SurfaceModel* Imagination::Placed(const Action& a, const ActionCheck& c,
+                                        Eigen::Vector3d* origin, double* yaw) const {
+  const Layer* l = scene_.Find(a.object_id);
+  *yaw = a.rotate_deg * CV_PI / 180.0;
+  if (!l->model) return nullptr;
+  const SurfaceModel* model = l->model.get();
+  if (a.flip) {
+    model = dictionary_->Find(l->name, !l->vertical)->model.get();
+  } else {
+    *yaw += l->yaw_rad;
+  }
+  *origin = OriginForTarget(scene_.camera, cv::Point2d(a.target_px),
+                            DepthWithout(a.object_id, a.target_px));
+  if (c.into_hole) {
+    // Into a container: onto its floor, on its axis (ParsedScene::MoveSubtree does the same).
+    const Layer* t = scene_.Find(c.target_layer);
+    if (t && t->model && t->model->hole_floor >= 0) {
+      *origin = t->origin_W + Eigen::Vector3d(0, 0, t->model->hole_floor);
+    }
+  }
+  return model;
+}
+
+int Imagination::Room(const Action& a, const ActionCheck& c) {
+  if (options_.room_m <= 0) return 0;
+  Eigen::Vector3d origin;
+  double yaw = 0;
+  const SurfaceModel* model = Placed(a, c, &origin, &yaw);
+  if (!model) return c.conflict_px;
+  return CountConflict3D(*model, origin, yaw, c.placed_bbox, a.object_id,
+                         AffordanceWithout(a.object_id), threshold_, options_.room_m);
+}
+
 int Imagination::CountConflict3D(const SurfaceModel& model, const Eigen::Vector3d& origin,
-                                 double yaw, cv::Rect roi, int id, const cv::Mat& aff,
-                                 int limit) const {
+                                 double yaw, cv::Rect roi, int id, const cv::Mat& aff, int limit,
+                                 double clearance_m) const {
   // The paper's conflict area, measured where the object really is: obstruct pixels whose 3-D
   // point (depth image + camera) lies inside the object's footprint (grown by the clearance)
   // and above its support. A tall object seen over a low wall in the image is no conflict;
@@ -326,14 +342,14 @@ int Imagination::CountConflict3D(const SurfaceModel& model, const Eigen::Vector3
   cv::Mat depth;
   scene_.ComposeRoi(roi, scene_.Subtree(id), nullptr, nullptr, nullptr, nullptr, &depth);
   std::vector<cv::Point2f> foot = model.FootprintW(origin, yaw);
-  if (options_.clearance_m > 0 && !foot.empty()) {
+  if (clearance_m > 0 && !foot.empty()) {
     cv::Point2f c(0, 0);
     for (const auto& q : foot) c += q;
     c *= 1.0f / static_cast<float>(foot.size());
     for (auto& q : foot) {
       const cv::Point2f d = q - c;
       const float n = std::sqrt(d.dot(d));
-      if (n > 1e-6f) q += d * (static_cast<float>(options_.clearance_m) / n);
+      if (n > 1e-6f) q += d * (static_cast<float>(clearance_m) / n);
     }
   }
   float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f;

@@ -21,6 +21,10 @@ struct ValidityOptions {
   /// conflict is counted, so that a placement that is valid leaves room for a real gripper's
   /// error instead of touching the wall. Metres.
   double clearance_m = 0.003;
+  /// Room the search prefers (PlannerOptions::least_conflict): among valid placements, one whose
+  /// footprint grown by this much touches nothing goes first, so that a few millimetres of
+  /// perception error do not put an object on a wall, a rim or its neighbour. Metres; 0: off.
+  double room_m = 0.008;
 
   int ThresholdFor(int image_width) const;
 };
@@ -46,6 +50,9 @@ struct ActionCheck {
   int target_part = 0;   ///< compartment number under the target pixel, 0 = none
   bool into_hole = false;
   cv::Rect placed_bbox;  ///< the object's bbox after the action, px
+  /// Conflict pixels of the footprint grown by ValidityOptions::room_m (Imagination::Room);
+  /// -1: not counted.
+  int room_px = -1;
 };
 
 /// A connected place-on or hole region of one owner (a compartment or an object), with
@@ -89,6 +96,9 @@ class Imagination {
   /// without the object (and what it carries) below threshold, in the box afterwards unless
   /// put into a hole. With `exact` the conflict count does not stop at the threshold.
   ActionCheck Check(const Action& a, bool exact = false);
+  /// Conflict pixels (up to the threshold) of a valid action's footprint grown by
+  /// ValidityOptions::room_m; 0 when that is off, and for flat layers their conflict count.
+  int Room(const Action& a, const ActionCheck& c);
   /// The imagined scene after the action (re-segmented: affordance map recomposed). The action
   /// is applied whatever its validity.
   ParsedScene Apply(const Action& a) const;
@@ -101,7 +111,12 @@ class Imagination {
 
  private:
   int CountConflict3D(const SurfaceModel& model, const Eigen::Vector3d& origin, double yaw,
-                      cv::Rect roi, int id, const cv::Mat& aff, int limit) const;
+                      cv::Rect roi, int id, const cv::Mat& aff, int limit,
+                      double clearance_m) const;
+  /// The model an action moves, where its origin goes and its yaw (`c`: the target found by
+  /// Check); null for a flat layer.
+  const SurfaceModel* Placed(const Action& a, const ActionCheck& c, Eigen::Vector3d* origin,
+                             double* yaw) const;
   void BuildRegions();
   void BuildRegionsIn(cv::Rect roi);
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <set>
 
 #include "core/rng.h"
@@ -117,11 +118,31 @@ Eigen::Vector3d WorldAt(const Camera& cam, cv::Point2d p, double depth) {
   return Eigen::Vector3d::Zero();
 }
 
-// Where the gripper should take the object: its bbox centre when nothing rests in it and the
-// object itself is seen there (an empty cup's floor, a cuboid's top), else the middle of its
-// highest visible band (the rim of a can that holds a cup), so that a ray straight down hits
-// the object and not what rests in it. `depth` receives the optical-axis depth seen there (0:
-// none).
+// Above the middle of a modelled layer's 3-D footprint, at its top, when nothing rests in it
+// and the object itself is seen where that point projects: a ray straight down there hits the
+// object with the most room for error (an empty cup's floor, not its few-millimetre rim).
+std::optional<Eigen::Vector3d> FootprintMiddle(const ParsedScene& s, const Layer& l,
+                                               const cv::Mat& inst, cv::Point tl) {
+  if (!l.model || !l.children.empty()) return std::nullopt;
+  const std::vector<cv::Point2f> foot = l.model->FootprintW(l.origin_W, l.yaw_rad);
+  if (foot.size() < 3) return std::nullopt;
+  const cv::Moments m = cv::moments(foot);
+  if (m.m00 <= 0) return std::nullopt;
+  const Eigen::Vector3d p(m.m10 / m.m00, m.m01 / m.m00, l.origin_W.z() + l.model->height);
+  const auto px = s.camera.Project(p);
+  if (!px) return std::nullopt;
+  const cv::Point q(static_cast<int>(std::lround(px->x())) - tl.x,
+                    static_cast<int>(std::lround(px->y())) - tl.y);
+  if (!cv::Rect(0, 0, inst.cols, inst.rows).contains(q) || inst.at<uint16_t>(q) != l.id)
+    return std::nullopt;
+  return p;
+}
+
+// Where the gripper should take the object, in the image with its optical-axis depth (0: none):
+// above the middle of its 3-D footprint (FootprintMiddle); without a model, its bbox centre when
+// nothing rests in it and its top is seen there; else the middle of its highest visible band
+// (the rim of a can that holds a cup), so that a ray straight down hits the object and not what
+// rests in it.
 cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   const cv::Rect img(0, 0, s.width(), s.height());
   const cv::Rect roi = l.bbox & img;
@@ -131,6 +152,11 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   if (roi.area() == 0) return centre;
   cv::Mat inst, d;
   s.ComposeRoi(roi, {}, nullptr, nullptr, nullptr, &inst, &d);
+  if (const auto p = FootprintMiddle(s, l, inst, roi.tl())) {
+    const Eigen::Vector3d px = *s.camera.Project(*p);
+    *depth = px.z();
+    return cv::Point2d(px.x(), px.y());
+  }
   const cv::Point c(static_cast<int>(std::lround(centre.x)),
                     static_cast<int>(std::lround(centre.y)));
   float top = 1e9f;
@@ -273,9 +299,25 @@ std::vector<cv::Point> Nudges(const Imagination& im, cv::Point p) {
   return out;
 }
 
+// Whether valid check `a` is a better pick than `b`: with `least_conflict`, more room first (the
+// footprint grown by ValidityOptions::room_m touching less), then fewer conflict pixels.
+bool Roomier(const ActionCheck& a, const ActionCheck& b) {
+  if (a.room_px != b.room_px) return a.room_px < b.room_px;
+  return a.conflict_px < b.conflict_px;
+}
+
+// Whether valid placement `a` goes before `b` across targets, with `least_conflict`: into a
+// compartment before into a container (stacking frees compartments; it stays the fallback, as
+// in best-first), then the roomier.
+bool BetterTarget(const ActionCheck& a, const ActionCheck& b) {
+  const bool sa = a.target_layer != 0, sb = b.target_layer != 0;
+  if (sa != sb) return !sa;
+  return Roomier(a, b);
+}
+
 // The valid placement of `id` at point `p` over flips × angles: the first one, or with
-// `least_conflict` the one with the fewest conflict pixels, then moved a few millimetres where
-// that still touches something (same target, never into a container: that goes on its axis).
+// `least_conflict` the roomiest (Roomier), then moved a few millimetres where it still touches
+// something (same target, never into a container: that goes on its axis).
 std::optional<std::pair<Action, ActionCheck>> ValidAt(Context& ctx, Imagination& im, int id,
                                                       cv::Point p, const std::vector<bool>& flips,
                                                       std::pair<Action, ActionCheck>* best_fail,
@@ -285,10 +327,12 @@ std::optional<std::pair<Action, ActionCheck>> ValidAt(Context& ctx, Imagination&
     for (int ang : ctx.angles.For(im, id, flip)) {
       if (!ctx.Spend()) return std::nullopt;
       const Action a{id, ang, flip, p};
-      const ActionCheck c = im.Check(a);
+      ActionCheck c = im.Check(a);
       if (c.valid()) {
-        if (!best || c.conflict_px < best->second.conflict_px) best = std::make_pair(a, c);
-        if (!ctx.opt.least_conflict || c.conflict_px == 0) return best;
+        if (!ctx.opt.least_conflict) return std::make_pair(a, c);
+        c.room_px = im.Room(a, c);
+        if (!best || Roomier(c, best->second)) best = std::make_pair(a, c);
+        if (c.room_px == 0 && c.conflict_px == 0) return best;
         continue;
       }
       if (best_fail && c.verdict != Verdict::kOutsideImage && c.conflict_px < *best_fail_conflict) {
@@ -299,33 +343,41 @@ std::optional<std::pair<Action, ActionCheck>> ValidAt(Context& ctx, Imagination&
   }
   if (!best || best->second.into_hole) return best;
   for (const cv::Point& q : Nudges(im, p)) {
-    if (best->second.conflict_px == 0) break;
+    if (best->second.room_px == 0 && best->second.conflict_px == 0) break;
     if (!ctx.Spend()) return std::nullopt;
     const Action a{id, best->first.rotate_deg, best->first.flip, q};
-    const ActionCheck c = im.Check(a);
-    if (c.valid() && c.target_layer == best->second.target_layer &&
-        c.target_part == best->second.target_part && c.conflict_px < best->second.conflict_px) {
-      best = std::make_pair(a, c);
-    }
+    ActionCheck c = im.Check(a);
+    if (!c.valid() || c.target_layer != best->second.target_layer ||
+        c.target_part != best->second.target_part)
+      continue;
+    c.room_px = im.Room(a, c);
+    if (Roomier(c, best->second)) best = std::make_pair(a, c);
   }
   return best;
 }
 
 // First valid placement of `id` over regions (in the given order) × points × flips × angles
-// (see ValidAt for how a point's placement is chosen). `best_fail` receives the attempt with the
-// smallest conflict.
+// (see ValidAt for how a point's placement is chosen); with `least_conflict` the first in a
+// compartment with room, else the best by BetterTarget. `best_fail` receives the attempt with
+// the smallest conflict.
 std::optional<std::pair<Action, ActionCheck>> FirstValid(
     Context& ctx, Imagination& im, int id, const std::vector<PlaceRegion>& regions,
     std::pair<Action, ActionCheck>* best_fail) {
   const std::vector<bool> flips = Flips(im, ctx.opt, id);
   int best_conflict = INT32_MAX;
+  std::optional<std::pair<Action, ActionCheck>> best;
   for (const PlaceRegion& r : regions) {
     for (const cv::Point& p : r.points) {
       auto found = ValidAt(ctx, im, id, p, flips, best_fail, &best_conflict);
-      if (found || ctx.timed_out) return found;
+      if (ctx.timed_out) return std::nullopt;
+      if (!found) continue;
+      if (!ctx.opt.least_conflict ||
+          (found->second.target_layer == 0 && found->second.room_px == 0))
+        return found;
+      if (!best || BetterTarget(found->second, best->second)) best = found;
     }
   }
-  return std::nullopt;
+  return best;
 }
 
 void Record(Plan& plan, int step, const std::shared_ptr<const ParsedScene>& before, const Action& a,
@@ -546,13 +598,24 @@ bool ExpandDfs(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene
   for (size_t i = 0; i < order.size(); ++i) {
     Candidates& c = cand[i];
     if (!c.found) continue;
+    // Regions in their shuffled order; with `least_conflict` by BetterTarget, as greedy picks
+    // (then all of the object's regions are checked before the first descent).
+    std::vector<std::pair<Action, ActionCheck>> options;
     for (size_t r = c.first; r < c.regions.size(); ++r) {
       auto found = r == c.first ? c.found : FirstValid(ctx, im, order[i], {c.regions[r]}, nullptr);
       if (ctx.timed_out) return false;
       if (!found) continue;
-      if (Descend(ctx, plan, im, state, depth, found->first, found->second, sp, ExpandDfs)) {
+      if (ctx.opt.least_conflict) {
+        options.push_back(*found);
+      } else if (Descend(ctx, plan, im, state, depth, found->first, found->second, sp, ExpandDfs)) {
         return true;
       }
+      if (ctx.timed_out) return false;
+    }
+    std::stable_sort(options.begin(), options.end(),
+                     [](const auto& a, const auto& b) { return BetterTarget(a.second, b.second); });
+    for (const auto& [a, check] : options) {
+      if (Descend(ctx, plan, im, state, depth, a, check, sp, ExpandDfs)) return true;
       if (ctx.timed_out) return false;
     }
   }
@@ -739,6 +802,12 @@ Plan PlanView(const Observation& observation, const Perception& perception,
   plan.timing_ms.perception = perception_ms;
   plan.timing_ms.total = MsSince(t0);
   return plan;
+}
+
+Eigen::Vector3d GraspPoint(const ParsedScene& scene, const Layer& l) {
+  double depth = 0;
+  const cv::Point2d p = GraspPixel(scene, l, &depth);
+  return WorldAt(scene.camera, p, depth);
 }
 
 int ImaginedOutsideCount(const Plan& plan) {

@@ -39,10 +39,13 @@ struct PlannerOptions {
   bool allow_flip = true;
   /// Extra target pixels per place region besides its most free point.
   int jitter_points = 4;
-  /// At a place point, take the valid (flip, rotation) with the fewest conflict pixels instead of
-  /// the first valid one, and where that still touches an obstruct pixel, try the point moved by
-  /// a few millimetres. Both stay inside the paper's rule (fewer than 30 px); they only prefer
-  /// the placement with the most room. Off: the first valid placement, as the paper reads.
+  /// Prefer room. At a place point, take the valid (flip, rotation) whose footprint grown by
+  /// ValidityOptions::room_m touches least (then the fewest conflict pixels) instead of the first
+  /// valid one, and where that still touches something, try the point moved by a few
+  /// millimetres. Across an object's targets (greedy's choice, dfs's order of descent): into
+  /// compartments before into containers, then the roomier; best-first keeps its own order. All
+  /// stay inside the paper's rule (fewer than 30 px). Off: the first valid placement in the
+  /// shuffled order, as the paper reads.
   bool least_conflict = true;
   /// Budget of validity checks over the whole search; exceeding it gives `timeout`.
   int64_t max_checks = 400000;
@@ -66,7 +69,7 @@ struct PlanStep {
   cv::Rect placed_bbox;  ///< object after the step, px
   cv::Point place_px;    ///< where the object's bbox centre lands
   Eigen::Vector3d place_world = Eigen::Vector3d::Zero();  ///< m, world frame, surface point
-  Eigen::Vector3d grasp_world = Eigen::Vector3d::Zero();  ///< m, object's bbox centre
+  Eigen::Vector3d grasp_world = Eigen::Vector3d::Zero();  ///< m, where a ray down takes it
   Eigen::Vector2d size_mm = Eigen::Vector2d::Zero();      ///< object's bbox on the table
   int conflict_px = 0;        ///< obstruct pixels the validity rule counted
   std::string conflict_rule;  ///< footprint_3d | mask_2d: which rule decided
@@ -122,6 +125,12 @@ Plan RunPlanner(const ParsedScene& scene, const PoseDictionary* dictionary,
 /// Perception + planning, timed (`timing_ms.perception`, `search`, `total`).
 Plan PlanView(const Observation& observation, const Perception& perception,
               const PoseDictionary* dictionary, const PlannerOptions& options);
+
+/// Where the gripper takes layer `l` of `scene` (world, m; a ray straight down through it):
+/// above the middle of its 3-D footprint at its top when nothing rests in it and the object is
+/// seen there; else on its highest visible band away from what rests in it (a rim); layers
+/// without a model at their bbox centre when their top is seen there.
+Eigen::Vector3d GraspPoint(const ParsedScene& scene, const Layer& l);
 
 /// Objects outside the box in the plan's final imagined scene (top-level objects whose centroid
 /// is outside the box region).

@@ -126,15 +126,28 @@ TEST(ClosedLoop, RandomBaselineTakesAsManyStepsAsObjectsOutside) {
 namespace simip::loop {
 namespace {
 
+// box_a at the table's centre and the green cuboid (120 mm, long side along x) beside it.
+sim::SceneSpec CuboidBesideBoxA() {
+  return sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": 0, "y": 0, "yaw_deg": 0},
+    "objects": [{"name": "green_cuboid", "asset": "green_cuboid", "x": 0.35, "y": -0.25,
+                 "yaw_deg": 0}]})",
+                         "s.json", Cat());
+}
+
+/// The top camera's pixel of a world point.
+cv::Point TopPixel(const CameraRig& rig, const Eigen::Vector3d& p_W) {
+  const auto px = rig.top.Project(p_W);
+  return px ? cv::Point(static_cast<int>(std::lround(px->x())),
+                        static_cast<int>(std::lround(px->y())))
+            : cv::Point(-1, -1);
+}
+
 // Box walls and dividers are where nothing may be put (the paper's Table I, obstruct): a
 // placement across a divider or onto a rim is rejected in imagination, and the same placement
 // executed in physics fails the strict judge.
 TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
-  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
-    "box": {"asset": "box_a", "x": 0, "y": 0, "yaw_deg": 0},
-    "objects": [{"name": "green_cuboid", "asset": "green_cuboid", "x": 0.35, "y": -0.25,
-                 "yaw_deg": 0}]})",
-                                               "s.json", Cat());
+  const sim::SceneSpec scene = CuboidBesideBoxA();
   const CameraRig rig = CameraRig::Default();
   const sim::AssetDef& box = Cat().Get("box_a");
   const sim::Compartment* c1 = box.FindCompartment("compartment_1");
@@ -150,11 +163,7 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
     const planner::ParsedScene parsed = OracleParse(cap);
     ASSERT_EQ(parsed.layers.size(), 1u);
     planner::Imagination im(parsed, &Dict(), {}, 0);
-    const auto px = rig.top.Project(p);
-    ASSERT_TRUE(px);
-    const planner::Action a{
-        parsed.layers[0].id, 0, false,
-        cv::Point(static_cast<int>(std::lround(px->x())), static_cast<int>(std::lround(px->y())))};
+    const planner::Action a{parsed.layers[0].id, 0, false, TopPixel(rig, p)};
     const planner::ActionCheck check = im.Check(a, true);
     EXPECT_FALSE(check.valid()) << planner::VerdictName(check.verdict) << " " << check.conflict_px;
     // The robot does it anyway.
@@ -170,6 +179,119 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
     EXPECT_FALSE(v.objects[0].packed) << v.objects[0].kind << " " << v.objects[0].why;
     EXPECT_NE(v.objects[0].kind, "compartment");
   }
+}
+
+// The grasp point of an object with nothing in it is above the middle of its footprint, not on
+// its rim: over 20 rendered bench scenes, a ray straight down through every such object's grasp
+// point takes that object, within 6 mm of its true footprint centre (a cup's rim mid-line is
+// 35-40 mm from it, its wall 3 mm thick). Objects holding something are taken elsewhere.
+TEST(Grasp, EmptyObjectsAreTakenAboveTheirFootprintCentre) {
+  int checked = 0, containers = 0;
+  double worst_mm = 0;
+  for (int i = 0; i < 20; ++i) {
+    sim::World world(BenchScene(1, i, Cat(), "paper"), Cat());
+    world.Settle();
+    const std::vector<sim::BodyState> states = world.State();
+    const sim::Capture cap =
+        sim::CaptureState(states, Cat(), SharedRenderer(), CameraRig::Default(), false);
+    const planner::ParsedScene parsed = OracleParse(cap);
+    for (const planner::Layer& l : parsed.layers) {
+      if (!l.model || !l.children.empty()) continue;
+      const sim::BodyState* b = sim::FindBody(states, l.name);
+      ASSERT_NE(b, nullptr) << l.name;
+      const int body = static_cast<int>(b - states.data());
+      // Partly hidden objects (under a plate's rim, behind a wall) see only part of their top.
+      if (cv::countNonZero(cap.views[0].instance == b->id) <
+          0.9 * cv::countNonZero(cap.views[0].amodal.at(b->id)))
+        continue;
+      const Eigen::Vector3d g = planner::GraspPoint(parsed, l);
+      const Eigen::Vector3d axis = b->X_WO * world.asset(body).LocalBounds().center();
+      const double mm = (g - axis).head<2>().norm() * 1000.0;
+      worst_mm = std::max(worst_mm, mm);
+      EXPECT_LT(mm, 6.0) << "scene " << i << " " << l.name;
+      EXPECT_EQ(world.RayDown(g.x(), g.y()).body, body) << "scene " << i << " " << l.name;
+      ++checked;
+      containers += l.IsContainer();
+    }
+  }
+  EXPECT_GE(checked, 40);
+  EXPECT_GE(containers, 15);
+  std::printf("%d objects (%d containers), worst %.1f mm from the footprint centre\n", checked,
+              containers, worst_mm);
+}
+
+// Room (ValidityOptions::room_m, 8 mm): a lying cuboid 5 mm from a compartment's wall is valid
+// (the 3 mm clearance is free) but has no room; in the compartment's middle it has. With
+// room_m = 0 nothing is counted.
+TEST(Obstruct, FiveMillimetresFromAWallIsValidWithoutRoom) {
+  const sim::SceneSpec scene = CuboidBesideBoxA();
+  const CameraRig rig = CameraRig::Default();
+  const sim::AssetDef& box = Cat().Get("box_a");
+  const sim::Compartment* c2 = box.FindCompartment("compartment_2");
+  const double cy = (c2->min_m.y() + c2->max_m.y()) / 2;
+  // The 120 mm cuboid, long side along x, its -x end 5 mm from the wall; and in the middle.
+  const Eigen::Vector3d tight(c2->min_m.x() + 0.060 + 0.005, cy, box.bottom);
+  const Eigen::Vector3d middle((c2->min_m.x() + c2->max_m.x()) / 2, cy, box.bottom);
+  sim::World world(scene, Cat());
+  world.Settle();
+  const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
+  const planner::ParsedScene parsed = OracleParse(cap);
+  ASSERT_EQ(parsed.layers.size(), 1u);
+  planner::Imagination im(parsed, &Dict(), {}, 0);
+  const planner::Action at_wall{parsed.layers[0].id, 0, false, TopPixel(rig, tight)};
+  const planner::ActionCheck c = im.Check(at_wall, true);
+  ASSERT_TRUE(c.valid()) << planner::VerdictName(c.verdict) << " " << c.conflict_px;
+  EXPECT_EQ(c.conflict_px, 0);
+  EXPECT_GT(im.Room(at_wall, c), 0);
+  const planner::Action in_middle{parsed.layers[0].id, 0, false, TopPixel(rig, middle)};
+  const planner::ActionCheck m = im.Check(in_middle, true);
+  ASSERT_TRUE(m.valid());
+  EXPECT_EQ(im.Room(in_middle, m), 0);
+  planner::ValidityOptions none;
+  none.room_m = 0;
+  planner::Imagination off(parsed, &Dict(), none, 0);
+  EXPECT_EQ(off.Room(at_wall, off.Check(at_wall, true)), 0);
+}
+
+// Stacking is the fallback: with free compartments, neither greedy nor dfs puts the apple into
+// the cup (in the shuffled order of the paper's dfs it did for some seeds), and both pack.
+TEST(Search, CompartmentsBeforeContainers) {
+  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": 0, "y": 0, "yaw_deg": 0},
+    "objects": [{"name": "yellow_cup", "asset": "yellow_cup", "x": 0.35, "y": -0.25, "yaw_deg": 0},
+                {"name": "red_apple", "asset": "red_apple", "x": -0.10, "y": 0.28, "yaw_deg": 0}]})",
+                                               "s.json", Cat());
+  sim::World world(scene, Cat());
+  world.Settle();
+  const sim::Capture cap =
+      sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
+  const planner::Observation obs =
+      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels));
+  planner::PerceptionOptions po;
+  po.dictionary = &Dict();
+  int stacked_without = 0;
+  for (const planner::SearchMethod m :
+       {planner::SearchMethod::kGreedy, planner::SearchMethod::kDfs}) {
+    for (uint64_t seed = 1; seed <= 20; ++seed) {
+      planner::PlannerOptions opt;
+      opt.method = m;
+      opt.seed = seed;
+      const planner::Plan plan =
+          planner::PlanView(obs, planner::OraclePerception(po), &Dict(), opt);
+      ASSERT_EQ(plan.steps.size(), 2u) << planner::SearchMethodName(m) << " seed " << seed;
+      for (const planner::PlanStep& st : plan.steps) {
+        EXPECT_EQ(st.target_class, "compartment")
+            << planner::SearchMethodName(m) << " seed " << seed << ": " << st.object << " into "
+            << st.target;
+      }
+      opt.least_conflict = false;
+      for (const planner::PlanStep& st :
+           planner::PlanView(obs, planner::OraclePerception(po), &Dict(), opt).steps)
+        stacked_without += st.target_class != "compartment";
+    }
+  }
+  // Without the preference the shuffled order does stack somewhere (the test means something).
+  EXPECT_GT(stacked_without, 0);
 }
 
 // A place-on surface higher than the support under part of the footprint is uneven ground, not
