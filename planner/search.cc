@@ -121,6 +121,7 @@ Eigen::Vector3d WorldAt(const Camera& cam, cv::Point2d p, double depth) {
 // Above the middle of a modelled layer's 3-D footprint, at its top, when nothing rests in it
 // and the object itself is seen where that point projects: a ray straight down there hits the
 // object with the most room for error (an empty cup's floor, not its few-millimetre rim).
+// Returns its pixel and optical-axis depth (Camera::Project).
 std::optional<Eigen::Vector3d> FootprintMiddle(const ParsedScene& s, const Layer& l,
                                                const cv::Mat& inst, cv::Point tl) {
   if (!l.model || !l.children.empty()) return std::nullopt;
@@ -135,7 +136,7 @@ std::optional<Eigen::Vector3d> FootprintMiddle(const ParsedScene& s, const Layer
                     static_cast<int>(std::lround(px->y())) - tl.y);
   if (!cv::Rect(0, 0, inst.cols, inst.rows).contains(q) || inst.at<uint16_t>(q) != l.id)
     return std::nullopt;
-  return p;
+  return px;
 }
 
 // Where the gripper should take the object, in the image with its optical-axis depth (0: none):
@@ -152,10 +153,9 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   if (roi.area() == 0) return centre;
   cv::Mat inst, d;
   s.ComposeRoi(roi, {}, nullptr, nullptr, nullptr, &inst, &d);
-  if (const auto p = FootprintMiddle(s, l, inst, roi.tl())) {
-    const Eigen::Vector3d px = *s.camera.Project(*p);
-    *depth = px.z();
-    return cv::Point2d(px.x(), px.y());
+  if (const auto px = FootprintMiddle(s, l, inst, roi.tl())) {
+    *depth = px->z();
+    return cv::Point2d(px->x(), px->y());
   }
   const cv::Point c(static_cast<int>(std::lround(centre.x)),
                     static_cast<int>(std::lround(centre.y)));

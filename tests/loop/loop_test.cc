@@ -135,6 +135,11 @@ sim::SceneSpec CuboidBesideBoxA() {
                          "s.json", Cat());
 }
 
+/// The oracle's parse of the world's top view as it is now.
+planner::ParsedScene OracleParseOf(const sim::World& world, const CameraRig& rig) {
+  return OracleParse(sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false));
+}
+
 /// The top camera's pixel of a world point.
 cv::Point TopPixel(const CameraRig& rig, const Eigen::Vector3d& p_W) {
   const auto px = rig.top.Project(p_W);
@@ -159,8 +164,7 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
   for (const Eigen::Vector3d& p : {across, rim}) {
     sim::World world(scene, Cat());
     world.Settle();
-    const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
-    const planner::ParsedScene parsed = OracleParse(cap);
+    const planner::ParsedScene parsed = OracleParseOf(world, rig);
     ASSERT_EQ(parsed.layers.size(), 1u);
     planner::Imagination im(parsed, &Dict(), {}, 0);
     const planner::Action a{parsed.layers[0].id, 0, false, TopPixel(rig, p)};
@@ -234,8 +238,7 @@ TEST(Obstruct, FiveMillimetresFromAWallIsValidWithoutRoom) {
   const Eigen::Vector3d middle((c2->min_m.x() + c2->max_m.x()) / 2, cy, box.bottom);
   sim::World world(scene, Cat());
   world.Settle();
-  const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
-  const planner::ParsedScene parsed = OracleParse(cap);
+  const planner::ParsedScene parsed = OracleParseOf(world, rig);
   ASSERT_EQ(parsed.layers.size(), 1u);
   planner::Imagination im(parsed, &Dict(), {}, 0);
   const planner::Action at_wall{parsed.layers[0].id, 0, false, TopPixel(rig, tight)};
