@@ -59,6 +59,45 @@ void Annotate(cv::Mat& img, const cv::Rect& placed, cv::Point target, double sca
 
 }  // namespace
 
+cv::Mat RenderParse(const ParsedScene& scene) {
+  cv::Mat img = scene.ComposeRgb();
+  if (img.empty()) return img;
+  img = img * 0.55 + cv::Scalar::all(0.45 * 255);
+  // Compartments: each part number its own hue, numbered at its centroid.
+  const cv::Mat& part = scene.part.empty() ? scene.background_part : scene.part;
+  double max_part = 0;
+  if (!part.empty()) cv::minMaxLoc(part, nullptr, &max_part);
+  for (int k = 1; k <= static_cast<int>(max_part); ++k) {
+    const cv::Mat m = part == k;
+    const cv::Moments mo = cv::moments(m, true);
+    if (mo.m00 <= 0) continue;
+    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((k * 47) % 180, 160, 230)), bgr;
+    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+    const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+    cv::Mat tint(img.size(), CV_8UC3, cv::Scalar(c[0], c[1], c[2]));
+    cv::Mat blend;
+    cv::addWeighted(img, 0.5, tint, 0.5, 0, blend);
+    blend.copyTo(img, m);
+    const cv::Point at(static_cast<int>(mo.m10 / mo.m00) - 6,
+                       static_cast<int>(mo.m01 / mo.m00) + 6);
+    cv::putText(img, std::to_string(k), at, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 2,
+                cv::LINE_AA);
+  }
+  // Objects: outline and name (and "v" when standing).
+  for (int id : scene.DrawOrder()) {
+    const Layer* l = scene.Find(id);
+    if (!l || l->rendered.mask.empty()) continue;
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(l->rendered.mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE,
+                     l->bbox.tl());
+    cv::drawContours(img, contours, -1, cv::Scalar(0, 0, 200), 2, cv::LINE_AA);
+    const std::string label = l->name + (l->vertical ? " (v)" : "");
+    cv::putText(img, label, cv::Point(l->bbox.x, std::max(12, l->bbox.y - 4)),
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 120), 1, cv::LINE_AA);
+  }
+  return img;
+}
+
 Json PlanToJson(const Plan& plan, bool extras) {
   Json j;
   j["status"] = PlanStatusName(plan.status);
@@ -284,6 +323,7 @@ void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& i
   MakeDirs(dir);
   RemoveOwnedFiles(dir, "step_", ".png");  // a reused --out keeps no step of an earlier plan
   RemoveOwnedFiles(dir, "tree", ".png");
+  RemoveOwnedFiles(dir, "parse", ".png");
   WriteJsonAtomic(dir + "/plan.json", PlanToJson(plan, json_extras));
   WriteFileAtomic(dir + "/plan.txt", PlanToText(plan));
   if (!initial_rgb.empty()) {
@@ -296,6 +336,7 @@ void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& i
   }
   const cv::Mat tree = RenderTree(plan);
   if (!tree.empty()) WritePngAtomic(dir + "/tree.png", tree);
+  if (!plan.scenes.empty()) WritePngAtomic(dir + "/parse.png", RenderParse(*plan.scenes.front()));
 }
 
 }  // namespace simip::planner
