@@ -84,6 +84,7 @@ int RunPlan(const PlanArgs& args) {
   const planner::PoseDictionary dict = LoadDictionary(args.posedict);
   planner::PerceptionOptions popt;
   popt.dictionary = &dict;
+  popt.box_layout = args.box_layout == "on";
   const auto perception = planner::MakePerception(
       args.perception, popt, args.models.empty() ? DefaultModelsDir() : args.models,
       args.completion, args.view);
@@ -173,6 +174,7 @@ int RunRun(const RunArgs& args) {
   lo.perception = args.perception;
   lo.completion = args.completion;
   lo.view = args.view;
+  lo.box_layout = args.box_layout == "on";
   lo.models_dir = DefaultModelsDir();
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   if (!args.plan_file.empty()) {
@@ -254,6 +256,7 @@ int RunBenchCommand(const BenchArgs& args) {
   planner::CheckCompletion(args.completion);
   o.completion = args.completion;
   o.view = args.view;
+  o.box_layout = args.box_layout == "on";
   o.models_dir = DefaultModelsDir();
   loop::PlannerView(o.view, o.planner_cmd.empty() ? o.perception : "external", o.models_dir,
                     o.scale);  // fail early, not in every worker

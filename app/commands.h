@@ -52,7 +52,8 @@ struct PlanArgs {
   std::string search = "dfs";
   std::string completion = "on";  ///< learned | oracle | off | on (perception_factory.h)
   std::string perception = "oracle";
-  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string box_layout = "on";  ///< on | off (PerceptionOptions::box_layout)
   std::string posedict;
   bool no_timing = false;
   std::string models;  ///< learned weights folder (default DefaultModelsDir())
@@ -69,7 +70,8 @@ struct RunArgs {
   bool replan = false;
   std::string completion = "on";
   std::string perception = "oracle";
-  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string box_layout = "on";  ///< on | off (PerceptionOptions::box_layout)
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
@@ -117,6 +119,7 @@ struct BenchArgs {
   bool no_timing = false;
   std::string perception = "oracle";
   std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string box_layout = "on";  ///< on | off (PerceptionOptions::box_layout)
   std::string completion = "on";  ///< learned | oracle | on (simip-nocompletion: off)
   std::string scene_set = "random";
   int folds = 1;

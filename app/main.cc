@@ -46,6 +46,14 @@ void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out,
     cmd->add_option("--assets", o.assets, "asset directory (default: the bundled assets/)");
 }
 
+void AddBoxLayoutOption(CLI::App& cmd, std::string& value) {
+  cmd.add_option("--box-layout", value,
+                 "learned perception: compartments from the box's fitted layout (on) or the "
+                 "segmenter's place-on regions alone (off)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -88,6 +96,7 @@ int main(int argc, char** argv) {
       ->add_option("--view", plan.view,
                    "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
+  AddBoxLayoutOption(*c_plan, plan.box_layout);
   c_plan->add_option("--models", plan.models, "learned weights folder (default models/learned)");
   c_plan->add_option("--rgb", plan.rgb, "plan from this top-view picture alone (no scene)");
   c_plan->add_option("--camera", plan.camera, "camera JSON for --rgb (K, X_WC, width, height)");
@@ -115,6 +124,7 @@ int main(int argc, char** argv) {
       ->add_option("--view", run.view,
                    "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
+  AddBoxLayoutOption(*c_run, run.box_layout);
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
   c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
   c_run->add_flag("--check-expect", run.check_expect,
@@ -199,6 +209,7 @@ int main(int argc, char** argv) {
       ->add_option("--view", bench.view,
                    "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
       ->capture_default_str();
+  AddBoxLayoutOption(*c_bench, bench.box_layout);
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
   c_bench->add_option("--scene-set", bench.scene_set, "random | paper (plan lengths as Table III)")

@@ -80,6 +80,7 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     lo.perception = o.perception;
     lo.completion = o.completion;
     lo.view = o.view;
+    lo.box_layout = o.box_layout;
     lo.models_dir = o.models_dir;
     lo.noise_yaw_deg = o.noise_yaw_deg;
     // An external planner's files live in a scratch folder for the run only.
@@ -169,11 +170,12 @@ std::string BenchOptionsHash(const BenchOptions& o) {
   char line[256];
   std::snprintf(line, sizeof line,
                 "simip-bench/2;set=%s;seed=%llu;scenes=%d;scale=%.6g;"
-                "noise=%.6g,%.6g;version=%s;perception=%s;%s%s",
+                "noise=%.6g,%.6g;version=%s;perception=%s;%s%s%s",
                 o.scene_set.c_str(), static_cast<unsigned long long>(o.seed), o.scenes, o.scale,
                 o.noise_pos_mm, o.noise_yaw_deg, SIMIP_VERSION, o.perception.c_str(),
                 o.view == "top" ? "" : ("view=" + o.view + ";").c_str(),
-                o.completion == "on" ? "" : ("completion=" + o.completion + ";").c_str());
+                o.completion == "on" ? "" : ("completion=" + o.completion + ";").c_str(),
+                o.box_layout ? "" : "box_layout=off;");
   h.Update(line);
   const std::string assets =
       o.assets_dir.empty() ? sim::AssetCatalogue::DefaultDir() : o.assets_dir;
@@ -437,6 +439,7 @@ Json AggregateRuns(const std::vector<Json>& runs_in, uint64_t seed, int scenes,
   results["folds"] = folds;
   results["perception"] = runs.empty() ? "oracle" : runs.front().value("perception", "oracle");
   results["view"] = runs.empty() ? "top" : runs.front().value("view", "top");
+  if (!runs.empty() && !runs.front().value("box_layout", true)) results["box_layout"] = false;
   results["scene_set"] = "random";
   if (!runs.empty()) {
     const std::string sc = runs.front()["scene"].get<std::string>();

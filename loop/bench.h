@@ -30,6 +30,7 @@ struct BenchOptions {
   std::string perception = "oracle";  ///< oracle | learned | learned-rgbd
   std::string completion = "on";      ///< learned | oracle | on (LoopOptions::completion)
   std::string view = "top";           ///< top | ipm | ipm-corrected
+  bool box_layout = true;             ///< PerceptionOptions::box_layout
   std::string models_dir;             ///< learned weights
   double noise_pos_mm = 0;            ///< --exec-noise
   double noise_yaw_deg = 0;

@@ -183,6 +183,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   planner::PerceptionOptions popt;
   popt.completion = opt.method.completion;
   popt.dictionary = dictionary;
+  popt.box_layout = opt.box_layout;
   const std::unique_ptr<planner::Perception> perception_ptr =
       opt.external
           ? nullptr
@@ -194,6 +195,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   const PlannerView planner_view(opt.view, opt.external ? "external" : opt.perception,
                                  opt.models_dir, opt.scale);
   run.view = opt.view;
+  run.box_layout = opt.box_layout && perception_ptr && perception_ptr->name() != "oracle";
   planner::PlannerOptions plan_opt;
   plan_opt.method = opt.method.search;
   plan_opt.seed = opt.seed;
@@ -400,6 +402,7 @@ Json RunToJson(const RunResult& run) {
   j["method"] = run.method;
   j["perception"] = run.perception;
   j["view"] = run.view;
+  if (!run.box_layout && run.perception.rfind("learned", 0) == 0) j["box_layout"] = false;
   j["seed"] = run.seed;
   j["plan"] = planner::PlanToJson(run.plan);
   Json steps = Json::array();

@@ -58,12 +58,13 @@ struct LoopOptions {
   int max_steps = 12;       ///< executed steps at most (re-planning may go on)
   sim::ExecutorOptions executor;
   std::string perception =
-      "oracle";              ///< oracle | learned | learned-rgbd (planner/perception_factory.h)
-  std::string models_dir;    ///< learned weights (detector.pt, segmenter.pt)
+      "oracle";            ///< oracle | learned | learned-rgbd (planner/perception_factory.h)
+  std::string models_dir;  ///< learned weights (detector.pt, segmenter.pt)
   /// learned | oracle | off | on (planner/perception_factory.h); a method without completion
   /// (simip-nocompletion) is off whatever this says.
   std::string completion = "on";
   std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  bool box_layout = true;    ///< PerceptionOptions::box_layout
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
   double noise_yaw_deg = 0;  ///< σ on the final yaw
   std::shared_ptr<const ExternalPlanner> external;  ///< set: plans come from outside
@@ -115,6 +116,7 @@ struct RunResult {
   std::vector<ObjectRecord> initial_state, final_state;
   sim::BodyState box;
   std::string view = "top";  ///< the top view the planner saw (LoopOptions::view)
+  bool box_layout = false;   ///< a learned perception fitted the box's layout (LoopOptions)
   std::string perception;
   std::vector<std::string> outside_before, outside_after;
   std::string failure_class;  ///< "" | planning | physics:<reason> | perception | planner_error

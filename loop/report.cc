@@ -238,6 +238,7 @@ std::string ResultsMarkdown(const Json& r) {
      << (r.value("view", std::string("top")) != "top"
              ? " on the `" + r["view"].get<std::string>() + "` view"
              : std::string())
+     << (r.value("box_layout", true) ? std::string() : " without the box's fitted layout")
      << (r.contains("options_hash")
              ? ", options hash `" + r["options_hash"].get<std::string>() + "`"
              : std::string())

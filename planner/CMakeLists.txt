@@ -1,4 +1,5 @@
 add_library(simip_planner
+  box_layout.cc
   imagination.cc
   learned/coco_eval.cc
   model_depth.cc

@@ -395,6 +395,12 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
             d = scene.background_depth(roi);
     FillNearest({&a, &p, &d}, removed_fill(roi));
   }
+  if (const BoxBackground* u = maps.box_under; u && u->valid.size() == rgb.size()) {
+    const cv::Mat where = u->valid & removed_fill;
+    u->affordance.copyTo(scene.background_affordance, where);
+    u->part.copyTo(scene.background_part, where);
+    if (!u->depth.empty()) u->depth.copyTo(scene.background_depth, where);
+  }
 
   // Object layers.
   std::map<int, cv::Mat> visible_in_bbox;

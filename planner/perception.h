@@ -59,6 +59,10 @@ struct PerceptionOptions {
   /// short of an object's edge would leave that edge's depth (a rim 5 cm up) to be spread under
   /// the object as its support.
   int mask_margin_px = 0;
+  /// Learned perceptions: the box's compartments from a fitted layout (box_layout.h) — dividers
+  /// straight through what hides or blurs them, compartments that objects hide whole — instead
+  /// of the segmenter's connected place-on regions alone.
+  bool box_layout = true;
 };
 
 /// Turns a top view into a ParsedScene. Implementations: OraclePerception (label images) and
@@ -96,6 +100,15 @@ class OraclePerception : public Perception {
   PerceptionOptions options_;
 };
 
+/// What lies under the objects inside the box according to a fitted layout (box_layout.h),
+/// used there in place of the nearest-pixel fill.
+struct BoxBackground {
+  cv::Mat valid;       ///< CV_8UC1, 255 where the layout decides
+  cv::Mat affordance;  ///< CV_8UC1
+  cv::Mat part;        ///< CV_8UC1
+  cv::Mat depth;       ///< CV_32FC1 (empty: the fill's depth stays)
+};
+
 /// Label images of a top view, from the renderer (oracle) or from networks (learned): what the
 /// layer builder needs. Images are full-view sized; optional ones may be empty.
 struct LabelMaps {
@@ -111,6 +124,8 @@ struct LabelMaps {
   /// Per object id, where a perception that fitted a model to it put the model's origin (world
   /// xy): the layer's 3-D model is built about it (else under the centre of its top surface).
   std::map<int, Eigen::Vector2d> axis;
+  /// Under the objects inside the box (may be null: the nearest-pixel fill).
+  const BoxBackground* box_under = nullptr;
 };
 
 /// Builds the parsed scene (background inpainted, object layers with completion, affordances,

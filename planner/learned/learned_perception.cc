@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/errors.h"
+#include "planner/box_layout.h"
 #include "planner/model_depth.h"
 
 namespace simip::planner::learned {
@@ -210,8 +211,16 @@ LabelMaps LearnedPerception::Labels(const cv::Mat& bgr, const cv::Mat& depth,
 
 ParsedScene LearnedPerception::Parse(const Observation& observation) const {
   const View& view = observation.view;
-  LabelMaps maps =
-      Labels(view.rgb, observation.has(kChannelDepth) ? view.depth : cv::Mat(), nullptr);
+  LearnedOutput out;
+  LabelMaps maps = Labels(view.rgb, observation.has(kChannelDepth) ? view.depth : cv::Mat(), &out);
+  BoxBackground under;
+  if (options_.box_layout && out.box_instance) {
+    const BoxLayout layout = FitBoxLayout(maps, out.box_instance, view.camera);
+    if (ApplyBoxLayout(layout, out.box_instance, view.camera, use_depth_ || model_depth_, &maps,
+                       &under) >= 0) {
+      maps.box_under = &under;
+    }
+  }
   if (model_depth_)
     maps.depth = DepthFromModels(maps, view.camera, *options_.dictionary, &maps.axis);
   // `--completion oracle`: the renderer's amodal masks, each given to the learned instance it
