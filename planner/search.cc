@@ -308,11 +308,15 @@ bool Roomier(const ActionCheck& a, const ActionCheck& b) {
 
 // Whether valid placement `a` goes before `b` across targets, with `least_conflict`: into a
 // compartment before into a container (stacking frees compartments; it stays the fallback, as
-// in best-first), then the roomier.
-bool BetterTarget(const ActionCheck& a, const ActionCheck& b) {
-  const bool sa = a.target_layer != 0, sb = b.target_layer != 0;
+// in best-first), then the one with more room, then the one that does not turn the object over
+// (a flip is one more manipulation, and what it stands up tips), then fewer conflict pixels.
+bool BetterTarget(const std::pair<Action, ActionCheck>& a,
+                  const std::pair<Action, ActionCheck>& b) {
+  const bool sa = a.second.target_layer != 0, sb = b.second.target_layer != 0;
   if (sa != sb) return !sa;
-  return Roomier(a, b);
+  if (a.second.room_px != b.second.room_px) return a.second.room_px < b.second.room_px;
+  if (a.first.flip != b.first.flip) return !a.first.flip;
+  return a.second.conflict_px < b.second.conflict_px;
 }
 
 // The valid placement of `id` at point `p` over flips × angles: the first one, or with
@@ -358,8 +362,8 @@ std::optional<std::pair<Action, ActionCheck>> ValidAt(Context& ctx, Imagination&
 
 // First valid placement of `id` over regions (in the given order) × points × flips × angles
 // (see ValidAt for how a point's placement is chosen); with `least_conflict` the first in a
-// compartment with room, else the best by BetterTarget. `best_fail` receives the attempt with
-// the smallest conflict.
+// compartment with room and without a flip, else the best by BetterTarget. `best_fail` receives the
+// attempt with the smallest conflict.
 std::optional<std::pair<Action, ActionCheck>> FirstValid(
     Context& ctx, Imagination& im, int id, const std::vector<PlaceRegion>& regions,
     std::pair<Action, ActionCheck>* best_fail) {
@@ -372,9 +376,9 @@ std::optional<std::pair<Action, ActionCheck>> FirstValid(
       if (ctx.timed_out) return std::nullopt;
       if (!found) continue;
       if (!ctx.opt.least_conflict ||
-          (found->second.target_layer == 0 && found->second.room_px == 0))
+          (found->second.target_layer == 0 && found->second.room_px == 0 && !found->first.flip))
         return found;
-      if (!best || BetterTarget(found->second, best->second)) best = found;
+      if (!best || BetterTarget(*found, *best)) best = found;
     }
   }
   return best;
@@ -613,7 +617,7 @@ bool ExpandDfs(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene
       if (ctx.timed_out) return false;
     }
     std::stable_sort(options.begin(), options.end(),
-                     [](const auto& a, const auto& b) { return BetterTarget(a.second, b.second); });
+                     [](const auto& a, const auto& b) { return BetterTarget(a, b); });
     for (const auto& [a, check] : options) {
       if (Descend(ctx, plan, im, state, depth, a, check, sp, ExpandDfs)) return true;
       if (ctx.timed_out) return false;

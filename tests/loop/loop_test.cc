@@ -256,6 +256,43 @@ TEST(Obstruct, FiveMillimetresFromAWallIsValidWithoutRoom) {
   EXPECT_EQ(off.Room(at_wall, off.Check(at_wall, true)), 0);
 }
 
+/// What the oracle perception is given of `scene` once settled: the top view and its labels.
+planner::Observation SettledObservation(const sim::SceneSpec& scene) {
+  sim::World world(scene, Cat());
+  world.Settle();
+  const sim::Capture cap =
+      sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
+  return planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels));
+}
+
+/// Greedy and dfs plans of a scene, seeds 1…20, with the placement preferences
+/// (PlannerOptions::least_conflict) and without.
+struct PreferencePlans {
+  std::string label;
+  planner::Plan with, without;
+};
+std::vector<PreferencePlans> PlansWithAndWithoutPreferences(const sim::SceneSpec& scene) {
+  const planner::Observation obs = SettledObservation(scene);
+  planner::PerceptionOptions po;
+  po.dictionary = &Dict();
+  std::vector<PreferencePlans> out;
+  for (const planner::SearchMethod m :
+       {planner::SearchMethod::kGreedy, planner::SearchMethod::kDfs}) {
+    for (uint64_t seed = 1; seed <= 20; ++seed) {
+      planner::PlannerOptions opt;
+      opt.method = m;
+      opt.seed = seed;
+      PreferencePlans p;
+      p.label = std::string(planner::SearchMethodName(m)) + " seed " + std::to_string(seed);
+      p.with = planner::PlanView(obs, planner::OraclePerception(po), &Dict(), opt);
+      opt.least_conflict = false;
+      p.without = planner::PlanView(obs, planner::OraclePerception(po), &Dict(), opt);
+      out.push_back(std::move(p));
+    }
+  }
+  return out;
+}
+
 // Stacking is the fallback: with free compartments, neither greedy nor dfs puts the apple into
 // the cup (in the shuffled order of the paper's dfs it did for some seeds), and both pack.
 TEST(Search, CompartmentsBeforeContainers) {
@@ -264,37 +301,37 @@ TEST(Search, CompartmentsBeforeContainers) {
     "objects": [{"name": "yellow_cup", "asset": "yellow_cup", "x": 0.35, "y": -0.25, "yaw_deg": 0},
                 {"name": "red_apple", "asset": "red_apple", "x": -0.10, "y": 0.28, "yaw_deg": 0}]})",
                                                "s.json", Cat());
-  sim::World world(scene, Cat());
-  world.Settle();
-  const sim::Capture cap =
-      sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
-  const planner::Observation obs =
-      planner::Observe(cap.views[0], planner::kOracleChannels, IdentityFromLabels(cap.labels));
-  planner::PerceptionOptions po;
-  po.dictionary = &Dict();
   int stacked_without = 0;
-  for (const planner::SearchMethod m :
-       {planner::SearchMethod::kGreedy, planner::SearchMethod::kDfs}) {
-    for (uint64_t seed = 1; seed <= 20; ++seed) {
-      planner::PlannerOptions opt;
-      opt.method = m;
-      opt.seed = seed;
-      const planner::Plan plan =
-          planner::PlanView(obs, planner::OraclePerception(po), &Dict(), opt);
-      ASSERT_EQ(plan.steps.size(), 2u) << planner::SearchMethodName(m) << " seed " << seed;
-      for (const planner::PlanStep& st : plan.steps) {
-        EXPECT_EQ(st.target_class, "compartment")
-            << planner::SearchMethodName(m) << " seed " << seed << ": " << st.object << " into "
-            << st.target;
-      }
-      opt.least_conflict = false;
-      for (const planner::PlanStep& st :
-           planner::PlanView(obs, planner::OraclePerception(po), &Dict(), opt).steps)
-        stacked_without += st.target_class != "compartment";
+  for (const PreferencePlans& p : PlansWithAndWithoutPreferences(scene)) {
+    ASSERT_EQ(p.with.steps.size(), 2u) << p.label;
+    for (const planner::PlanStep& st : p.with.steps) {
+      EXPECT_EQ(st.target_class, "compartment")
+          << p.label << ": " << st.object << " into " << st.target;
     }
+    for (const planner::PlanStep& st : p.without.steps)
+      stacked_without += st.target_class != "compartment";
   }
   // Without the preference the shuffled order does stack somewhere (the test means something).
   EXPECT_GT(stacked_without, 0);
+}
+
+// Turning an object over is the last resort among placements with the same room: the lying
+// 120 mm cuboid has room in box_a's large compartments as it lies, and stood up it also has
+// room in the small ones. Greedy and dfs never flip it; in the shuffled order without the
+// preference some seeds stand it up.
+TEST(Search, NoFlipWhereLyingHasTheSameRoom) {
+  const sim::SceneSpec scene = sim::ParseScene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": 0, "y": 0, "yaw_deg": 0},
+    "objects": [{"name": "green_cuboid", "asset": "green_cuboid", "x": 0.35, "y": -0.25,
+                 "yaw_deg": 0}]})",
+                                               "s.json", Cat());
+  int flipped_without = 0;
+  for (const PreferencePlans& p : PlansWithAndWithoutPreferences(scene)) {
+    ASSERT_EQ(p.with.steps.size(), 1u) << p.label;
+    EXPECT_FALSE(p.with.steps[0].flip) << p.label << " into " << p.with.steps[0].target;
+    for (const planner::PlanStep& st : p.without.steps) flipped_without += st.flip;
+  }
+  EXPECT_GT(flipped_without, 0);
 }
 
 // A place-on surface higher than the support under part of the footprint is uneven ground, not
