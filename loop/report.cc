@@ -149,6 +149,10 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
                   Figure(dir + "/planner_view.png", 384,
                          "what the planner saw: the top view made from the side cameras")
             : Figure(dir + "/step_00.png", 384, "the start: the render the planner saw"))
+    << (std::filesystem::exists(dir + "/parse.png")
+            ? Figure(dir + "/parse.png", 384,
+                     "what perception made of it: compartments numbered, objects named")
+            : std::string())
     << "</div>";
   for (int k = 1; k < 100; ++k) {
     char step[32], cmp[40];

@@ -209,7 +209,13 @@ int BoxLayout::CellAt(const Eigen::Vector2d& b) const {
   return -1;
 }
 
+bool BoxLayout::InBox(const Eigen::Vector2d& b) const {
+  return In({u.lo - kOuterWallM, u.hi + kOuterWallM}, b.x()) &&
+         In({v.lo - kOuterWallM, v.hi + kOuterWallM}, b.y());
+}
+
 bool BoxLayout::Solid(const Eigen::Vector2d& b) const {
+  if (!InBox(b)) return false;
   if (!In(u, b.x()) || !In(v, b.y())) return true;
   for (const Wall& w : walls) {
     const double across = w.cuts_u ? b.x() : b.y(), along = w.cuts_u ? b.y() : b.x();
@@ -352,10 +358,13 @@ int ApplyBoxLayout(const BoxLayout& layout, int box_id, const Camera& camera, bo
         }
         continue;
       }
-      // Hidden: down from the walls' top until a wall's footprint or the floor.
+      // Hidden: down from the walls' top until a wall's footprint or the floor; a ray that
+      // meets neither and comes down beside the box is the table's (the fill decides).
       int mm = kTopMm;
       while (mm > kFloorMm && !layout.Solid(layout.ToBox(ray.At(mm * 0.001)))) --mm;
-      const int cell = layout.CellAt(layout.ToBox(ray.At(kBoxFloorTopM)));
+      const Eigen::Vector2d at_floor = layout.ToBox(ray.At(kBoxFloorTopM));
+      if (mm == kFloorMm && !layout.InBox(at_floor)) continue;
+      const int cell = layout.CellAt(at_floor);
       const bool floor = mm == kFloorMm && cell >= 0;
       under->valid.at<uchar>(y, x) = 255;
       under->affordance.at<uchar>(y, x) = floor ? kPlaceOn : kObstruct;

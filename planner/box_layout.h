@@ -42,7 +42,10 @@ struct BoxLayout {
   Eigen::Vector2d ToWorld(const Eigen::Vector2d& b) const;
   /// The cell holding box-frame point `b`, −1 when none does (a wall, or outside).
   int CellAt(const Eigen::Vector2d& b) const;
-  /// Inside a divider's footprint, or outside the floor's extent (the outer walls).
+  /// Within the outer walls' outer faces: the floor's extent grown by an outer wall's top.
+  bool InBox(const Eigen::Vector2d& b) const;
+  /// Inside a divider's footprint, or between the floor's extent and the outer walls' outer
+  /// faces.
   bool Solid(const Eigen::Vector2d& b) const;
 
  private:
