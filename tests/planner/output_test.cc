@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <tuple>
 
 #include "planner/plan_output.h"
 #include "test_util.h"
@@ -110,10 +111,24 @@ TEST(PlanOutput, WritesAllFiles) {
       std::filesystem::temp_directory_path() / ("simip_plan_out_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   WritePlanOutputs(dir.string(), p, v.rgb);
-  for (const char* f :
-       {"plan.json", "plan.txt", "step_00.png", "step_01.png", "step_05.png", "tree.png"}) {
+  for (const char* f : {"plan.json", "plan.txt", "step_00.png", "step_01.png", "step_05.png",
+                        "tree.png", "parse.png"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   }
+  // parse.png: the first scene, each compartment tinted its own colour.
+  const cv::Mat parse = cv::imread((dir / "parse.png").string());
+  ASSERT_EQ(parse.size(), v.rgb.size());
+  const ParsedScene& s = *p.scenes.front();
+  std::set<std::tuple<int, int, int>> tints;
+  for (int k = 1; k <= 2; ++k) {
+    const cv::Mat in = s.part == k;
+    ASSERT_GT(cv::countNonZero(in), 0) << k;
+    cv::Mat inner;
+    cv::erode(in, inner, cv::Mat(), cv::Point(-1, -1), 12);  // away from labels and outlines
+    const cv::Scalar m = cv::mean(parse, inner);
+    tints.insert({static_cast<int>(m[0]), static_cast<int>(m[1]), static_cast<int>(m[2])});
+  }
+  EXPECT_EQ(tints.size(), 2u);
   const cv::Mat s0 = cv::imread((dir / "step_00.png").string());
   EXPECT_EQ(cv::norm(s0, v.rgb, cv::NORM_INF), 0);
   const cv::Mat tree = cv::imread((dir / "tree.png").string());
