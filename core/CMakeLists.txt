@@ -1,6 +1,7 @@
 add_library(simip_core
   camera.cc
   errors.cc
+  grasp_geometry.cc
   io.cc
   json_doc.cc
   labels.cc

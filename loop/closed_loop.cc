@@ -14,6 +14,7 @@
 #include "planner/perception_factory.h"
 #include "planner/plan_output.h"
 #include "sim/physics/world.h"
+#include "sim/physics/world_gripper.h"
 #include "sim/render/capture.h"
 
 namespace simip::loop {
@@ -44,8 +45,8 @@ void JudgeStep(const std::vector<sim::BodyState>& before, const std::vector<sim:
     rec.failure = "grasp_missed";
     return;
   }
-  const sim::ObjectVerdict* moved = verdict.Find(rec.exec.body);
-  rec.grasped = after.at(static_cast<size_t>(rec.exec.body)).name;
+  const sim::ObjectVerdict* moved = verdict.Find(rec.body);
+  rec.grasped = after.at(static_cast<size_t>(rec.body)).name;
   if (rec.grasp_match_iou >= 0 && rec.grasp_match_iou < 0.5) {
     rec.failure = "wrong_object";  // the gripper took something else than the plan's object
     return;
@@ -56,21 +57,23 @@ void JudgeStep(const std::vector<sim::BodyState>& before, const std::vector<sim:
   }
   if (!verdict.nothing_off_table) {
     rec.failure = "fell_off";
+  } else if (rec.exec.lost_grip) {
+    rec.failure = "dropped";  // the grip gave way during the carry
   } else if (!rec.exec.released) {
     rec.failure = "not_released";
   } else if (!moved || !moved->at_rest) {
     rec.failure = "moving";
   } else if (moved->tilt_deg > sim::JudgeOptions{}.max_tilt_deg) {
     rec.failure = "tipped";
-  } else if (moved->vertical != rec.exec.vertical) {
+  } else if (moved->vertical != rec.vertical) {
     rec.failure = "pose";
   } else if (rec.target.where.empty() || moved->kind != rec.target.kind ||
              moved->where != rec.target.where) {
     rec.failure = "missed_target";
   }
   if (!rec.failure.empty()) return;
-  std::set<int> carried(rec.exec.carried.begin(), rec.exec.carried.end());
-  carried.insert(rec.exec.body);
+  std::set<int> carried(rec.carried.begin(), rec.carried.end());
+  carried.insert(rec.body);
   for (size_t i = 0; i < after.size(); ++i) {
     if (after[i].is_box || carried.count(static_cast<int>(i))) continue;
     if ((before[i].X_WO.translation() - after[i].X_WO.translation()).norm() > 0.015) {
@@ -91,7 +94,7 @@ void MeasureFidelity(const planner::ParsedScene& imagined, const planner::PlanSt
   const cv::Mat imagined_inst = imagined.ComposeInstance();
   cv::Rect moved_box;
   const int grasped_id =
-      rec.exec.grasped ? after.at(static_cast<size_t>(rec.exec.body)).id : ps.object_id;
+      rec.exec.grasped ? after.at(static_cast<size_t>(rec.body)).id : ps.object_id;
   std::vector<int> moved = {ps.object_id};
   if (same_ids) moved = imagined.Subtree(ps.object_id);
   for (const int id : moved) {
@@ -254,17 +257,14 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     const std::shared_ptr<const planner::ParsedScene> imagined =
         k + 1 < current.scenes.size() ? current.scenes[k + 1] : nullptr;
 
-    sim::ActionCommand cmd;
-    cmd.grasp_W = ps.grasp_world;
-    cmd.place_W = ps.place_world;
-    cmd.rotate_deg = ps.rotate_deg;
-    cmd.flip = ps.flip;
+    const sim::GripperCommand cmd = GripperCommandOf(ps);
     sim::ExecutorOptions eo = opt.executor;
     eo.noise.pos_mm = opt.noise_pos_mm;
     eo.noise.yaw_deg = opt.noise_yaw_deg;
     eo.noise.seed = Rng::Derive(opt.seed ^ 0x6e6f697365ull, static_cast<uint64_t>(executed));
-    // What lies under the place point, looked at through the object about to be moved and
-    // what it carries (the judge's reference for "ended where the plan said").
+    // What lies under the plan's place point (where it expects the footprint centre), looked at
+    // through the object about to be moved and what it carries: the judge's reference for
+    // "ended where the plan said".
     {
       const sim::RayHit g = world.RayDown(cmd.grasp_W.x(), cmd.grasp_W.y());
       std::vector<int> ignore;
@@ -272,29 +272,32 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
         ignore = sim::CarriedBodies(states, g.body);
         ignore.push_back(g.body);
       }
-      rec.target = sim::PlaceUnderPoint(world, cmd.place_W.x(), cmd.place_W.y(), ignore);
+      rec.target = sim::PlaceUnderPoint(world, ps.place_world.x(), ps.place_world.y(), ignore);
     }
     t0 = Clock::now();
     const int steps_before = world.steps_taken();
-    rec.exec = sim::ExecuteAction(world, cmd, eo);
+    sim::WorldGripper gripper(world);
+    rec.exec = sim::ExecuteAction(gripper, cmd, eo);
     if (rec.exec.grasped) {
+      rec.body = gripper.held_body();
+      rec.carried = gripper.carried();
+      rec.vertical = states.at(static_cast<size_t>(rec.body)).vertical != ps.flip;
       // Did the gripper take the object the plan meant? The grasped body's visible pixels in
       // the render before the step against the planned object's visible pixels in the scene the
       // step was imagined on (same camera; no names or ids cross: works for any perception).
-      const int id = states.at(static_cast<size_t>(rec.exec.body)).id;
+      const int id = states.at(static_cast<size_t>(rec.body)).id;
       if (imagined) {
         const cv::Mat planned = current.scenes.at(k)->ComposeInstance() == ps.object_id;
         rec.grasp_match_iou = MaskIou(cap.views[0].instance == id, planned);
       } else {
-        rec.grasp_match_iou = ps.object.empty()
-                                  ? -1.0
-                                  : states.at(static_cast<size_t>(rec.exec.body)).name == ps.object;
+        rec.grasp_match_iou =
+            ps.object.empty() ? -1.0 : states.at(static_cast<size_t>(rec.body)).name == ps.object;
       }
     }
     run.physics_steps += world.steps_taken() - steps_before;
     run.execute_ms += Ms(t0, Clock::now());
     const std::vector<sim::BodyState> after = world.State();
-    if (rec.exec.grasped) expected_vertical[rec.exec.body] = rec.exec.vertical;
+    if (rec.exec.grasped) expected_vertical[rec.body] = rec.vertical;
     const sim::SceneVerdict verdict = sim::JudgeScene(after, catalogue, expected_vertical);
     rec.after = Records(after, verdict);
 
@@ -395,6 +398,17 @@ sim::BodyState StateFromJson(const Json& j) {
 
 }  // namespace
 
+sim::GripperCommand GripperCommandOf(const planner::PlanStep& step) {
+  sim::GripperCommand cmd;
+  cmd.grasp_W = step.grasp_world;
+  cmd.place_gripper_W = step.place_gripper_world;
+  cmd.rotate_deg = step.rotate_deg;
+  cmd.flip = step.flip;
+  cmd.flip_axis_W = step.flip_axis;
+  cmd.release_height_m = step.release_height_m;
+  return cmd;
+}
+
 Json RunToJson(const RunResult& run) {
   Json j;
   j["format"] = "simip-run/2";
@@ -414,7 +428,9 @@ Json RunToJson(const RunResult& run) {
     js["target"] = s.planned.target;
     js["rotate_deg"] = s.planned.rotate_deg;
     js["flip"] = s.planned.flip;
+    if (s.planned.flip) js["flip_axis"] = Vec3(s.planned.flip_axis);
     js["grasp_world"] = Vec3(s.planned.grasp_world);
+    js["place_gripper_world"] = Vec3(s.planned.place_gripper_world);
     js["place_world"] = Vec3(s.planned.place_world);
     js["valid_in_imagination"] = s.planned.valid;
     js["conflict_px"] = s.planned.conflict_px;
@@ -431,6 +447,12 @@ Json RunToJson(const RunResult& run) {
     js["psnr_db"] = s.psnr_db;
     js["psnr_moved_db"] = s.psnr_moved_db;
     js["released"] = s.exec.released;
+    js["touched_down"] = s.exec.touched_down;
+    js["lost_grip"] = s.exec.lost_grip;
+    if (s.exec.grasped) {
+      js["contact_world"] = Vec3(s.exec.contact_W);
+      js["gripper_target_world"] = Vec3(s.exec.target_W);
+    }
     js["physics_steps"] = s.exec.steps;
     Json per = Json::object();
     for (const auto& [name, iou] : s.iou_per_object) per[name] = iou;

@@ -84,9 +84,14 @@ struct StepRecord {
   planner::PlanStep planned;
   sim::ExecutionResult exec;
   bool executed_ok = false;
-  /// "" or grasp_missed | wrong_object | fell_off | not_released | moving | tipped | pose |
-  /// missed_target | disturbed
+  /// "" or grasp_missed | wrong_object | fell_off | dropped | not_released | moving | tipped |
+  /// pose | missed_target | disturbed
   std::string failure;
+  /// The judge's side of the grasp: the body the gripper held (State() order, -1 none), what
+  /// rested in it, and the pose the plan asks for (its pose before, turned over by a flip).
+  int body = -1;
+  std::vector<int> carried;
+  bool vertical = false;
   std::string grasped;               ///< name of the body the gripper took ("" if none)
   double grasp_match_iou = 0;        ///< its visible mask vs the planned object's, before the step;
                                      ///< external plans: 1 or 0 by name, -1 (unchecked) without one
@@ -135,6 +140,9 @@ struct RunResult {
 RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& catalogue,
                         const planner::PoseDictionary* dictionary, sim::Renderer& renderer,
                         const LoopOptions& options);
+
+/// What the gripper is told for a plan step: its poses, nothing else of the plan.
+sim::GripperCommand GripperCommandOf(const planner::PlanStep& step);
 
 /// run.json (docs/outputs.md).
 Json RunToJson(const RunResult& run);

@@ -22,7 +22,7 @@ extern char** environ;
 namespace simip::loop {
 namespace {
 
-constexpr const char* kProtocol = "simip-planner/1";
+constexpr const char* kProtocol = "simip-planner/2";
 
 const std::pair<const char*, planner::ObservationChannel> kChannelNames[] = {
     {"depth", planner::kChannelDepth}, {"instance", planner::kChannelInstance},
@@ -251,7 +251,8 @@ std::shared_ptr<const ExternalPlanner> CommandPlanner(std::string cmd, std::stri
       const JsonNode* proto = hello.Find("protocol");
       if (!proto || proto->type != JsonNode::Type::kString || proto->string != kProtocol) {
         throw ExternalPlannerError(std::string("the hello line must say \"protocol\": \"") +
-                                   kProtocol + "\"");
+                                   kProtocol +
+                                   "\" (plans give the gripper's poses; docs/protocol.md)");
       }
       std::vector<std::string> names;
       if (const JsonNode* ch = hello.Find("channels")) {

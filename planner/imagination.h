@@ -108,15 +108,15 @@ class Imagination {
   const cv::Mat& AffordanceWithout(int id);
   /// Depth (m) at a pixel of the scene without `id`'s subtree.
   double DepthWithout(int id, cv::Point p) const;
+  /// The model an action moves, where its origin goes and its yaw (`c`: the target found by
+  /// Check); null for a flat layer.
+  const SurfaceModel* Placed(const Action& a, const ActionCheck& c, Eigen::Vector3d* origin,
+                             double* yaw) const;
 
  private:
   int CountConflict3D(const SurfaceModel& model, const Eigen::Vector3d& origin, double yaw,
                       cv::Rect roi, int id, const cv::Mat& aff, int limit,
                       double clearance_m) const;
-  /// The model an action moves, where its origin goes and its yaw (`c`: the target found by
-  /// Check); null for a flat layer.
-  const SurfaceModel* Placed(const Action& a, const ActionCheck& c, Eigen::Vector3d* origin,
-                             double* yaw) const;
   void BuildRegions();
   void BuildRegionsIn(cv::Rect roi);
 

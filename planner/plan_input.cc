@@ -42,9 +42,15 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
     }
   }
   if (auto method = r.String("method", false)) plan.method = *method;
+  if (auto format = r.String("format", false)) {
+    if (*format != kPlanFormat) {
+      r.Problem("format", "\"" + *format + "\" is not read here; plans are \"" + kPlanFormat +
+                              "\": steps give the gripper's poses (docs/protocol.md)");
+    }
+  }
   Ignore(r, root,
-         {"format", "perception", "completion", "seed", "objects_outside", "objects_remaining",
-          "timing_ms", "imagined_success", "checks", "nodes", "conflict_threshold_px"});
+         {"perception", "completion", "seed", "objects_outside", "objects_remaining", "timing_ms",
+          "imagined_success", "checks", "nodes", "conflict_threshold_px"});
   if (const JsonNode* steps = r.Node("steps", true, JsonNode::Type::kArray)) {
     for (size_t i = 0; i < steps->items.size(); ++i) {
       const JsonNode& n = steps->items[i];
@@ -56,17 +62,46 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
       JsonObjectReader s(n, file, ctx, problems);
       PlanStep st;
       st.image.clear();
-      const auto grasp = s.Numbers("grasp_world", true, 3, -10.0, 10.0);
-      const auto place = s.Numbers("place_world", true, 3, -10.0, 10.0);
-      if (grasp) st.grasp_world = Eigen::Vector3d((*grasp)[0], (*grasp)[1], (*grasp)[2]);
-      if (place) st.place_world = Eigen::Vector3d((*place)[0], (*place)[1], (*place)[2]);
-      if (auto rot = s.Number("rotate_deg", false, -3600.0, 3600.0)) {
-        st.rotate_deg = static_cast<int>(std::lround(*rot));
-        if (std::abs(*rot - st.rotate_deg) > 1e-9) {
-          s.Problem("rotate_deg", "whole degrees only");
-        }
-      }
+      auto point = [&](const char* key, bool required) -> std::optional<Eigen::Vector3d> {
+        const auto v = s.Numbers(key, required, 3, -10.0, 10.0);
+        if (!v) return std::nullopt;
+        return Eigen::Vector3d((*v)[0], (*v)[1], (*v)[2]);
+      };
+      const auto grasp = point("grasp_world", true);
+      const auto place_gripper = point("place_gripper_world", false);
+      const auto object = point("object_world", false);
+      const auto place = point("place_world", false);
+      if (grasp) st.grasp_world = *grasp;
+      if (place) st.place_world = *place;
+      if (object) st.object_world = *object;
+      if (auto rot = s.Number("rotate_deg", false, -3600.0, 3600.0)) st.rotate_deg = *rot;
       if (auto flip = s.Bool("flip", false)) st.flip = *flip;
+      if (const auto axis = point("flip_axis", false)) {
+        if (std::abs(axis->z()) > 1e-6 || axis->head<2>().norm() < 1e-6) {
+          s.Problem("flip_axis", "a horizontal direction [x, y, 0], not zero");
+        } else {
+          st.flip_axis = axis->normalized();
+        }
+        if (!st.flip) s.Problem("flip_axis", "given without \"flip\": true");
+      } else if (st.flip) {
+        s.Problem("flip_axis", "missing: a flip rolls 90° about this horizontal axis [x, y, 0]");
+      }
+      if (auto h = s.Number("release_height_m", false, 0.0, 0.1)) st.release_height_m = *h;
+      if (place_gripper) {
+        st.place_gripper_world = *place_gripper;
+      } else if (st.flip) {
+        s.Problem("place_gripper_world",
+                  "missing: after a flip, where the contact point goes depends on the object's "
+                  "shape, which only the planner knows");
+      } else if (object && place && grasp) {
+        st.place_gripper_world = DerivedContactTarget(*place, st.rotate_deg, *grasp, *object);
+      } else if (object && !place) {
+        s.Problem("place_world", "missing: with object_world, where the footprint centre goes");
+      } else {
+        s.Problem("place_gripper_world",
+                  "missing: where the contact point goes (or object_world, the footprint centre "
+                  "believed at the grasp, with place_world)");
+      }
       if (auto action = s.String("action", false)) {
         if (*action != "pick_and_place") s.Problem("action", "only \"pick_and_place\" is known");
       }

@@ -13,6 +13,23 @@ Json Box(const cv::Rect& r) { return Json::array({r.x, r.y, r.width, r.height});
 
 double Round(double v, double unit) { return std::round(v / unit) * unit; }
 
+Json Point(const Eigen::Vector3d& p) {
+  return Json::array({Round(p.x(), 1e-4), Round(p.y(), 1e-4), Round(p.z(), 1e-4)});
+}
+
+/// Degrees as a whole number when they are one, else to a tenth.
+Json Degrees(double d) {
+  const double r = Round(d, 0.1);
+  if (std::abs(r - std::round(r)) < 1e-9) return Json(static_cast<int>(std::lround(r)));
+  return Json(r);
+}
+
+/// Degrees as text: whole when they are, else to a tenth.
+std::string DegText(double d) {
+  const Json j = Degrees(d);
+  return j.dump();
+}
+
 std::string ShortTarget(const PlanStep& s) {
   if (s.target_class == "compartment") {
     const size_t slash = s.target.rfind('/');
@@ -100,6 +117,7 @@ cv::Mat RenderParse(const ParsedScene& scene) {
 
 Json PlanToJson(const Plan& plan, bool extras) {
   Json j;
+  j["format"] = kPlanFormat;
   j["status"] = PlanStatusName(plan.status);
   j["method"] = plan.method;
   j["perception"] = plan.perception;
@@ -112,16 +130,20 @@ Json PlanToJson(const Plan& plan, bool extras) {
     st["action"] = s.action;
     st["object"] = s.object;
     st["class"] = ClassName(s.cls);
-    st["rotate_deg"] = s.rotate_deg;
+    st["rotate_deg"] = Degrees(s.rotate_deg);
     st["flip"] = s.flip;
+    if (s.flip)
+      st["flip_axis"] =
+          Json::array({Round(s.flip_axis.x(), 1e-4), Round(s.flip_axis.y(), 1e-4), 0.0});
     st["target"] = s.target;
     st["grasp_bbox"] = Box(s.grasp_bbox);
     st["place_bbox"] = Box(s.place_bbox);
     st["place_px"] = Json::array({s.place_px.x, s.place_px.y});
-    st["place_world"] = Json::array({Round(s.place_world.x(), 1e-4), Round(s.place_world.y(), 1e-4),
-                                     Round(s.place_world.z(), 1e-4)});
-    st["grasp_world"] = Json::array({Round(s.grasp_world.x(), 1e-4), Round(s.grasp_world.y(), 1e-4),
-                                     Round(s.grasp_world.z(), 1e-4)});
+    st["place_world"] = Point(s.place_world);
+    st["grasp_world"] = Point(s.grasp_world);
+    st["place_gripper_world"] = Point(s.place_gripper_world);
+    st["object_world"] = Point(s.object_world);
+    st["release_height_m"] = Round(s.release_height_m, 1e-4);
     st["conflict_px"] = s.conflict_px;
     st["conflict_rule"] = s.conflict_rule;
     st["threshold_px"] = plan.threshold_px;
@@ -159,7 +181,8 @@ std::string PlanToText(const Plan& plan) {
     out << "Grasp(\"" << ClassName(s.cls) << "\", Bbox(\"" << s.object << "\", \"" << image
         << "\"))\n";
     if (s.flip) out << "Flip(\"" << s.object << "\")\n";
-    if (s.rotate_deg != 0) out << "Rotate(\"" << s.object << "\", " << s.rotate_deg << ")\n";
+    if (s.rotate_deg != 0)
+      out << "Rotate(\"" << s.object << "\", " << DegText(s.rotate_deg) << ")\n";
     out << "Place_at(\"" << s.target_class << "\", Bbox(\"" << ShortTarget(s) << "\", \"" << image
         << "\"))\n";
   }
@@ -170,7 +193,7 @@ std::string PlanToText(const Plan& plan) {
       out << "Step " << (k + 1) << ": pick up " << (s.object.empty() ? "what is" : s.object)
           << " at (" << Mm(s.grasp_world.x()) << ", " << Mm(s.grasp_world.y()) << ") mm";
       if (s.flip) out << ", flip it onto its other side";
-      if (s.rotate_deg != 0) out << ", rotate it by " << s.rotate_deg << " degrees";
+      if (s.rotate_deg != 0) out << ", rotate it by " << DegText(s.rotate_deg) << " degrees";
       out << " and put it down at (" << Mm(s.place_world.x()) << ", " << Mm(s.place_world.y())
           << ") mm" << (s.target.empty() ? "" : " (" + s.target + ")") << ".\n";
       continue;
@@ -179,7 +202,8 @@ std::string PlanToText(const Plan& plan) {
         << Mm(s.size_mm.x() / 1000.0) << " x " << Mm(s.size_mm.y() / 1000.0) << " mm) at ("
         << Mm(s.grasp_world.x()) << ", " << Mm(s.grasp_world.y()) << ") mm";
     if (s.flip) out << ", flip it onto its other side";
-    if (s.rotate_deg != 0) out << ", rotate it by " << s.rotate_deg << " degrees counter-clockwise";
+    if (s.rotate_deg != 0)
+      out << ", rotate it by " << DegText(s.rotate_deg) << " degrees counter-clockwise";
     const bool into =
         s.target_class != "compartment" && s.target_class != "table" && s.target_class != "plate";
     out << " and place it " << (into ? "into " : "in ") << s.target << " at ("

@@ -8,11 +8,12 @@
 
 namespace simip::planner {
 
-/// plan.json (docs/outputs.md): status, method, perception, seed, objects_outside, steps[]
-/// (action, object, class, rotate_deg, flip, target, grasp_bbox, place_bbox, place_px,
-/// place_world, conflict_px, image), timing_ms {perception, search, total}. With `extras` it
-/// also has objects_remaining, imagined_success, checks, nodes, conflict_threshold_px and per
-/// step target_class, placed_bbox, valid, verdict.
+/// plan.json (docs/outputs.md): format (kPlanFormat), status, method, perception, seed,
+/// objects_outside, steps[] (action, object, class, rotate_deg, flip, flip_axis with a flip,
+/// target, grasp_bbox, place_bbox, place_px, place_world, grasp_world, place_gripper_world,
+/// object_world, release_height_m, conflict_px, image), timing_ms {perception, search, total}. With
+/// `extras` it also has objects_remaining, imagined_success, checks, nodes, conflict_threshold_px
+/// and per step target_class, placed_bbox, valid, verdict.
 Json PlanToJson(const Plan& plan, bool extras = false);
 
 /// The symbolic plan as in the paper's Algorithm 1 (Grasp / Flip / Rotate / Place_at lines with

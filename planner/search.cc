@@ -118,9 +118,11 @@ Eigen::Vector3d WorldAt(const Camera& cam, cv::Point2d p, double depth) {
   return Eigen::Vector3d::Zero();
 }
 
-// Above the middle of a modelled layer's 3-D footprint, at its top, when nothing rests in it
-// and the object itself is seen where that point projects: a ray straight down there hits the
-// object with the most room for error (an empty cup's floor, not its few-millimetre rim).
+// Above the middle of a modelled layer's 3-D footprint, when nothing rests in it and the object
+// itself is seen where that point projects: a ray straight down there hits the object with the
+// most room for error (an empty cup's floor, not its few-millimetre rim). The point is where that
+// ray touches: the top of a solid object, the floor of an empty container (its model's hole
+// floor), so that the plan's contact point is the one the gripper will find.
 // Returns its pixel and optical-axis depth (Camera::Project).
 std::optional<Eigen::Vector3d> FootprintMiddle(const ParsedScene& s, const Layer& l,
                                                const cv::Mat& inst, cv::Point tl) {
@@ -129,7 +131,10 @@ std::optional<Eigen::Vector3d> FootprintMiddle(const ParsedScene& s, const Layer
   if (foot.size() < 3) return std::nullopt;
   const cv::Moments m = cv::moments(foot);
   if (m.m00 <= 0) return std::nullopt;
-  const Eigen::Vector3d p(m.m10 / m.m00, m.m01 / m.m00, l.origin_W.z() + l.model->height);
+  // The ray down there touches the top of a solid object, the floor of an empty container.
+  const double z =
+      l.IsContainer() && l.model->hole_floor >= 0 ? l.model->hole_floor : l.model->height;
+  const Eigen::Vector3d p(m.m10 / m.m00, m.m01 / m.m00, l.origin_W.z() + z);
   const auto px = s.camera.Project(p);
   if (!px) return std::nullopt;
   const cv::Point q(static_cast<int>(std::lround(px->x())) - tl.x,
@@ -205,6 +210,77 @@ cv::Point2d GraspPixel(const ParsedScene& s, const Layer& l, double* depth) {
   return cv::Point2d(best.x + roi.x, best.y + roi.y);
 }
 
+// The perceived object as a prism: its footprint polygon at its support and at its top.
+std::vector<Eigen::Vector3d> PrismW(const SurfaceModel& m, const Eigen::Vector3d& origin,
+                                    double yaw) {
+  std::vector<Eigen::Vector3d> out;
+  for (const cv::Point2f& q : m.FootprintW(origin, yaw)) {
+    out.emplace_back(q.x, q.y, origin.z());
+    out.emplace_back(q.x, q.y, origin.z() + m.height);
+  }
+  return out;
+}
+
+double Wrap(double deg, double period) {
+  double d = std::fmod(deg, period);
+  if (d > period / 2) d -= period;
+  if (d <= -period / 2) d += period;
+  return d;
+}
+
+// The gripper's side of a step, from the perceived object only: where the contact point goes,
+// the wrist's turn and, with a flip, the roll's axis. Without a flip the object turns rigidly
+// about the contact point, as the imagination moved it; a flip rolls the perceived prism 90°
+// about the footprint axis that gives the imagined pose's height, then turns it so that its
+// footprint lies as imagined, and puts that footprint's centre where the imagination did.
+void SetGripperPoses(const Imagination& im, const Layer& l, const Action& a, const ActionCheck& c,
+                     PlanStep& st) {
+  const Eigen::Vector3d g = st.grasp_world;
+  st.object_world = l.model ? l.origin_W : g;
+  st.rotate_deg = a.rotate_deg;
+  Eigen::Vector3d origin = st.place_world;
+  double yaw = 0;
+  const SurfaceModel* placed = l.model ? im.Placed(a, c, &origin, &yaw) : nullptr;
+  if (!a.flip || !placed) {
+    st.place_gripper_world = DerivedContactTarget(st.place_world, a.rotate_deg, g, st.object_world);
+    return;
+  }
+  const std::vector<Eigen::Vector3d> before = PrismW(*l.model, l.origin_W, l.yaw_rad);
+  const std::vector<Eigen::Vector3d> after = PrismW(*placed, origin, yaw);
+  if (before.empty() || after.empty()) {
+    st.place_gripper_world = DerivedContactTarget(st.place_world, a.rotate_deg, g, st.object_world);
+    return;
+  }
+  const Footprint fb = FootprintOf(before), fa = FootprintOf(after);
+  double best_err = 1e18;
+  Footprint rolled;
+  for (const double axis_rad : {fb.long_angle_rad, fb.long_angle_rad + CV_PI / 2}) {
+    const Eigen::Vector3d axis(std::cos(axis_rad), std::sin(axis_rad), 0.0);
+    const Eigen::Matrix3d R = WristRotation(0, true, axis);
+    std::vector<Eigen::Vector3d> r;
+    double lo = 1e18, hi = -1e18;
+    for (const auto& p : before) {
+      r.push_back(g + R * (p - g));
+      lo = std::min(lo, r.back().z());
+      hi = std::max(hi, r.back().z());
+    }
+    const double err = std::abs((hi - lo) - placed->height);
+    if (err < best_err - 1e-6) {
+      best_err = err;
+      st.flip_axis = axis;
+      rolled = FootprintOf(r);
+    }
+  }
+  // Turn the rolled footprint's long side onto the imagined one's (a rectangle looks the same
+  // after a half turn, a square after a quarter).
+  const double period = fa.long_m - fa.short_m < 0.005 ? 90.0 : 180.0;
+  const double turn = Wrap((fa.long_angle_rad - rolled.long_angle_rad) * 180.0 / CV_PI, period);
+  st.rotate_deg = std::round(turn * 10.0) / 10.0;
+  st.place_gripper_world =
+      ContactTarget(before, g, WristRotation(st.rotate_deg, true, st.flip_axis),
+                    Eigen::Vector3d(fa.centre.x(), fa.centre.y(), origin.z()));
+}
+
 PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCheck& c,
                   size_t index) {
   const ParsedScene& s = im.scene();
@@ -213,7 +289,6 @@ PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCh
   st.object_id = a.object_id;
   st.object = l->name;
   st.cls = l->cls;
-  st.rotate_deg = a.rotate_deg;
   st.flip = a.flip;
   st.grasp_bbox = l->bbox;
   st.placed_bbox = c.placed_bbox;
@@ -256,6 +331,7 @@ PlanStep MakeStep(Context& ctx, Imagination& im, const Action& a, const ActionCh
   double dgrasp = 0;
   const cv::Point2d gc = GraspPixel(s, *l, &dgrasp);
   st.grasp_world = WorldAt(s.camera, gc, dgrasp);
+  SetGripperPoses(im, *l, a, c, st);
   // The object's own size: its footprint seen in 3-D (long × short side), not the perspective
   // bbox (a can's side makes that 40 % too large); flat layers: the bbox at the grasp depth.
   const std::vector<cv::Point2f> foot =

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/grasp_geometry.h"
 #include "core/view.h"
 #include "planner/imagination.h"
 #include "planner/perception.h"
@@ -54,13 +55,20 @@ struct PlannerOptions {
 };
 
 /// One step of the plan (docs/outputs.md, plan.json steps[]).
+/// The plan format this version writes and reads: steps state the gripper's poses.
+constexpr const char* kPlanFormat = "simip-plan/2";
+
 struct PlanStep {
   std::string action = "pick_and_place";
   int object_id = 0;
   std::string object;
   ObjectClass cls = ObjectClass::kNone;
-  int rotate_deg = 0;  ///< CCW seen from above, relative to the object's current orientation
+  /// The wrist's turn (degrees, CCW seen from above) about the vertical through the contact
+  /// point; with `flip`, after the roll.
+  double rotate_deg = 0;
   bool flip = false;
+  /// With `flip`: the roll's horizontal axis (world, unit), +90° about it through the contact.
+  Eigen::Vector3d flip_axis = Eigen::Vector3d::UnitY();
   std::string target;        ///< "box_a/compartment_2", an object name, or "table"
   std::string target_class;  ///< "compartment" or the target object's class
   int target_layer = 0;
@@ -68,10 +76,18 @@ struct PlanStep {
   cv::Rect place_bbox;   ///< target (compartment or object) before the step, px
   cv::Rect placed_bbox;  ///< object after the step, px
   cv::Point place_px;    ///< where the object's bbox centre lands
-  Eigen::Vector3d place_world = Eigen::Vector3d::Zero();  ///< m, world frame, surface point
-  Eigen::Vector3d grasp_world = Eigen::Vector3d::Zero();  ///< m, where a ray down takes it
-  Eigen::Vector2d size_mm = Eigen::Vector2d::Zero();      ///< object's bbox on the table
-  int conflict_px = 0;        ///< obstruct pixels the validity rule counted
+  /// m, world: where the planner expects the object's footprint centre to end (on the surface
+  /// under it); a report, the gripper goes by place_gripper_world.
+  Eigen::Vector3d place_world = Eigen::Vector3d::Zero();
+  Eigen::Vector3d grasp_world = Eigen::Vector3d::Zero();  ///< m, the gripper's contact point
+  /// m, world: where the contact point goes, from the perceived object (never from truth).
+  Eigen::Vector3d place_gripper_world = Eigen::Vector3d::Zero();
+  /// m, world: the perceived object's footprint centre on its support at the grasp (reported;
+  /// a plan from elsewhere may give it instead of place_gripper_world).
+  Eigen::Vector3d object_world = Eigen::Vector3d::Zero();
+  double release_height_m = kDefaultReleaseHeightM;   ///< the gripper opens this far above
+  Eigen::Vector2d size_mm = Eigen::Vector2d::Zero();  ///< object's bbox on the table
+  int conflict_px = 0;                                ///< obstruct pixels the validity rule counted
   std::string conflict_rule;  ///< footprint_3d | mask_2d: which rule decided
   bool valid = true;
   std::string verdict = "valid";

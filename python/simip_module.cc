@@ -16,12 +16,14 @@
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
 #include "planner/perception.h"
+#include "planner/plan_input.h"
 #include "planner/plan_output.h"
 #include "planner/pose_dictionary.h"
 #include "planner/search.h"
 #include "sim/physics/executor.h"
 #include "sim/physics/judge.h"
 #include "sim/physics/world.h"
+#include "sim/physics/world_gripper.h"
 #include "sim/render/capture.h"
 
 namespace py = pybind11;
@@ -133,29 +135,34 @@ class Env {
 
   py::object Camera() const { return FromJson(CameraToJson(cap_.views[0].camera)); }
 
-  /// Executes one action (a plan step: grasp_world, place_world, rotate_deg, flip) and returns
-  /// (observation, info) with what the gripper did and the judge's verdict on the new state.
+  /// Executes one action (a plan step as docs/protocol.md states it: grasp_world and
+  /// place_gripper_world, or object_world with place_world; rotate_deg, flip, flip_axis,
+  /// release_height_m) and returns (observation, info) with what the gripper did and the judge's
+  /// verdict on the new state. A step `simip execute` would refuse raises ValueError.
   py::tuple Step(const py::dict& action) {
     const Json a = ToJson(action);
-    auto vec = [&](const char* key) {
-      if (!a.contains(key) || !a[key].is_array() || a[key].size() != 3)
-        throw py::value_error(std::string("action needs \"") + key + "\": [x, y, z] in metres");
-      return Eigen::Vector3d(a[key][0].get<double>(), a[key][1].get<double>(),
-                             a[key][2].get<double>());
-    };
-    sim::ActionCommand cmd;
-    cmd.grasp_W = vec("grasp_world");
-    cmd.place_W = vec("place_world");
-    cmd.rotate_deg = a.value("rotate_deg", 0.0);
-    cmd.flip = a.value("flip", false);
+    planner::Plan plan;
+    try {
+      plan = planner::PlanFromJson(ParseJson(Json{{"steps", Json::array({a})}}.dump(), "step()"),
+                                   "step()");
+    } catch (const InputError& e) {
+      throw py::value_error(e.what());
+    }
+    const planner::PlanStep& ps = plan.steps.at(0);
+    const sim::GripperCommand cmd = loop::GripperCommandOf(ps);
     const std::vector<sim::BodyState> before = world_->State();
-    const sim::ExecutionResult r = sim::ExecuteAction(*world_, cmd);
-    if (r.grasped) expected_vertical_[r.body] = r.vertical;
+    sim::WorldGripper gripper(*world_);
+    const sim::ExecutionResult r = sim::ExecuteAction(gripper, cmd);
+    const int body = gripper.held_body();
+    if (r.grasped)
+      expected_vertical_[body] = before.at(static_cast<size_t>(body)).vertical != ps.flip;
     ++steps_;
     Capture();
     Json info = {
-        {"grasped", r.grasped ? Json(before.at(static_cast<size_t>(r.body)).name) : Json(nullptr)},
+        {"grasped", r.grasped ? Json(before.at(static_cast<size_t>(body)).name) : Json(nullptr)},
         {"released", r.released},
+        {"touched_down", r.touched_down},
+        {"lost_grip", r.lost_grip},
         {"physics_steps", r.steps},
         {"judge", VerdictJson(Verdict())}};
     return py::make_tuple(Observation(), FromJson(info));
@@ -235,7 +242,8 @@ PYBIND11_MODULE(simip, m) {
       .def("reset", &Env::Reset, "Rebuild and settle the scene; returns the observation.")
       .def("observation", &Env::Observation, "The current top view as numpy arrays.")
       .def("step", &Env::Step, py::arg("action"),
-           "Execute {grasp_world, place_world, rotate_deg, flip}; returns (observation, info).")
+           "Execute one plan step {grasp_world, place_gripper_world | object_world + place_world, "
+           "rotate_deg, flip, flip_axis, release_height_m}; returns (observation, info).")
       .def("plan", &Env::Plan, py::arg("method") = "simip",
            "plan.json of a built-in search on the current render.")
       .def("judge", &Env::Judge, "The strict judge's verdict on the current state.")

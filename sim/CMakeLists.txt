@@ -22,6 +22,7 @@ add_library(simip_sim
   physics/executor.cc
   physics/judge.cc
   physics/world.cc
+  physics/world_gripper.cc
   render/capture.cc
   render/mesh.cc
   render/ipm.cc

@@ -104,7 +104,8 @@ def plan(obs):
         mu = sum(p[0] for p in px) / len(px)
         mv = sum(p[1] for p in px) / len(px)
         u, v, z = min(px, key=lambda p: (p[0] - mu) ** 2 + (p[1] - mv) ** 2)
-        outside.append({"id": oid, "size": (x1 - x0, y1 - y0), "grasp": unproject(cam, u, v, z)})
+        outside.append({"id": oid, "size": (x1 - x0, y1 - y0), "grasp": unproject(cam, u, v, z),
+                        "centre": [cx, cy, 0.0]})
 
     steps = []
     for o in sorted(outside, key=lambda o: -o["size"][0] * o["size"][1]):
@@ -117,7 +118,10 @@ def plan(obs):
                 (compartments[k]["box"][3] - compartments[k]["box"][2]))
         compartments[k]["free"] = False
         name = obs.get("names", {}).get("objects", {}).get(str(o["id"]), "")
+        # The footprint centre it believes (the seen top's extent on the table) goes onto the
+        # compartment's centre; simip moves the gripper by the same offset (docs/protocol.md).
         step = {"grasp_world": [round(c, 4) for c in o["grasp"]],
+                "object_world": [round(c, 4) for c in o["centre"]],
                 "place_world": [round(c, 4) for c in compartments[k]["centre"]],
                 "rotate_deg": 0, "flip": False}
         if name:
@@ -130,7 +134,7 @@ def plan(obs):
 
 
 def main():
-    print(json.dumps({"protocol": "simip-planner/1",
+    print(json.dumps({"protocol": "simip-planner/2",
                       "channels": ["depth", "instance", "part", "names"]}), flush=True)
     for line in sys.stdin:
         request = json.loads(line)

@@ -31,6 +31,7 @@
 #include "core/sha256.h"
 #include "sim/dataset/coco.h"
 #include "sim/physics/executor.h"
+#include "sim/physics/world_gripper.h"
 #include "sim/render/capture.h"
 #include "sim/render/ipm.h"
 
@@ -427,11 +428,12 @@ class Writer {
 
 /// A random action as in the paper's data collection: one object, a target pixel inside a
 /// compartment, on a container or on the table, a rotation in 15° steps, a flip for
-/// two-pose objects.
-ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
-                           const AssetCatalogue& catalogue, const Camera& top, const cv::Mat& depth,
-                           bool* any) {
-  ActionCommand cmd;
+/// two-pose objects. The data-collecting robot knows its objects (this is the generator, not a
+/// planner): it computes the gripper's target from the object's true bounds.
+GripperCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
+                            const AssetCatalogue& catalogue, const Camera& top,
+                            const cv::Mat& depth, bool* any) {
+  GripperCommand cmd;
   *any = false;
   std::vector<const BodyState*> objects, containers;
   const BodyState* box = nullptr;
@@ -445,16 +447,21 @@ ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
   }
   if (objects.empty()) return cmd;
   const BodyState& o = *objects[rng.Below(objects.size())];
+  const AssetDef& a = catalogue.Get(o.asset);
   *any = true;
-  {
-    // The data-collecting robot grasps from above: a container at its rim (so that a ray
-    // down hits it, not what it holds), anything else at its top centre.
-    const AssetDef& a = catalogue.Get(o.asset);
-    const Eigen::Vector3d c = o.X_WO * a.LocalBounds().center();
-    Eigen::Vector3d g = c;
-    if (a.is_container()) g = o.X_WO * Eigen::Vector3d(a.radius - a.wall / 2, 0, a.height);
-    cmd.grasp_W = Eigen::Vector3d(g.x(), g.y(), 0.0);
+  // It grasps from above: a container at its rim (so that a ray down hits it, not what it
+  // holds), anything else at the top of its bounds' centre.
+  Eigen::Vector3d contact = o.X_WO * a.LocalBounds().center();
+  std::vector<Eigen::Vector3d> corners;
+  double top_z = -1e9;
+  for (int i = 0; i < 8; ++i) {
+    corners.push_back(o.X_WO *
+                      a.LocalBounds().corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)));
+    top_z = std::max(top_z, corners.back().z());
   }
+  if (a.is_container()) contact = o.X_WO * Eigen::Vector3d(a.radius - a.wall / 2, 0, a.height);
+  contact.z() = a.is_container() ? contact.z() : top_z;
+  cmd.grasp_W = contact;
   const uint64_t kind = rng.Below(3);
   Eigen::Vector3d p_W(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.3, 0.3), 0.0);
   if (kind == 0 && box) {
@@ -475,20 +482,38 @@ ActionCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
     }
   }
   cmd.rotate_deg = 15.0 * static_cast<double>(rng.Below(24)) - 165.0;
-  cmd.flip = catalogue.Get(o.asset).has_vertical && rng.Chance(0.3);
+  cmd.flip = a.has_vertical && rng.Chance(0.3);
+  if (cmd.flip) {
+    // Roll about the more horizontal of the object's y and z axes: its long (x) axis turns
+    // between lying and standing.
+    const Eigen::Vector3d y = o.X_WO.linear() * Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d z = o.X_WO.linear() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d h = y.head<2>().norm() >= z.head<2>().norm() ? y : z;
+    cmd.flip_axis_W = Eigen::Vector3d(h.x(), h.y(), 0.0).normalized();
+  }
   const auto px = top.Project(p_W);
   const double u = px ? (*px)[0] : top.width / 2.0, v = px ? (*px)[1] : top.height / 2.0;
-  cmd.place_W = PixelToWorld(top, depth, std::clamp(u, 0.0, top.width - 1.0),
-                             std::clamp(v, 0.0, top.height - 1.0));
+  const Eigen::Vector3d place = PixelToWorld(top, depth, std::clamp(u, 0.0, top.width - 1.0),
+                                             std::clamp(v, 0.0, top.height - 1.0));
+  cmd.place_gripper_W = ContactTarget(
+      corners, contact, WristRotation(cmd.rotate_deg, cmd.flip, cmd.flip_axis_W), place);
   return cmd;
 }
+
+}  // namespace
+
+SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalogue) {
+  return RandomScene(Rng::Derive(Rng::Derive(seed, static_cast<uint64_t>(episode)), kSceneSalt),
+                     catalogue);
+}
+
+namespace {
 
 /// Replays episode `e` from its start and hands the captures marked in `need` to the writer.
 void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer, int e,
                 const std::vector<bool>& need, Writer& writer) {
   const uint64_t episode_seed = Rng::Derive(spec.seed, static_cast<uint64_t>(e));
-  SceneSpec scene = RandomScene(Rng::Derive(episode_seed, kSceneSalt), catalogue);
-  World world(scene, catalogue);
+  World world(EpisodeScene(spec.seed, e, catalogue), catalogue);
   world.Settle();
   Rng action_rng(Rng::Derive(episode_seed, kActionSalt));
   const CameraRig base = CameraRig::Default(spec.scale);
@@ -499,9 +524,12 @@ void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Render
   for (int p = 0; p <= last; ++p) {
     if (p > 0) {
       bool any = false;
-      const ActionCommand cmd =
+      const GripperCommand cmd =
           RandomAction(action_rng, world.State(), catalogue, prev_top, prev_depth, &any);
-      if (any) ExecuteAction(world, cmd);
+      if (any) {
+        WorldGripper gripper(world);
+        ExecuteAction(gripper, cmd);
+      }
       world.Settle();
     }
     // Later captures depend on this one's top depth; render it even when it exists already.

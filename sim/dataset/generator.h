@@ -30,15 +30,15 @@ struct SplitDef {
 /// Everything that determines the dataset's bytes (written to generate.json). Shard and job
 /// settings are not part of it: every sharding produces the same dataset.
 struct DatasetSpec {
-  int captures = 0;          ///< `--scenes N`: number of captures
+  int captures = 0;  ///< `--scenes N`: number of captures
   uint64_t seed = 0;
   bool all_cameras = false;  ///< top only, or top + side0…3
   int episode_length = 6;    ///< captures per episode (scene + L−1 actions)
   std::vector<SplitDef> splits = {{"train", 0.8}, {"val", 0.1}, {"test", 0.1}};
-  int folds = 0;             ///< > 0: splits are fold0…fold{k−1} with equal weights
+  int folds = 0;  ///< > 0: splits are fold0…fold{k−1} with equal weights
   Randomize randomize;
-  double scale = 1.0;        ///< camera resolution scale
-  int png_compression = 1;   ///< zlib level of every PNG
+  double scale = 1.0;       ///< camera resolution scale
+  int png_compression = 1;  ///< zlib level of every PNG
   /// `--occluder-free`: for every object another hides part of in the top view, its amodal mask
   /// and the top view rendered without the other objects (the exact truth for completion).
   bool occluder_free = false;
@@ -61,11 +61,14 @@ struct GenerateOptions {
 };
 
 struct GenerateResult {
-  int done_now = 0;   ///< captures rendered and written by this call
-  int skipped = 0;    ///< captures of this shard that were already there (resume)
+  int done_now = 0;  ///< captures rendered and written by this call
+  int skipped = 0;   ///< captures of this shard that were already there (resume)
   double seconds = 0;
   bool merged = false;  ///< annotations.json and manifest.json written (single shard)
 };
+
+/// The scene episode `episode` of `generate --seed seed` starts from (before it settles).
+SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalogue);
 
 /// The split an episode belongs to (deterministic in the seed; a whole episode is in one).
 std::string EpisodeSplit(const DatasetSpec& spec, int episode);

@@ -45,11 +45,15 @@ std::vector<Eigen::Vector3d> HullPoints(const AssetDef& a, const Eigen::Isometry
   return pts;
 }
 
-/// Tilt of the pose's up axis from world z, in degrees, for the given pose.
+/// Tilt of the pose's up axis from world z, in degrees, for the given pose. A solid cuboid is
+/// the same shape turned over: resting on either face of a pose, it is in that pose (a gripper's
+/// roll stands it on whichever end it turns down). Containers keep their sign: upside down is
+/// tipped.
 double TiltDeg(const AssetDef& a, const Eigen::Isometry3d& X_WO, bool vertical) {
   if (a.shape == ShapeKind::kSphere) return 0.0;
   const Eigen::Matrix3d R_pose = a.PoseOffset(vertical).linear();
-  const double up = (X_WO.linear() * R_pose.transpose()).col(2).z();
+  double up = (X_WO.linear() * R_pose.transpose()).col(2).z();
+  if (a.shape == ShapeKind::kBox) up = std::abs(up);
   return RadToDeg(std::acos(std::clamp(up, -1.0, 1.0)));
 }
 

@@ -76,7 +76,6 @@ struct World::Impl {
     int id = 0;
     btRigidBody* rb = nullptr;
     Eigen::Isometry3d X_OB = Eigen::Isometry3d::Identity();  // body (COM) frame in O
-    bool kinematic = false;
   };
 
   WorldOptions opt;
@@ -92,9 +91,12 @@ struct World::Impl {
   std::vector<std::unique_ptr<btRigidBody>> rigid_bodies;
   std::vector<Body> bodies;  // box first, then objects
   btRigidBody* table = nullptr;
+  btRigidBody* gripper = nullptr;           // created on the first MoveGripper
+  std::unique_ptr<btFixedConstraint> grip;  // what the gripper holds
   int steps = 0;
 
   ~Impl() {
+    if (grip) world.removeConstraint(grip.get());
     for (auto& rb : rigid_bodies) world.removeRigidBody(rb.get());
   }
 
@@ -188,13 +190,7 @@ struct World::Impl {
   }
 
   Eigen::Isometry3d PoseOf(const Body& b) const {
-    btTransform t;
-    if (b.kinematic) {
-      b.rb->getMotionState()->getWorldTransform(t);
-    } else {
-      t = b.rb->getWorldTransform();
-    }
-    return Ei(t) * b.X_OB.inverse();
+    return Ei(b.rb->getWorldTransform()) * b.X_OB.inverse();
   }
 };
 
@@ -280,7 +276,7 @@ SettleResult World::Settle(int max_steps) {
     ++r.steps;
     bool all_quiet = true;
     for (const auto& b : impl_->bodies) {
-      if (b.rb->getInvMass() == 0 || b.kinematic) continue;
+      if (b.rb->getInvMass() == 0) continue;
       if (b.rb->getLinearVelocity().length() > o.settle_lin_vel ||
           b.rb->getAngularVelocity().length() > o.settle_ang_vel) {
         all_quiet = false;
@@ -310,23 +306,6 @@ int World::FindBody(const std::string& name) const {
 const AssetDef& World::asset(int body) const { return *impl_->bodies.at(body).asset; }
 Eigen::Isometry3d World::Pose(int body) const { return impl_->PoseOf(impl_->bodies.at(body)); }
 
-void World::SetPose(int body, const Eigen::Isometry3d& X_WO) {
-  auto& b = impl_->bodies.at(body);
-  const btTransform t = Bt(X_WO * b.X_OB);
-  if (b.kinematic) {
-    b.rb->getMotionState()->setWorldTransform(t);
-  } else {
-    b.rb->setWorldTransform(t);
-    b.rb->getMotionState()->setWorldTransform(t);
-  }
-}
-
-void World::SetVelocity(int body, const Eigen::Vector3d& v, const Eigen::Vector3d& w) {
-  auto& b = impl_->bodies.at(body);
-  b.rb->setLinearVelocity(Bt(v));
-  b.rb->setAngularVelocity(Bt(w));
-}
-
 Eigen::Vector3d World::LinearVelocity(int body) const {
   return Ei(impl_->bodies.at(body).rb->getLinearVelocity());
 }
@@ -334,22 +313,67 @@ Eigen::Vector3d World::AngularVelocity(int body) const {
   return Ei(impl_->bodies.at(body).rb->getAngularVelocity());
 }
 
-void World::SetKinematic(int body, bool kinematic) {
-  auto& b = impl_->bodies.at(body);
-  if (b.asset->is_box() || b.kinematic == kinematic) return;
-  const Eigen::Isometry3d X = impl_->PoseOf(b);
-  b.kinematic = kinematic;
-  if (kinematic) {
-    b.rb->setCollisionFlags(b.rb->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-    b.rb->setLinearVelocity(btVector3(0, 0, 0));
-    b.rb->setAngularVelocity(btVector3(0, 0, 0));
-  } else {
-    b.rb->setCollisionFlags(b.rb->getCollisionFlags() & ~btCollisionObject::CF_KINEMATIC_OBJECT);
-    b.rb->setLinearVelocity(btVector3(0, 0, 0));
-    b.rb->setAngularVelocity(btVector3(0, 0, 0));
+void World::MoveGripper(const Eigen::Isometry3d& X_WG) {
+  Impl& m = *impl_;
+  const btTransform t = Bt(X_WG);
+  if (!m.gripper) {
+    // A kinematic point that collides with nothing (group and mask 0): only the constraint acts.
+    auto* shape = m.Keep(new btSphereShape(0.002));
+    auto* ms = new btDefaultMotionState(t);
+    m.motion_states.emplace_back(ms);
+    btRigidBody::btRigidBodyConstructionInfo info(0.0, ms, shape, btVector3(0, 0, 0));
+    m.gripper = new btRigidBody(info);
+    m.rigid_bodies.emplace_back(m.gripper);
+    m.gripper->setCollisionFlags(m.gripper->getCollisionFlags() |
+                                 btCollisionObject::CF_KINEMATIC_OBJECT |
+                                 btCollisionObject::CF_NO_CONTACT_RESPONSE);
+    m.gripper->setActivationState(DISABLE_DEACTIVATION);
+    m.world.addRigidBody(m.gripper, 0, 0);
   }
-  SetPose(body, X);
+  m.gripper->getMotionState()->setWorldTransform(t);
+  if (!m.grip) {
+    // Free: it jumps; held: Bullet takes its velocity from this step's motion.
+    m.gripper->setWorldTransform(t);
+    m.gripper->setInterpolationWorldTransform(t);
+  }
 }
+
+Eigen::Isometry3d World::GripperPose() const {
+  if (!impl_->gripper) return Eigen::Isometry3d::Identity();
+  btTransform t;
+  impl_->gripper->getMotionState()->getWorldTransform(t);
+  return Ei(t);
+}
+
+void World::AttachGripper(int body, double break_impulse) {
+  Impl& m = *impl_;
+  DetachGripper();
+  if (!m.gripper) MoveGripper(Eigen::Isometry3d::Identity());
+  btRigidBody* rb = m.bodies.at(body).rb;
+  btTransform g;
+  m.gripper->getMotionState()->getWorldTransform(g);
+  m.gripper->setWorldTransform(g);
+  m.gripper->setInterpolationWorldTransform(g);
+  m.gripper->setLinearVelocity(btVector3(0, 0, 0));
+  m.gripper->setAngularVelocity(btVector3(0, 0, 0));
+  // Frames in each body's own (centre-of-mass) frame: the gripper frame, where it is now.
+  btTransform in_a;
+  in_a.setIdentity();
+  const btTransform in_b = rb->getWorldTransform().inverse() * g;
+  m.grip = std::make_unique<btFixedConstraint>(*m.gripper, *rb, in_a, in_b);
+  m.grip->setBreakingImpulseThreshold(break_impulse);
+  m.world.addConstraint(m.grip.get(), /*disableCollisionsBetweenLinkedBodies=*/true);
+  rb->activate(true);
+}
+
+void World::DetachGripper() {
+  Impl& m = *impl_;
+  if (!m.grip) return;
+  m.world.removeConstraint(m.grip.get());
+  m.grip.reset();
+}
+
+bool World::GripperHolds() const { return impl_->grip && impl_->grip->isEnabled(); }
 
 bool World::InContact(int body, const std::vector<int>& ignore) const {
   const btRigidBody* rb = impl_->bodies.at(body).rb;

@@ -82,20 +82,28 @@ class World {
   const std::string& box_name() const;
   const AssetCatalogue& catalogue() const;
 
-  /// Direct body access for the executor (sim/ only). Index into State() order.
+  /// Read-only body access for the judge, the gripper and tests (sim/ only; the executor never
+  /// sees it). Index into State() order. Nothing here moves a body.
   int num_bodies() const;
   int FindBody(const std::string& name) const;  ///< -1 if none
   const AssetDef& asset(int body) const;
   Eigen::Isometry3d Pose(int body) const;
-  void SetPose(int body, const Eigen::Isometry3d& X_WO);
-  void SetVelocity(int body, const Eigen::Vector3d& v, const Eigen::Vector3d& w);
   Eigen::Vector3d LinearVelocity(int body) const;
   Eigen::Vector3d AngularVelocity(int body) const;
-  /// Makes a body kinematic (moved by SetPose, pushes others) or dynamic again.
-  void SetKinematic(int body, bool kinematic);
   /// True if the body touches any other body or the table (contact distance ≤ 1 mm), not
   /// counting the bodies in `ignore` (e.g. what it carries).
   bool InContact(int body, const std::vector<int>& ignore = {}) const;
+
+  /// The gripper's body (for WorldGripper): a kinematic point without collision, moved by
+  /// MoveGripper along a trajectory (Bullet derives its velocity from the step's motion).
+  /// AttachGripper holds `body` to it by a fixed constraint in their present relative pose (in the
+  /// bodies' centre-of-mass frames); the constraint gives way above `break_impulse` N·s per step.
+  void MoveGripper(const Eigen::Isometry3d& X_WG);
+  Eigen::Isometry3d GripperPose() const;
+  void AttachGripper(int body, double break_impulse);
+  void DetachGripper();
+  /// The constraint exists and has not given way.
+  bool GripperHolds() const;
   double dt() const;
   /// Casts a ray straight down through (x, y) from 2 m above the table (Bullet ray test), not
   /// counting the bodies in `ignore` — how a gripper finds what is under a point.

@@ -365,7 +365,7 @@ int PaperTargetLength(uint64_t seed) {
 SceneSpec PaperScene(uint64_t seed, const AssetCatalogue& catalogue, PaperSceneInfo* info) {
   const int target = PaperTargetLength(seed);
   auto draw = [&](int a) {
-    const uint64_t sub = Rng::Derive(seed, static_cast<uint64_t>(a));
+    const uint64_t sub = Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), static_cast<uint64_t>(a));
     Rng rng(sub);
     const int n = std::min(8, std::max(target, 1) + static_cast<int>(rng.Below(3)));
     const double p = static_cast<double>(n - target) / n;
@@ -407,7 +407,8 @@ SceneSpec PaperScene(uint64_t seed, const AssetCatalogue& catalogue, PaperSceneI
 
 SceneSpec RandomPackableScene(uint64_t seed, const AssetCatalogue& catalogue) {
   for (int a = 0; a < kPackableSceneDraws; ++a) {
-    SceneSpec s = RandomScene(Rng::Derive(seed, static_cast<uint64_t>(a)), catalogue);
+    SceneSpec s = RandomScene(
+        Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), static_cast<uint64_t>(a)), catalogue);
     if (CheckPackable(s, catalogue).packable) return s;
   }
   RandomSceneOptions o;

@@ -74,18 +74,25 @@ struct PaperSceneInfo {
   bool packable = false;   ///< CheckPackable of the returned scene
 };
 
+/// The bench's scene streams are salted with this, so that no bench scene of any seed is a scene
+/// `generate` draws (RandomScene(Derive(Derive(seed, episode), 1))) for any seed: the networks
+/// are never benchmarked on their training scenes.
+constexpr uint64_t kBenchStreamSalt = 0x62656e63685f7331ull;  // "bench_s1"
+
 /// A scene of the paper's test set: L = PaperTargetLength(seed) groups outside the box and
-/// CheckPackable. Draw a (a = 0 … kPaperSceneDraws − 1) uses Rng(Rng::Derive(seed, a)) to pick
+/// CheckPackable. Draw a (a = 0 … kPaperSceneDraws − 1) uses Rng(sub), sub =
+/// Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), a), to pick
 /// n = min(8, max(L, 1) + {0, 1, 2}) objects and RandomSceneOptions with p_in_box = 0.8 p and
-/// p_stacked = 0.2 p / (1 − 0.8 p), p = (n − L) / n, then RandomScene(Rng::Derive(that seed,
-/// 1)); the first draw with exactly L groups outside that is packable is returned. If none is,
-/// the packable draw with the closest L (ties: the smaller L, then the earlier draw); if no draw
-/// is packable at all, draw 0.
+/// p_stacked = 0.2 p / (1 − 0.8 p), p = (n − L) / n, then RandomScene(Rng::Derive(sub, 1)); the
+/// first draw with exactly L groups outside that is packable is returned. If none is, the packable
+/// draw with the closest L (ties: the smaller L, then the earlier draw); if no draw is packable at
+/// all, draw 0.
 SceneSpec PaperScene(uint64_t seed, const AssetCatalogue& catalogue,
                      PaperSceneInfo* info = nullptr);
 constexpr int kPaperSceneDraws = 400;
 
-/// RandomScene(Rng::Derive(seed, a)) for a = 0, 1 … until CheckPackable; after
+/// RandomScene(Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), a)) for a = 0, 1 … until
+/// CheckPackable; after
 /// kPackableSceneDraws unpackable draws, the box-only scene RandomScene(seed) with no objects.
 SceneSpec RandomPackableScene(uint64_t seed, const AssetCatalogue& catalogue);
 constexpr int kPackableSceneDraws = 200;

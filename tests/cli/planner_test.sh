@@ -24,17 +24,26 @@ sys.exit(0 if same and near and a[\"steps\"] else 1)' '$work/run/run.json' '$wor
 check "execute names its method" "[ \"\$(json '$work/exec/run.json' 'd[\"method\"]')\" = execute ]"
 # A hand-written plan: a grasp point where nothing is is a physical outcome, not an error.
 cat > "$work/miss.json" <<'J'
-{"steps": [{"grasp_world": [0.45, 0.35, 0.0], "place_world": [0.0, 0.0, 0.005]}]}
+{"steps": [{"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0.0, 0.0, 0.005]}]}
 J
 "$simip" execute "$scene" --plan "$work/miss.json" --out "$work/miss" --quiet --no-timing
 check "a missed grasp is physics:grasp_missed" \
   "[ \"\$(json '$work/miss/run.json' 'd[\"failure_class\"]')\" = physics:grasp_missed ]"
 # Malformed plans: file:line and exit 2, nothing written.
-printf '{"steps": [\n  {"grasp_world": [0.1, 0.2, 0.0],\n   "rotate_deg": 12.5}]}\n' > "$work/bad.json"
+printf '{"steps": [\n  {"grasp_world": [0.1, 0.2, 0.0], "flip": true,\n   "release_height_m": 0.5}]}\n' > "$work/bad.json"
 "$simip" execute "$scene" --plan "$work/bad.json" --out "$work/bad" --quiet 2>"$work/err"
 check "bad plan exits 2" "[ $? -eq 2 ]"
 check "bad plan names file:line and the field" \
-  "grep -q 'bad.json:2: steps\[0\].place_world' '$work/err' && grep -q 'bad.json:3: steps\[0\].rotate_deg' '$work/err'"
+  "grep -q 'bad.json:2: steps\[0\].place_gripper_world' '$work/err' && grep -q 'bad.json:2: steps\[0\].flip_axis' '$work/err' && grep -q 'bad.json:3: steps\[0\].release_height_m' '$work/err'"
+# A plan from before the gripper (the object's centre only): a clear error, with the way out.
+printf '{"format": "simip-plan/1",\n "steps": [\n  {"grasp_world": [0.1, 0.2, 0.0], "place_world": [0.0, 0.0, 0.005]}]}\n' > "$work/old.json"
+"$simip" execute "$scene" --plan "$work/old.json" --out "$work/old" --quiet 2>"$work/err"
+check "old plan exits 2 naming format and place_gripper_world" \
+  "[ $? -eq 2 ] && grep -q 'old.json:1: format' '$work/err' && grep -q 'old.json:3: steps\[0\].place_gripper_world: missing.*object_world' '$work/err'"
+# A plan that states what it believed instead: the target derived as a robot would.
+printf '{"steps": [{"grasp_world": [0.45, 0.35, 0.0], "object_world": [0.45, 0.35, 0.0],\n  "place_world": [0.0, 0.0, 0.005], "rotate_deg": 12.5}]}\n' > "$work/derived.json"
+"$simip" execute "$scene" --plan "$work/derived.json" --out "$work/derived" --quiet --no-timing
+check "object_world + place_world is accepted" "[ $? -eq 0 ] && [ -e '$work/derived/run.json' ]"
 check "bad plan writes nothing" "[ ! -e '$work/bad/run.json' ]"
 printf '{"steps": [], "colour": 1}\n' > "$work/unknown.json"
 "$simip" execute "$scene" --plan "$work/unknown.json" --out "$work/unknown" --quiet 2>"$work/err"
@@ -58,7 +67,7 @@ check "run --planner-cmd keeps the observation" \
 
 # Planners that misbehave: planner_error with a reason, never a crash of the bench.
 bad_planner() {  # name, command, expected text in planner_error
-  "$simip" bench --scenes 2 --seed 3 --planner-cmd "$2" --planner-timeout 2 \
+  "$simip" bench --scenes 2 --seed 4 --planner-cmd "$2" --planner-timeout 2 \
     --out "$work/b_$1" --quiet --no-timing
   check "$1: bench exit 0" "[ $? -eq 0 ]"
   check "$1: planner_error ($3)" "python3 -c '
@@ -70,8 +79,9 @@ bad_planner crash "echo oops >&2; exit 3" "exited with status 3 before sending i
 bad_planner garbage "echo not json" "malformed hello line"
 bad_planner slow "sleep 30" "timeout waiting for its hello line"
 bad_planner noproto "echo '{\"channels\": []}'" "protocol"
-bad_planner badplan "echo '{\"protocol\": \"simip-planner/1\"}'; read l; echo '{\"plan\": {\"steps\": [{}]}}'" "invalid plan"
-bad_planner says "echo '{\"protocol\": \"simip-planner/1\"}'; read l; echo '{\"error\": \"no idea\"}'" "the planner reported: no idea"
+bad_planner oldproto "echo '{\"protocol\": \"simip-planner/1\"}'" "simip-planner/2"
+bad_planner badplan "echo '{\"protocol\": \"simip-planner/2\"}'; read l; echo '{\"plan\": {\"steps\": [{}]}}'" "invalid plan"
+bad_planner says "echo '{\"protocol\": \"simip-planner/2\"}'; read l; echo '{\"error\": \"no idea\"}'" "the planner reported: no idea"
 # simip check with an outside planner: the example solves one apple; a crashing one fails the
 # scenario with planner_error in the JUnit XML.
 "$simip" check "$src/scenes/one_object.json" --planner-cmd "$planner" --no-timing >"$work/check_ok.txt"

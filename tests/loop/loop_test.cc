@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
+#include "core/rng.h"
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
 #include "loop/metrics.h"
@@ -13,7 +15,9 @@
 #include "planner/perception.h"
 #include "planner/pose_dictionary.h"
 #include "planner/search.h"
+#include "sim/dataset/generator.h"
 #include "sim/physics/world.h"
+#include "sim/physics/world_gripper.h"
 #include "sim/render/capture.h"
 #include "sim/spec/packability.h"
 
@@ -21,6 +25,17 @@ namespace simip::loop {
 namespace {
 
 const sim::AssetCatalogue& Cat() { return sim::AssetCatalogue::Default(); }
+
+/// A robot's step that puts the object it touches under `grasp` (its footprint centre believed
+/// at `object_W`) with that centre onto `place`, unturned (DerivedContactTarget).
+sim::GripperCommand PutAt(const sim::World& world, const Eigen::Vector3d& grasp,
+                          const Eigen::Vector3d& object_W, const Eigen::Vector3d& place) {
+  const sim::RayHit h = world.RayDown(grasp.x(), grasp.y());
+  sim::GripperCommand cmd;
+  cmd.grasp_W = h.p_W;
+  cmd.place_gripper_W = DerivedContactTarget(place, 0, h.p_W, object_W);
+  return cmd;
+}
 
 const planner::PoseDictionary& Dict() {
   static const planner::PoseDictionary d =
@@ -171,12 +186,12 @@ TEST(Obstruct, AcrossADividerOrOntoARimIsRejectedAndFailsTheJudge) {
     const planner::ActionCheck check = im.Check(a, true);
     EXPECT_FALSE(check.valid()) << planner::VerdictName(check.verdict) << " " << check.conflict_px;
     // The robot does it anyway.
-    sim::ActionCommand cmd;
     const std::vector<sim::BodyState> states = world.State();
     const sim::BodyState& cub = *sim::FindBody(states, "green_cuboid");
-    cmd.grasp_W = cub.X_WO * Eigen::Vector3d(0, 0, 0.02);
-    cmd.place_W = p;
-    const sim::ExecutionResult r = sim::ExecuteAction(world, cmd);
+    const Eigen::Vector3d c = cub.X_WO.translation();
+    sim::WorldGripper gripper(world);
+    const sim::ExecutionResult r =
+        sim::ExecuteAction(gripper, PutAt(world, c, Eigen::Vector3d(c.x(), c.y(), 0.0), p));
     ASSERT_TRUE(r.grasped);
     const sim::SceneVerdict v = sim::JudgeScene(world.State(), Cat());
     ASSERT_EQ(v.objects.size(), 1u);
@@ -353,10 +368,11 @@ TEST(Obstruct, StandingPartlyOnAPlateIsAConflict) {
   sim::World world(scene, Cat());
   world.Settle();
   // The robot puts the plate there (scene files drop objects at a compartment's centre).
-  sim::ActionCommand put;
-  put.grasp_W = Eigen::Vector3d(-0.10, 0.28, 0.01);
-  put.place_W = Eigen::Vector3d(plate_x, cy, box.bottom);
-  ASSERT_TRUE(sim::ExecuteAction(world, put).grasped);
+  sim::WorldGripper gripper(world);
+  ASSERT_TRUE(sim::ExecuteAction(gripper, PutAt(world, Eigen::Vector3d(-0.10, 0.28, 0.01),
+                                                Eigen::Vector3d(-0.10, 0.28, 0.0),
+                                                Eigen::Vector3d(plate_x, cy, box.bottom)))
+                  .grasped);
   const sim::Capture cap = sim::CaptureState(world.State(), Cat(), SharedRenderer(), rig, false);
   const planner::ParsedScene parsed = OracleParse(cap);
   const planner::Layer* cub = nullptr;
@@ -586,6 +602,46 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
     EXPECT_LT(e[e.size() * 9 / 10], 0.015) << "object " << id;
     EXPECT_NEAR(Quantile(synth_h[id], 0.95), Quantile(true_h[id], 0.95), 0.006) << "object " << id;
   }
+}
+
+}  // namespace
+}  // namespace simip::loop
+
+namespace simip::loop {
+namespace {
+
+std::string SceneKey(sim::SceneSpec s) {
+  s.file.clear();
+  return sim::SceneToJson(s).dump();
+}
+
+// The bench never runs on a training scene: no bench scene of the random or paper set equals a
+// scene `generate` draws, over the seeds the shipped networks were trained on (11, 12) and
+// others. Without the salt the random set's scene g of seed 11 was often episode g of
+// `generate --seed 11` (its second draw is the generator's formula).
+TEST(BenchScenes, NoBenchSceneIsAGeneratedScene) {
+  std::set<std::string> generated;
+  for (const uint64_t seed : {0ull, 1ull, 2ull, 11ull, 12ull}) {
+    for (int e = 0; e < 30; ++e) generated.insert(SceneKey(sim::EpisodeScene(seed, e, Cat())));
+  }
+  int unsalted_hits = 0;
+  for (const uint64_t seed : {0ull, 1ull, 2ull, 11ull, 12ull}) {
+    for (int g = 0; g < 30; ++g) {
+      for (const char* set : {"random", "paper"}) {
+        EXPECT_EQ(generated.count(SceneKey(BenchScene(seed, g, Cat(), set))), 0u)
+            << set << ":" << seed << ":" << g;
+      }
+      // The unsalted stream's first packable draw, as the random set drew it before.
+      for (int a = 0; a < sim::kPackableSceneDraws; ++a) {
+        const sim::SceneSpec s = sim::RandomScene(
+            simip::Rng::Derive(simip::Rng::Derive(seed, static_cast<uint64_t>(g)), a), Cat());
+        if (!sim::CheckPackable(s, Cat()).packable) continue;
+        unsalted_hits += generated.count(SceneKey(s)) > 0;
+        break;
+      }
+    }
+  }
+  EXPECT_GT(unsalted_hits, 0);  // the test sees the collision it guards against
 }
 
 }  // namespace

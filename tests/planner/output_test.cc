@@ -42,17 +42,24 @@ TEST(PlanOutput, JsonHasExactlyTheDesignKeys) {
   const Plan p = HardPlan(&dict, &v);
   ASSERT_EQ(p.status, PlanStatus::kSolved);
   const Json j = PlanToJson(p);
-  EXPECT_EQ(Keys(j), (std::set<std::string>{"status", "method", "perception", "completion", "seed",
-                                            "objects_outside", "steps", "timing_ms"}));
+  EXPECT_EQ(Keys(j),
+            (std::set<std::string>{"format", "status", "method", "perception", "completion", "seed",
+                                   "objects_outside", "steps", "timing_ms"}));
   EXPECT_EQ(j["method"], "best-first");
   EXPECT_EQ(j["perception"], "oracle");
   EXPECT_EQ(Keys(j["timing_ms"]), (std::set<std::string>{"perception", "search", "total"}));
   ASSERT_EQ(j["steps"].size(), 5u);
+  EXPECT_EQ(j["format"], "simip-plan/2");
   for (const Json& s : j["steps"]) {
-    EXPECT_EQ(Keys(s), (std::set<std::string>{
-                           "action", "object", "class", "rotate_deg", "flip", "target",
-                           "grasp_bbox", "place_bbox", "place_px", "place_world", "grasp_world",
-                           "conflict_px", "conflict_rule", "threshold_px", "verdict", "image"}));
+    std::set<std::string> keys = {
+        "action",       "object",           "class",       "rotate_deg",
+        "flip",         "target",           "grasp_bbox",  "place_bbox",
+        "place_px",     "place_world",      "grasp_world", "place_gripper_world",
+        "object_world", "release_height_m", "conflict_px", "conflict_rule",
+        "threshold_px", "verdict",          "image"};
+    if (s["flip"].get<bool>()) keys.insert("flip_axis");
+    EXPECT_EQ(Keys(s), keys);
+    EXPECT_EQ(s["place_gripper_world"].size(), 3u);
     EXPECT_EQ(s["place_world"].size(), 3u);
     EXPECT_EQ(s["grasp_bbox"].size(), 4u);
     // Places are inside the box, which lies at x < 0 in the world (left half of the image).
@@ -88,7 +95,8 @@ TEST(PlanOutput, RotationAndFlipLines) {
   const Plan p = PlanView(Obs(v, &labels), OraclePerception(po), &dict, opt);
   ASSERT_EQ(p.status, PlanStatus::kSolved);
   const std::string t = PlanToText(p);
-  EXPECT_NE(t.find("Rotate(\"blue_cuboid\", " + std::to_string(p.steps[0].rotate_deg) + ")"),
+  EXPECT_NE(t.find("Rotate(\"blue_cuboid\", " +
+                   std::to_string(static_cast<int>(p.steps[0].rotate_deg)) + ")"),
             std::string::npos)
       << t;
   EXPECT_NE(t.find("rotate it by"), std::string::npos) << t;

@@ -54,14 +54,20 @@ def test_same_seed_same_pixels():
 def test_a_grasp_where_nothing_is_moves_nothing(env):
     env.reset()
     before = env.observation()["rgb"]
-    obs, info = env.step({"grasp_world": [0.45, 0.35, 0.0], "place_world": [0, 0, 0.005]})
+    obs, info = env.step({"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0, 0, 0.005]})
     assert info["grasped"] is None
     assert np.array_equal(obs["rgb"], before)
 
 
 def test_bad_input_is_a_clear_error(env):
     with pytest.raises(ValueError, match="grasp_world"):
-        env.step({"place_world": [0, 0, 0]})
+        env.step({"place_gripper_world": [0, 0, 0]})
+    # What `simip execute` refuses, step() refuses: a misspelt key, a plan without the
+    # gripper's target.
+    with pytest.raises(ValueError, match="objekt"):
+        env.step({"grasp_world": [0, 0, 0], "place_gripper_world": [0, 0, 0], "objekt": "x"})
+    with pytest.raises(ValueError, match="place_gripper_world"):
+        env.step({"grasp_world": [0, 0, 0], "place_world": [0, 0, 0]})
     with pytest.raises(ValueError, match="no_such_scene.json"):
         simip.Env("no_such_scene.json")
     with pytest.raises(ValueError, match="unknown method"):

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <numbers>
+#include <tuple>
+#include <vector>
 
 #include "test_util.h"
 
@@ -149,6 +151,79 @@ TEST_F(JudgeTest, OffTheTableAndMovingAreNotPacked) {
   BodyState rolling = Obj("red_apple", At(m.x(), m.y(), floor()));
   rolling.lin_speed = 0.2;
   EXPECT_EQ(Judge({rolling}).objects[0].why, "moving");
+}
+
+// Each threshold of the judge from both sides (JudgeOptions' defaults).
+TEST_F(JudgeTest, TiltThresholdIsTenDegrees) {
+  const Eigen::Vector2d m = Mid("compartment_2");
+  for (const double deg : {9.0, 11.0}) {
+    Eigen::Isometry3d X = At(m.x(), m.y(), floor() + 0.004);
+    X.linear() = Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitX())
+                     .toRotationMatrix();
+    const SceneVerdict v = Judge({Obj("yellow_cup", X)});
+    EXPECT_NEAR(v.objects[0].tilt_deg, deg, 1e-6);
+    EXPECT_EQ(v.objects[0].packed, deg < 10.0) << deg << " " << v.objects[0].why;
+    if (deg > 10.0) EXPECT_EQ(v.objects[0].why, "tipped");
+  }
+}
+
+TEST_F(JudgeTest, FootprintMayReachTwoMillimetresPastAnInnerWall) {
+  // The green cuboid (120 x 64 mm, turned so its long side is along y) with its -x face past
+  // compartment 1's -x inner wall.
+  const Compartment* c1 = box_.FindCompartment("compartment_1");
+  for (const double past : {0.0019, 0.0021}) {
+    const double x = c1->min_m.x() + 0.032 - past;
+    const SceneVerdict v =
+        Judge({Obj("green_cuboid", At(x, Mid("compartment_1").y(), floor(), 90))});
+    EXPECT_EQ(v.objects[0].packed, past < 0.002) << past << " " << v.objects[0].kind;
+    EXPECT_EQ(v.objects[0].kind, past < 0.002 ? "compartment" : "straddling");
+  }
+}
+
+TEST_F(JudgeTest, BottomWithinSixMillimetresOfTheFloor) {
+  const Eigen::Vector2d m = Mid("compartment_2");
+  for (const double gap : {0.0059, 0.0061}) {
+    const SceneVerdict v = Judge({Obj("green_cuboid", At(m.x(), m.y(), floor() + gap))});
+    EXPECT_EQ(v.objects[0].kind, gap < 0.006 ? "compartment" : "on_object") << gap;
+    EXPECT_EQ(v.objects[0].packed, gap < 0.006);
+  }
+}
+
+TEST_F(JudgeTest, AtRestBelowOneCentimetrePerSecondAndPointTwoRadians) {
+  const Eigen::Vector2d m = Mid("compartment_1");
+  for (const auto& [lin, ang, rest] : std::vector<std::tuple<double, double, bool>>{
+           {0.0099, 0.0, true}, {0.0101, 0.0, false}, {0.0, 0.199, true}, {0.0, 0.201, false}}) {
+    BodyState b = Obj("red_apple", At(m.x(), m.y(), floor()));
+    b.lin_speed = lin;
+    b.ang_speed = ang;
+    const SceneVerdict v = Judge({b});
+    EXPECT_EQ(v.objects[0].at_rest, rest) << lin << " " << ang;
+    EXPECT_EQ(v.objects[0].packed, rest);
+    if (!rest) EXPECT_EQ(v.objects[0].why, "moving");
+  }
+}
+
+// A gripper's roll may stand a cuboid on either end: both are standing, untilted. A cup turned
+// over is tipped.
+TEST_F(JudgeTest, ACuboidOnEitherEndStandsACupUpsideDownIsTipped) {
+  const Eigen::Vector2d m = Mid("compartment_2");
+  for (const double turn : {0.0, std::numbers::pi}) {
+    Eigen::Isometry3d X = At(m.x(), m.y(), floor());
+    BodyState c = Obj("blue_cuboid", X, /*vertical=*/true);
+    const Eigen::Vector3d centre = c.X_WO * cat_.Get("blue_cuboid").LocalBounds().center();
+    Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
+    flip.linear() = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    c.X_WO = Eigen::Translation3d(centre) * flip * Eigen::Translation3d(-centre) * c.X_WO;
+    const SceneVerdict v = Judge({c}, {{1, true}});
+    EXPECT_TRUE(v.objects[0].vertical) << turn;
+    EXPECT_NEAR(v.objects[0].tilt_deg, 0.0, 1e-6) << turn;
+    EXPECT_TRUE(v.objects[0].packed) << turn << " " << v.objects[0].why;
+  }
+  const Eigen::Vector2d m1 = Mid("compartment_1");
+  Eigen::Isometry3d X = At(m1.x(), m1.y(), floor() + cat_.Get("yellow_cup").height);
+  X.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const SceneVerdict v = Judge({Obj("yellow_cup", X)});
+  EXPECT_EQ(v.objects[0].why, "tipped");
 }
 
 TEST_F(JudgeTest, PlaceUnderPointSeesCompartmentsContainersAndWalls) {

@@ -347,7 +347,8 @@ TEST(PaperScene, RandomPackableSceneIsARandomSceneDraw) {
   for (uint64_t seed = 0; seed < 50; ++seed) {
     const SceneSpec s = RandomPackableScene(seed, Cat());
     EXPECT_TRUE(CheckPackable(s, Cat()).packable) << seed;
-    if (SceneToJson(s).dump() == SceneToJson(RandomScene(Rng::Derive(seed, 0), Cat())).dump()) {
+    const uint64_t first = Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), 0);
+    if (SceneToJson(s).dump() == SceneToJson(RandomScene(first, Cat())).dump()) {
       ++first_draw;
     }
   }
