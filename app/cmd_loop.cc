@@ -201,9 +201,26 @@ int RunRun(const RunArgs& args) {
     std::printf("executed: %d/%zu steps as planned; executed success %s%s%s\n", ok,
                 run.steps.size(), run.executed_success ? "yes" : "no",
                 run.failure_class.empty() ? "" : ", failure ", run.failure_class.c_str());
-    std::printf("images: %s/step_00.png … %s/compare_step_%02zu.png; report: %s/report.html\n",
-                args.common.out.c_str(), args.common.out.c_str(), run.steps.size(),
-                args.common.out.c_str());
+    // Name only the images this run wrote (a plan from elsewhere has no imagined ones).
+    const std::string& out = args.common.out;
+    std::vector<std::string> images;
+    for (const char* f : {"step_00.png", "final.png"}) {
+      if (std::filesystem::exists(out + "/" + f)) images.push_back(out + "/" + f);
+    }
+    auto compare = [&out](size_t k) {
+      char file[48];
+      std::snprintf(file, sizeof file, "/compare_step_%02d.png", static_cast<int>(k));
+      return out + file;
+    };
+    size_t last = 0;
+    for (size_t k = 1; k <= run.steps.size(); ++k) {
+      if (std::filesystem::exists(compare(k))) last = k;
+    }
+    if (last > 0) images.push_back(last == 1 ? compare(1) : compare(1) + " … " + compare(last));
+    std::string list;
+    for (const auto& i : images) list += (list.empty() ? "" : ", ") + i;
+    std::printf("images: %s; report: %s/report.html\n", list.empty() ? "none" : list.c_str(),
+                out.c_str());
     if (scene.has_expect && args.check_expect) {
       std::printf("expect: %s\n", expect.empty() ? "met" : expect.c_str());
     }
@@ -284,7 +301,8 @@ int RunBenchCommand(const BenchArgs& args) {
     if (o.num_shards == 1) {
       std::ostringstream md;
       md << "# Executed plan success against execution noise\n\n"
-         << "Gaussian noise on the grasp and place points (σ per axis, mm) and on the final yaw "
+         << "Gaussian noise on the gripper: its grasp and place points (σ per axis, mm) and its "
+            "wrist turn "
             "(σ = half the position σ, degrees); "
          << o.scenes * std::max(1, o.folds) << " " << o.scene_set << " scenes, seed " << o.seed
          << ". 95% Wilson intervals in brackets.\n\n| method |";

@@ -66,7 +66,7 @@ struct LoopOptions {
   std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
   bool box_layout = true;    ///< PerceptionOptions::box_layout
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
-  double noise_yaw_deg = 0;  ///< σ on the final yaw
+  double noise_yaw_deg = 0;  ///< σ on the wrist's turn
   std::shared_ptr<const ExternalPlanner> external;  ///< set: plans come from outside
 };
 

@@ -70,33 +70,39 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
       const auto grasp = point("grasp_world", true);
       const auto place_gripper = point("place_gripper_world", false);
       const auto object = point("object_world", false);
-      const auto place = point("place_world", false);
+      const auto place = point("place_world", true);
       if (grasp) st.grasp_world = *grasp;
       if (place) st.place_world = *place;
       if (object) st.object_world = *object;
       if (auto rot = s.Number("rotate_deg", false, -3600.0, 3600.0)) st.rotate_deg = *rot;
       if (auto flip = s.Bool("flip", false)) st.flip = *flip;
+      const bool has_axis = n.Find("flip_axis") != nullptr;
       if (const auto axis = point("flip_axis", false)) {
         if (std::abs(axis->z()) > 1e-6 || axis->head<2>().norm() < 1e-6) {
           s.Problem("flip_axis", "a horizontal direction [x, y, 0], not zero");
         } else {
           st.flip_axis = axis->normalized();
         }
-        if (!st.flip) s.Problem("flip_axis", "given without \"flip\": true");
-      } else if (st.flip) {
+      }
+      const JsonNode* flip_node = n.Find("flip");
+      const bool flip_read = !flip_node || flip_node->type == JsonNode::Type::kBool;
+      if (has_axis && !st.flip && flip_read) {
+        s.Problem("flip_axis", "given without \"flip\": true");
+      } else if (!has_axis && st.flip) {
         s.Problem("flip_axis", "missing: a flip rolls 90° about this horizontal axis [x, y, 0]");
       }
       if (auto h = s.Number("release_height_m", false, 0.0, 0.1)) st.release_height_m = *h;
-      if (place_gripper) {
-        st.place_gripper_world = *place_gripper;
+      // Where the contact point goes: given, or derived from what the plan believed (a
+      // problem with a key that is there is reported by its own reader above).
+      if (n.Find("place_gripper_world") != nullptr) {
+        if (place_gripper) st.place_gripper_world = *place_gripper;
       } else if (st.flip) {
         s.Problem("place_gripper_world",
                   "missing: after a flip, where the contact point goes depends on the object's "
                   "shape, which only the planner knows");
-      } else if (object && place && grasp) {
-        st.place_gripper_world = DerivedContactTarget(*place, st.rotate_deg, *grasp, *object);
-      } else if (object && !place) {
-        s.Problem("place_world", "missing: with object_world, where the footprint centre goes");
+      } else if (n.Find("object_world") != nullptr) {
+        if (object && place && grasp)
+          st.place_gripper_world = DerivedContactTarget(*place, st.rotate_deg, *grasp, *object);
       } else {
         s.Problem("place_gripper_world",
                   "missing: where the contact point goes (or object_world, the footprint centre "

@@ -238,6 +238,7 @@ void SetGripperPoses(const Imagination& im, const Layer& l, const Action& a, con
   const Eigen::Vector3d g = st.grasp_world;
   st.object_world = l.model ? l.origin_W : g;
   st.rotate_deg = a.rotate_deg;
+  st.imagined_rotate_deg = a.rotate_deg;
   Eigen::Vector3d origin = st.place_world;
   double yaw = 0;
   const SurfaceModel* placed = l.model ? im.Placed(a, c, &origin, &yaw) : nullptr;
@@ -901,7 +902,7 @@ int FirstInvalidStep(const Plan& plan, const PlannerOptions& options) {
   for (size_t k = 0; k < plan.steps.size(); ++k) {
     const PlanStep& st = plan.steps[k];
     Imagination im(state, plan.dictionary, options.validity, 0, 0);
-    const Action a{st.object_id, st.rotate_deg, st.flip, st.place_px};
+    const Action a{st.object_id, st.imagined_rotate_deg, st.flip, st.place_px};
     if (!im.Check(a).valid()) return static_cast<int>(k);
     state = im.Apply(a);
   }

@@ -66,6 +66,9 @@ struct PlanStep {
   /// The wrist's turn (degrees, CCW seen from above) about the vertical through the contact
   /// point; with `flip`, after the roll.
   double rotate_deg = 0;
+  /// The turn imagination applied (the search's action: relative to the heading, or with a flip
+  /// to the pose dictionary's); what re-imagining the step needs.
+  int imagined_rotate_deg = 0;
   bool flip = false;
   /// With `flip`: the roll's horizontal axis (world, unit), +90° about it through the contact.
   Eigen::Vector3d flip_axis = Eigen::Vector3d::UnitY();

@@ -91,31 +91,41 @@ Json VerdictJson(const sim::SceneVerdict& v) {
 /// One scene: reset, observe, step with the executor, plan with the built-in planners, judge.
 class Env {
  public:
-  Env(const std::string& scene, uint64_t seed, double scale)
+  Env(const std::string& scene, uint64_t seed, double scale, int max_steps)
       : cat_(sim::AssetCatalogue::Default()),
+        scene_arg_(scene),
         spec_(SceneFrom(scene, seed, cat_)),
         rig_(CameraRig::Default(scale)),
         renderer_(cat_),
         dict_(planner::PoseDictionary::Load(PosedictDir())),
-        seed_(seed) {
-    Reset();
+        seed_(seed),
+        max_steps_(max_steps) {
+    if (max_steps < 1) throw py::value_error("max_steps: at least 1");
+    Restart();
   }
 
-  py::dict Reset() {
-    world_ = std::make_unique<sim::World>(spec_, cat_);
-    world_->Settle();
-    expected_vertical_.clear();
-    const sim::SceneVerdict v = sim::JudgeScene(world_->State(), cat_);
-    for (const auto& o : v.objects) expected_vertical_[o.body] = o.vertical;
-    steps_ = 0;
-    Capture();
-    return Observation();
+  /// Gymnasium's reset: rebuilds and settles the scene (a random scene, `Env("")`, is drawn
+  /// again from `seed` when one is given); returns (observation, info). `options` may hold
+  /// nothing yet: any key is an error.
+  py::tuple Reset(std::optional<uint64_t> seed, const py::object& options) {
+    if (!options.is_none()) {
+      const Json o = ToJson(options);
+      if (!o.is_object() || !o.empty())
+        throw py::value_error("reset(options=...): no options are known; pass None");
+    }
+    if (seed) {
+      seed_ = *seed;
+      if (scene_arg_.empty()) spec_ = SceneFrom(scene_arg_, seed_, cat_);
+    }
+    Restart();
+    return py::make_tuple(Observation(), FromJson(StateInfo()));
   }
 
   /// The top view: rgb (H, W, 3 uint8, RGB order), depth (H, W float32, metres along the optical
   /// axis), instance (uint16), class, affordance, part (uint8), names {id: name} (objects and the
   /// box; names only, no poses), camera.
   py::dict Observation() const {
+    world();  // closed: an error
     const View& v = cap_.views[0];
     cv::Mat rgb;
     cv::cvtColor(v.rgb, rgb, cv::COLOR_BGR2RGB);
@@ -150,57 +160,132 @@ class Env {
     }
     const planner::PlanStep& ps = plan.steps.at(0);
     const sim::GripperCommand cmd = loop::GripperCommandOf(ps);
-    const std::vector<sim::BodyState> before = world_->State();
-    sim::WorldGripper gripper(*world_);
+    const std::vector<sim::BodyState> before = world().State();
+    sim::WorldGripper gripper(world());
     const sim::ExecutionResult r = sim::ExecuteAction(gripper, cmd);
     const int body = gripper.held_body();
     if (r.grasped)
       expected_vertical_[body] = before.at(static_cast<size_t>(body)).vertical != ps.flip;
     ++steps_;
     Capture();
-    Json info = {
-        {"grasped", r.grasped ? Json(before.at(static_cast<size_t>(body)).name) : Json(nullptr)},
-        {"released", r.released},
-        {"touched_down", r.touched_down},
-        {"lost_grip", r.lost_grip},
-        {"physics_steps", r.steps},
-        {"judge", VerdictJson(Verdict())}};
-    return py::make_tuple(Observation(), FromJson(info));
+    const sim::SceneVerdict v = Verdict();
+    Json info = StateInfo(v);
+    info["grasped"] = r.grasped ? Json(before.at(static_cast<size_t>(body)).name) : Json(nullptr);
+    info["released"] = r.released;
+    info["touched_down"] = r.touched_down;
+    info["lost_grip"] = r.lost_grip;
+    info["physics_steps"] = r.steps;
+    const int reward = v.packed - packed_;
+    packed_ = v.packed;
+    const bool terminated = v.all_packed || !v.nothing_off_table;
+    const bool truncated = !terminated && steps_ >= max_steps_;
+    return py::make_tuple(Observation(), reward, terminated, truncated, FromJson(info));
+  }
+
+  /// The top view's RGB (H, W, 3 uint8), as Gymnasium's render_mode "rgb_array".
+  py::array_t<uint8_t> Render() const {
+    world();
+    cv::Mat rgb;
+    cv::cvtColor(cap_.views[0].rgb, rgb, cv::COLOR_BGR2RGB);
+    return Array<uint8_t>(rgb, 3);
+  }
+
+  void Close() { world_.reset(); }
+
+  /// Gymnasium-style space descriptions (plain dicts; Gymnasium itself is optional).
+  py::object ObservationSpace() const {
+    const int h = rig_.top.height, w = rig_.top.width;
+    auto box = [](std::vector<int> shape, const char* dtype, double lo, double hi) {
+      return Json{{"type", "Box"}, {"shape", shape}, {"dtype", dtype}, {"low", lo}, {"high", hi}};
+    };
+    return FromJson({{"type", "Dict"},
+                     {"spaces",
+                      {{"rgb", box({h, w, 3}, "uint8", 0, 255)},
+                       {"depth", box({h, w}, "float32", 0.0, 10.0)},
+                       {"instance", box({h, w}, "uint16", 0, 65535)},
+                       {"class", box({h, w}, "uint8", 0, 255)},
+                       {"affordance", box({h, w}, "uint8", 0, 15)},
+                       {"part", box({h, w}, "uint8", 0, 255)}}},
+                     {"also", "names {id: name} and camera {K, X_WC, width, height}"}});
+  }
+
+  py::object ActionSpace() const {
+    auto point = [](const char* what) {
+      return Json{{"type", "Box"}, {"shape", {3}}, {"dtype", "float64"},
+                  {"low", -10.0},  {"high", 10.0}, {"meaning", what}};
+    };
+    return FromJson(
+        {{"type", "Dict"},
+         {"spaces",
+          {{"grasp_world", point("the gripper's contact point, world m (required)")},
+           {"place_gripper_world", point("where the contact point goes, world m")},
+           {"object_world", point("the footprint centre believed at the grasp (with place_world)")},
+           {"place_world", point("where that footprint centre should end")},
+           {"rotate_deg",
+            {{"type", "Box"}, {"shape", Json::array()}, {"low", -3600}, {"high", 3600}}},
+           {"flip", {{"type", "Discrete"}, {"n", 2}}},
+           {"flip_axis", point("with flip: the roll's horizontal axis [x, y, 0]")},
+           {"release_height_m",
+            {{"type", "Box"}, {"shape", Json::array()}, {"low", 0.0}, {"high", 0.1}}}}},
+         {"rules", "docs/protocol.md: place_gripper_world, or object_world with place_world"}});
   }
 
   /// The strict judge on the current physics state (docs/judge.md).
   py::object Judge() const { return FromJson(VerdictJson(Verdict())); }
 
-  /// A plan by a built-in search on the current render (oracle perception): plan.json as a dict;
-  /// its steps can be passed to step() one by one.
-  py::object Plan(const std::string& method) const {
+  /// A plan by a built-in search on the current render: plan.json as a dict; its steps can be
+  /// passed to step() one by one. `perception` is "oracle" (the renderer's labels) here; the
+  /// learned perceptions run in `simip run`/`bench`. `seed` defaults to the Env's.
+  py::object Plan(const std::string& method, const std::string& perception,
+                  std::optional<uint64_t> seed) const {
+    world();
     const auto m = loop::MethodFromName(method);
     if (!m || m->replan) throw py::value_error("unknown method '" + method + "'");
+    if (perception != "oracle")
+      throw py::value_error("perception '" + perception +
+                            "': Env.plan has the oracle; learned perception is in simip.run()");
     planner::PerceptionOptions po;
     po.dictionary = &dict_;
     po.completion = m->completion;
-    planner::OraclePerception perception(po);
+    planner::OraclePerception oracle(po);
     planner::PlannerOptions opt;
     opt.method = m->search;
-    opt.seed = seed_;
-    const planner::Plan plan =
-        planner::PlanView(planner::Observe(cap_.views[0], perception.channels(),
-                                           loop::IdentityFromLabels(cap_.labels)),
-                          perception, &dict_, opt);
-    Json j = planner::PlanToJson(plan, true);
-    return FromJson(j);
+    opt.seed = seed ? *seed : seed_;
+    const planner::Plan plan = planner::PlanView(
+        planner::Observe(cap_.views[0], oracle.channels(), loop::IdentityFromLabels(cap_.labels)),
+        oracle, &dict_, opt);
+    return FromJson(planner::PlanToJson(plan, true));
   }
 
   int steps() const { return steps_; }
   std::string scene() const { return spec_.file; }
 
  private:
+  void Restart() {
+    world_ = std::make_unique<sim::World>(spec_, cat_);
+    world_->Settle();
+    expected_vertical_.clear();
+    const sim::SceneVerdict v = sim::JudgeScene(world_->State(), cat_);
+    for (const auto& o : v.objects) expected_vertical_[o.body] = o.vertical;
+    packed_ = v.packed;
+    steps_ = 0;
+    Capture();
+  }
   void Capture() { cap_ = sim::CaptureState(world_->State(), cat_, renderer_, rig_, false); }
+  sim::World& world() const {
+    if (!world_) throw py::value_error("the Env is closed; call reset()");
+    return *world_;
+  }
   sim::SceneVerdict Verdict() const {
-    return sim::JudgeScene(world_->State(), cat_, expected_vertical_);
+    return sim::JudgeScene(world().State(), cat_, expected_vertical_);
+  }
+  Json StateInfo() const { return StateInfo(Verdict()); }
+  Json StateInfo(const sim::SceneVerdict& v) const {
+    return {{"judge", VerdictJson(v)}, {"steps", steps_}};
   }
 
   const sim::AssetCatalogue& cat_;
+  std::string scene_arg_;
   sim::SceneSpec spec_;
   CameraRig rig_;
   mutable sim::Renderer renderer_;
@@ -210,6 +295,8 @@ class Env {
   std::map<int, bool> expected_vertical_;
   sim::Capture cap_;
   int steps_ = 0;
+  int max_steps_ = 16;
+  int packed_ = 0;
 };
 
 /// The whole closed loop, as `simip run`: run.json as a dict.
@@ -236,17 +323,25 @@ PYBIND11_MODULE(simip, m) {
   m.doc() = "simip: a physics-backed testbed for image-based task planning (docs/python.md)";
   py::register_exception<simip::InputError>(m, "InputError", PyExc_ValueError);
   py::class_<Env>(m, "Env")
-      .def(py::init<const std::string&, uint64_t, double>(), py::arg("scene") = "",
-           py::arg("seed") = 0, py::arg("scale") = 1.0,
-           "A scene file, a bench scene id ('paper:1:3'), or '' for a random scene from `seed`.")
-      .def("reset", &Env::Reset, "Rebuild and settle the scene; returns the observation.")
+      .def(py::init<const std::string&, uint64_t, double, int>(), py::arg("scene") = "",
+           py::arg("seed") = 0, py::arg("scale") = 1.0, py::arg("max_steps") = 16,
+           "A scene file, a bench scene id ('paper:1:3'), or '' for a random scene from `seed`; "
+           "an episode is truncated after `max_steps` steps.")
+      .def("reset", &Env::Reset, py::kw_only(), py::arg("seed") = py::none(),
+           py::arg("options") = py::none(),
+           "Rebuild and settle the scene; returns (observation, info).")
       .def("observation", &Env::Observation, "The current top view as numpy arrays.")
       .def("step", &Env::Step, py::arg("action"),
            "Execute one plan step {grasp_world, place_gripper_world | object_world + place_world, "
-           "rotate_deg, flip, flip_axis, release_height_m}; returns (observation, info).")
-      .def("plan", &Env::Plan, py::arg("method") = "simip",
-           "plan.json of a built-in search on the current render.")
+           "rotate_deg, flip, flip_axis, release_height_m}; returns (observation, reward, "
+           "terminated, truncated, info).")
+      .def("render", &Env::Render, "The top view's RGB image (H, W, 3 uint8).")
+      .def("close", &Env::Close, "Frees the world; reset() starts it again.")
+      .def("plan", &Env::Plan, py::arg("method") = "simip", py::arg("perception") = "oracle",
+           py::arg("seed") = py::none(), "plan.json of a built-in search on the current render.")
       .def("judge", &Env::Judge, "The strict judge's verdict on the current state.")
+      .def_property_readonly("observation_space", &Env::ObservationSpace)
+      .def_property_readonly("action_space", &Env::ActionSpace)
       .def_property_readonly("camera", &Env::Camera)
       .def_property_readonly("steps", &Env::steps)
       .def_property_readonly("scene", &Env::scene);

@@ -8,7 +8,10 @@ Reads OUT/runs/*.json (simip bench output) and prints, for all scenes, for plans
 (the case length) and for scenes that start with a stack (an object resting in another object),
 the imagined and executed success of both methods per fold and overall, and the paired
 difference a − b with its 95% interval (normal approximation over the paired scenes; with
-several folds also mean (SD) over folds). Standard library only.
+several folds also mean (SD) over folds); then the fidelity of the imagined images — median
+mask IoU and PSNR inside the moved objects' box (`psnr_moved_db`) of the steps with fidelity
+figures — of both methods on each subset, which is what completion changes even where the plans
+are the same. Standard library only.
 """
 import argparse
 import glob
@@ -50,6 +53,14 @@ def paired(rows):
     var = sum((x - mean) ** 2 for x in d) / (n - 1) if n > 1 else 0.0
     return (n, 100.0 * sum(a for a, _ in rows) / n, 100.0 * sum(b for _, b in rows) / n,
             100.0 * mean, 100.0 * 1.959964 * math.sqrt(var / n))
+
+
+def median(v):
+    if not v:
+        return 0.0
+    v = sorted(v)
+    n = len(v)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
 
 
 def main():
@@ -101,6 +112,27 @@ def main():
                 fa, fb = entry["fold_mean_sd"]["a"], entry["fold_mean_sd"]["b"]
                 line += f"   folds: {fa[0]:.2f} ({fa[1]:.2f}) vs {fb[0]:.2f} ({fb[1]:.2f})"
             print(line)
+    print(f"{'subset':<10} {'steps a':>8} {'IoU a':>7} {'PSNR a':>8} {'steps b':>8} {'IoU b':>7} "
+          f"{'PSNR b':>8}  (medians over steps with fidelity)")
+    for name, pick in subsets.items():
+        fid = {}
+        for which, rr, m in (("a", runs, args.a), ("b", runs_b, args.b)):
+            iou, psnr = [], []
+            for s, f in keys:
+                r = rr[(m, s, f)]
+                if not pick(runs[(args.a, s, f)]):
+                    continue
+                for st in r.get("steps", []):
+                    if st.get("fidelity"):
+                        iou.append(st["mask_iou"])
+                        psnr.append(st["psnr_moved_db"])
+            fid[which] = {"steps": len(iou), "mask_iou_median": median(iou),
+                          "psnr_moved_db_median": median(psnr)}
+        result.setdefault(name, {})["fidelity"] = fid
+        a, b = fid["a"], fid["b"]
+        print(f"{name:<10} {a['steps']:>8} {a['mask_iou_median']:>7.3f} "
+              f"{a['psnr_moved_db_median']:>8.2f} {b['steps']:>8} {b['mask_iou_median']:>7.3f} "
+              f"{b['psnr_moved_db_median']:>8.2f}")
     if args.json:
         tmp = args.json + ".tmp"
         with open(tmp, "w") as fh:

@@ -24,7 +24,8 @@ sys.exit(0 if same and near and a[\"steps\"] else 1)' '$work/run/run.json' '$wor
 check "execute names its method" "[ \"\$(json '$work/exec/run.json' 'd[\"method\"]')\" = execute ]"
 # A hand-written plan: a grasp point where nothing is is a physical outcome, not an error.
 cat > "$work/miss.json" <<'J'
-{"steps": [{"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0.0, 0.0, 0.005]}]}
+{"steps": [{"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0.0, 0.0, 0.005],
+            "place_world": [0.0, 0.0, 0.005]}]}
 J
 "$simip" execute "$scene" --plan "$work/miss.json" --out "$work/miss" --quiet --no-timing
 check "a missed grasp is physics:grasp_missed" \

@@ -16,7 +16,8 @@ def env():
 
 
 def test_observation_is_numpy_arrays_of_the_top_view(env):
-    obs = env.reset()
+    obs, info = env.reset()
+    assert "judge" in info
     assert obs["rgb"].shape == (768, 1024, 3) and obs["rgb"].dtype == np.uint8
     assert obs["depth"].shape == (768, 1024) and obs["depth"].dtype == np.float32
     assert obs["instance"].dtype == np.uint16
@@ -33,10 +34,16 @@ def test_plan_then_step_packs_the_scene_as_simip_run_does(env):
     assert not before["all_packed"]
     plan = env.plan("simip")
     assert plan["status"] == "solved" and plan["steps"]
-    info = None
+    assert plan["nodes"] >= 1 and plan["checks"] >= 1
+    info, total, terminated = None, 0, False
     for step in plan["steps"]:
-        obs, info = env.step(step)
+        obs, reward, terminated, truncated, info = env.step(step)
         assert info["grasped"] == step["object"]
+        assert not truncated
+        total += reward
+    assert terminated == info["judge"]["all_packed"]
+    # Reward: objects newly packed, so the episode's sum is what the plan packed.
+    assert total == info["judge"]["objects_packed"] - before["objects_packed"]
     assert env.steps == len(plan["steps"])
     run = simip.run(SCENE, "simip")
     assert info["judge"]["all_packed"] == run["executed_success"]
@@ -49,26 +56,65 @@ def test_same_seed_same_pixels():
     c = simip.Env("", seed=8).observation()
     assert np.array_equal(a["rgb"], b["rgb"])
     assert not np.array_equal(a["rgb"], c["rgb"])
+    # reset(seed=...) draws the random scene again, as Gymnasium's reset does.
+    e = simip.Env("", seed=8)
+    obs, _ = e.reset(seed=7)
+    assert np.array_equal(obs["rgb"], a["rgb"])
+    assert np.array_equal(e.render(), obs["rgb"])
 
 
 def test_a_grasp_where_nothing_is_moves_nothing(env):
     env.reset()
     before = env.observation()["rgb"]
-    obs, info = env.step({"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0, 0, 0.005]})
-    assert info["grasped"] is None
+    obs, reward, terminated, truncated, info = env.step(
+        {"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0, 0, 0.005],
+         "place_world": [0, 0, 0.005]})
+    assert info["grasped"] is None and reward == 0 and not terminated
     assert np.array_equal(obs["rgb"], before)
 
 
 def test_bad_input_is_a_clear_error(env):
     with pytest.raises(ValueError, match="grasp_world"):
-        env.step({"place_gripper_world": [0, 0, 0]})
+        env.step({"place_gripper_world": [0, 0, 0], "place_world": [0, 0, 0]})
     # What `simip execute` refuses, step() refuses: a misspelt key, a plan without the
     # gripper's target.
     with pytest.raises(ValueError, match="objekt"):
-        env.step({"grasp_world": [0, 0, 0], "place_gripper_world": [0, 0, 0], "objekt": "x"})
+        env.step({"grasp_world": [0, 0, 0], "place_gripper_world": [0, 0, 0],
+                  "place_world": [0, 0, 0], "objekt": "x"})
     with pytest.raises(ValueError, match="place_gripper_world"):
         env.step({"grasp_world": [0, 0, 0], "place_world": [0, 0, 0]})
     with pytest.raises(ValueError, match="no_such_scene.json"):
         simip.Env("no_such_scene.json")
     with pytest.raises(ValueError, match="unknown method"):
         env.plan("telepathy")
+
+
+def test_a_random_agent_loop_as_gymnasium_users_write_it():
+    env = simip.Env(SCENE, max_steps=5)
+    rng = np.random.default_rng(0)
+    obs, info = env.reset(seed=3)
+    episodes, steps = 0, 0
+    while episodes < 2:
+        ids = [i for i in np.unique(obs["instance"]) if i and obs["names"][int(i)] != "box_a"]
+        v, u = np.argwhere(obs["instance"] == rng.choice(ids))[0] if ids else (0, 0)
+        d = float(obs["depth"][v, u]) or 1.0
+        k = np.array(obs["camera"]["K"])
+        x = np.array(obs["camera"]["X_WC"])
+        p_c = d * np.linalg.solve(k, [u, v, 1.0])
+        grasp = (x[:3, :3] @ p_c + x[:3, 3]).tolist()
+        place = [float(rng.uniform(-0.4, 0.0)), float(rng.uniform(-0.1, 0.2)), grasp[2] + 0.01]
+        obs, reward, terminated, truncated, info = env.step(
+            {"grasp_world": grasp, "place_gripper_world": place, "place_world": place,
+             "rotate_deg": float(rng.choice([0, 15, 90]))})
+        steps += 1
+        assert isinstance(reward, int) and -10 < reward < 10
+        if terminated or truncated:
+            episodes += 1
+            obs, info = env.reset()
+    assert steps <= 10
+    assert env.action_space["spaces"]["grasp_world"]["shape"] == [3]
+    assert env.observation_space["spaces"]["rgb"]["shape"] == [768, 1024, 3]
+    env.close()
+    with pytest.raises(ValueError, match="closed"):
+        env.judge()
+
