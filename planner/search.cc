@@ -131,7 +131,6 @@ std::optional<Eigen::Vector3d> FootprintMiddle(const ParsedScene& s, const Layer
   if (foot.size() < 3) return std::nullopt;
   const cv::Moments m = cv::moments(foot);
   if (m.m00 <= 0) return std::nullopt;
-  // The ray down there touches the top of a solid object, the floor of an empty container.
   const double z =
       l.IsContainer() && l.model->hole_floor >= 0 ? l.model->hole_floor : l.model->height;
   const Eigen::Vector3d p(m.m10 / m.m00, m.m01 / m.m00, l.origin_W.z() + z);
@@ -241,13 +240,11 @@ void SetGripperPoses(const Imagination& im, const Layer& l, const Action& a, con
   st.imagined_rotate_deg = a.rotate_deg;
   Eigen::Vector3d origin = st.place_world;
   double yaw = 0;
-  const SurfaceModel* placed = l.model ? im.Placed(a, c, &origin, &yaw) : nullptr;
-  if (!a.flip || !placed) {
-    st.place_gripper_world = DerivedContactTarget(st.place_world, a.rotate_deg, g, st.object_world);
-    return;
-  }
-  const std::vector<Eigen::Vector3d> before = PrismW(*l.model, l.origin_W, l.yaw_rad);
-  const std::vector<Eigen::Vector3d> after = PrismW(*placed, origin, yaw);
+  const SurfaceModel* placed = a.flip && l.model ? im.Placed(a, c, &origin, &yaw) : nullptr;
+  const std::vector<Eigen::Vector3d> before =
+      placed ? PrismW(*l.model, l.origin_W, l.yaw_rad) : std::vector<Eigen::Vector3d>{};
+  const std::vector<Eigen::Vector3d> after =
+      placed ? PrismW(*placed, origin, yaw) : std::vector<Eigen::Vector3d>{};
   if (before.empty() || after.empty()) {
     st.place_gripper_world = DerivedContactTarget(st.place_world, a.rotate_deg, g, st.object_world);
     return;
