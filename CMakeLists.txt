@@ -34,13 +34,16 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs photo)
 
 add_subdirectory(core)
+# Mesh import (sim/assets) needs these even for the fuzz build of the scene loader.
+find_package(Bullet REQUIRED)
+find_package(assimp REQUIRED)
+find_library(HACD_LIBRARY HACD REQUIRED)
 if(SIMIP_FUZZ_ONLY)
   add_subdirectory(sim)
   add_subdirectory(tests/fuzz)
   return()
 endif()
 
-find_package(Bullet REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(CLI11 REQUIRED)

@@ -12,11 +12,22 @@
 
 namespace simip::app {
 
+std::string CommonOptions::AssetDirs() const {
+  std::string dirs;
+  for (const auto& d : assets) {
+    if (!dirs.empty()) dirs += ':';
+    dirs += d;
+  }
+  return dirs;
+}
+
 const sim::AssetCatalogue& Catalogue(const CommonOptions& o) {
   if (o.assets.empty()) return sim::AssetCatalogue::Default();
   static std::unique_ptr<sim::AssetCatalogue> custom;
-  if (!custom)
-    custom = std::make_unique<sim::AssetCatalogue>(sim::AssetCatalogue::LoadDir(o.assets));
+  if (!custom) {
+    custom =
+        std::make_unique<sim::AssetCatalogue>(sim::AssetCatalogue::WithUserDirs(o.AssetDirs()));
+  }
   return *custom;
 }
 

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sim/spec/scene_spec.h"
 
@@ -13,7 +14,9 @@ struct CommonOptions {
   std::string out;
   uint64_t seed = 0;
   bool quiet = false;
-  std::string assets;  ///< empty = bundled catalogue
+  std::vector<std::string> assets;  ///< --assets DIR (repeatable): the user's asset folders
+  /// The folders colon-separated, as worker options carry them.
+  std::string AssetDirs() const;
 };
 
 /// The catalogue named by --assets, or the bundled one.

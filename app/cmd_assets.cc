@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
@@ -93,14 +94,75 @@ std::string Shape(const sim::AssetDef& a) {
       std::snprintf(b, sizeof b, "compartment box %.0f x %.0f x %.0f mm, %zu compartments",
                     a.size.x() * 1e3, a.size.y() * 1e3, a.size.z() * 1e3, a.compartments.size());
       break;
+    case sim::ShapeKind::kMesh: {
+      const sim::MeshModel& m = *a.mesh;
+      const Eigen::Vector3d s = a.LocalBounds().sizes() * 1e3;
+      std::string out = "mesh " + std::filesystem::path(m.visual.path).filename().string();
+      std::snprintf(b, sizeof b, " %.0f x %.0f x %.0f mm, %zu triangles, %zu convex part%s (%s)",
+                    s.x(), s.y(), s.z(), m.visual.triangles(), m.parts.size(),
+                    m.parts.size() == 1 ? "" : "s", m.collision.c_str());
+      out += b;
+      if (m.container) {
+        std::snprintf(b, sizeof b, ", cavity %.0f mm wide, %.0f mm deep", 2e3 * m.cavity_radius,
+                      (m.cavity_rim - m.cavity_floor) * 1e3);
+        out += b;
+      }
+      if (m.support) out += ", flat top to place on";
+      return out;
+    }
   }
   return b;
 }
 
 }  // namespace
 
+int CheckAsset(const std::string& file) {
+  const sim::AssetDef a = sim::LoadAsset(file);  // refuses what would break physics or labels
+  std::printf("%s: %s, %s\n", a.name.c_str(), ClassName(a.cls), Shape(a).c_str());
+  std::printf("mass %.3f kg\n", a.mass_kg);
+  if (a.shape != sim::ShapeKind::kMesh) return 0;
+  const sim::MeshModel& m = *a.mesh;
+  const Eigen::Vector3d s = m.bounds.sizes() * 1e3;
+  std::printf("size %.1f x %.1f x %.1f mm (file frame after the unit, scale %g)\n", s.x(), s.y(),
+              s.z(), m.scale);
+  std::printf("surface: %zu triangles, %zu vertices, %s (%zu open edges)\n", m.visual.triangles(),
+              m.visual.vertices(), m.closed ? "watertight" : "open", m.open_edges);
+  std::printf("volume %.1f cm3%s; centre of mass (%.1f, %.1f, %.1f) mm\n", m.volume_m3 * 1e6,
+              m.closed ? "" : " (of the bounds: the surface is open)", m.com.x() * 1e3,
+              m.com.y() * 1e3, m.com.z() * 1e3);
+  const Eigen::Matrix3d I = m.inertia_per_kg * a.mass_kg;
+  std::printf(
+      "inertia about the centre of mass (kg m2): [%.3g %.3g %.3g; %.3g %.3g %.3g; %.3g "
+      "%.3g %.3g]\n",
+      I(0, 0), I(0, 1), I(0, 2), I(1, 0), I(1, 1), I(1, 2), I(2, 0), I(2, 1), I(2, 2));
+  std::printf("collision: %s, %zu convex part%s\n", m.collision.c_str(), m.parts.size(),
+              m.parts.size() == 1 ? "" : "s");
+  std::printf("rests upright %.1f mm high%s\n", a.RestingHeight(false) * 1e3,
+              a.has_vertical ? "; has a vertical pose" : "");
+  if (m.container) {
+    std::printf("container: cavity %.1f mm across, floor %.1f mm, rim %.1f mm (upright frame)\n",
+                2e3 * m.cavity_radius, m.cavity_floor * 1e3, m.cavity_rim * 1e3);
+  }
+  for (const auto& w : m.visual.warnings) std::printf("warning: %s\n", w.c_str());
+  return 0;
+}
+
 int RunAssets(const AssetsArgs& args) {
+  if (!args.check.empty()) return CheckAsset(args.check);
   const auto& catalogue = Catalogue(args.common);
+  if (args.json) {
+    for (const auto& [name, a] : catalogue.all()) {
+      Json j;
+      j["name"] = name;
+      j["class"] = ClassName(a.cls);
+      j["mass_kg"] = a.mass_kg;
+      j["file"] = a.file;
+      j["shape"] = Shape(a);
+      if (a.mesh) j["mesh"] = a.mesh->visual.path;
+      std::printf("%s\n", j.dump().c_str());
+    }
+    return 0;
+  }
   for (const auto& [name, a] : catalogue.all()) {
     std::printf("%-14s %-7s %s\n", name.c_str(), ClassName(a.cls), Shape(a).c_str());
   }

@@ -85,7 +85,7 @@ int RunGenerate(const GenerateArgs& args) {
   sim::GenerateOptions o;
   o.out = args.common.out;
   o.quiet = args.common.quiet;
-  o.assets_dir = args.common.assets;
+  o.assets_dir = args.common.AssetDirs();
   o.jobs = args.jobs;
   sim::DatasetSpec& s = o.spec;
   s.captures = args.scenes;

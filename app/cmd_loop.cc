@@ -242,7 +242,7 @@ int RunBenchCommand(const BenchArgs& args) {
   o.scale = args.scale;
   o.timing = !args.no_timing;
   o.quiet = args.common.quiet;
-  o.assets_dir = args.common.assets;
+  o.assets_dir = args.common.AssetDirs();
   o.posedict_dir = args.posedict.empty() ? DefaultPosedictDir() : args.posedict;
   LoadDictionary(o.posedict_dir);  // fail early with a clear message
   o.planner_cmd = args.planner_cmd;

@@ -21,6 +21,8 @@ int RunRender(const RenderArgs& args);
 
 struct AssetsArgs {
   CommonOptions common;
+  bool json = false;
+  std::string check;  ///< `simip assets check FILE`
 };
 /// `simip assets`: one line per asset (name, class, shape and size).
 int RunAssets(const AssetsArgs& args);

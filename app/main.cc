@@ -43,7 +43,10 @@ void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out,
   }
   if (which & kQuiet) cmd->add_flag("--quiet", o.quiet, "no progress output");
   if (which & kAssets)
-    cmd->add_option("--assets", o.assets, "asset directory (default: the bundled assets/)");
+    cmd->add_option("--assets", o.assets,
+                    "a folder of your assets, beside the bundled ones (repeatable; also "
+                    "$SIMIP_ASSETS, colon-separated)")
+        ->type_name("DIR");
 }
 
 void AddBoxLayoutOption(CLI::App& cmd, std::string& value) {
@@ -280,8 +283,15 @@ int main(int argc, char** argv) {
   c_verify->add_option("DIR", verify.dir, "dataset directory")->required();
 
   simip::app::AssetsArgs assets;
-  auto* c_assets = app.add_subcommand("assets", "list the assets");
+  auto* c_assets = app.add_subcommand("assets", "list the assets; check an asset file");
   AddCommon(c_assets, assets.common, "", kAssets);
+  c_assets->add_flag("--json", assets.json,
+                     "one JSON object per asset: name, class, mass_kg, file, shape");
+  auto* c_assets_check = c_assets->add_subcommand(
+      "check",
+      "an asset file's size, watertightness, volume, mass, inertia, convex parts, "
+      "cavity and warnings; exit 2 if it would break physics or labels");
+  c_assets_check->add_option("FILE", assets.check, "an asset JSON file")->required();
   simip::app::DescribeArgs describe;
   auto* c_describe = app.add_subcommand("describe", "an asset's shape; a box's compartments");
   AddCommon(c_describe, describe.common, "", kAssets);

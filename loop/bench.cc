@@ -60,9 +60,7 @@ int CaseLength(const Json& run) {
 }
 
 void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const std::string& hash) {
-  const sim::AssetCatalogue catalogue = o.assets_dir.empty()
-                                            ? sim::AssetCatalogue::Default()
-                                            : sim::AssetCatalogue::LoadDir(o.assets_dir);
+  const sim::AssetCatalogue catalogue = sim::AssetCatalogue::WithUserDirs(o.assets_dir);
   const planner::PoseDictionary dict = planner::PoseDictionary::Load(o.posedict_dir);
   sim::Renderer renderer(catalogue);
   for (const WorkItem& w : work) {
@@ -177,14 +175,17 @@ std::string BenchOptionsHash(const BenchOptions& o) {
                 o.completion == "on" ? "" : ("completion=" + o.completion + ";").c_str(),
                 o.box_layout ? "" : "box_layout=off;");
   h.Update(line);
-  const std::string assets =
-      o.assets_dir.empty() ? sim::AssetCatalogue::DefaultDir() : o.assets_dir;
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(assets)) {
-    if (e.path().extension() == ".json") files.push_back(e.path());
+  // Every asset folder's files (JSON, meshes, textures) are part of the configuration.
+  for (const std::string& assets : sim::AssetCatalogue::Dirs(o.assets_dir)) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::recursive_directory_iterator(assets)) {
+      if (e.is_regular_file()) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      h.Update(fs::relative(f, assets).string() + "=" + Sha256File(f.string()) + ";");
+    }
   }
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) h.Update(f.filename().string() + "=" + Sha256File(f.string()) + ";");
   if (!o.planner_cmd.empty()) h.Update("planner=" + o.planner_name + ":" + o.planner_cmd + ";");
   const std::string dict = o.posedict_dir + "/posedict.json";
   if (fs::exists(dict)) h.Update("posedict=" + Sha256File(dict) + ";");

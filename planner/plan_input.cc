@@ -69,11 +69,11 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
       };
       const auto grasp = point("grasp_world", true);
       const auto place_gripper = point("place_gripper_world", false);
-      const auto object = point("object_world", false);
+      const auto object_at = point("object_world", false);
       const auto place = point("place_world", true);
       if (grasp) st.grasp_world = *grasp;
       if (place) st.place_world = *place;
-      if (object) st.object_world = *object;
+      if (object_at) st.object_world = *object_at;
       if (auto rot = s.Number("rotate_deg", false, -3600.0, 3600.0)) st.rotate_deg = *rot;
       if (auto flip = s.Bool("flip", false)) st.flip = *flip;
       const bool has_axis = n.Find("flip_axis") != nullptr;
@@ -101,8 +101,8 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
                   "missing: after a flip, where the contact point goes depends on the object's "
                   "shape, which only the planner knows");
       } else if (n.Find("object_world") != nullptr) {
-        if (object && place && grasp)
-          st.place_gripper_world = DerivedContactTarget(*place, st.rotate_deg, *grasp, *object);
+        if (object_at && place && grasp)
+          st.place_gripper_world = DerivedContactTarget(*place, st.rotate_deg, *grasp, *object_at);
       } else {
         s.Problem("place_gripper_world",
                   "missing: where the contact point goes (or object_world, the footprint centre "

@@ -1,3 +1,18 @@
+# simip::assets — a user's mesh files (Assimp), their convex parts (Bullet's hull computer, a
+# solid decomposition, Bullet's HACD) and what their geometry affords; no world, no GL.
+add_library(simip_assets
+  assets/convex.cc
+  assets/mesh_file.cc
+  assets/mesh_model.cc
+  assets/solid.cc
+)
+add_library(simip::assets ALIAS simip_assets)
+target_link_libraries(simip_assets PUBLIC simip::core PRIVATE assimp::assimp ${HACD_LIBRARY}
+                      ${BULLET_LIBRARIES})
+target_include_directories(simip_assets SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
+target_compile_definitions(simip_assets PRIVATE ${BULLET_DEFINITIONS})
+simip_target_defaults(simip_assets)
+
 # simip::spec — what a scene is (assets, scene files, random scenes); no Bullet, no GL.
 add_library(simip_spec
   spec/asset.cc
@@ -7,7 +22,7 @@ add_library(simip_spec
   spec/scene_spec.cc
 )
 add_library(simip::spec ALIAS simip_spec)
-target_link_libraries(simip_spec PUBLIC simip::core)
+target_link_libraries(simip_spec PUBLIC simip::core simip::assets)
 target_compile_definitions(simip_spec PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 simip_target_defaults(simip_spec)
 

@@ -30,6 +30,16 @@ foreach(scene ${SIMIP_SCENES})
   endif()
 endforeach()
 
+# The example mesh scenes, with the example mesh assets beside the bundled ones.
+file(GLOB SIMIP_MESH_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/examples/*.json)
+foreach(scene ${SIMIP_MESH_SCENES})
+  get_filename_component(stem ${scene} NAME_WE)
+  add_test(NAME scenario.examples.${stem}
+    COMMAND simip check ${scene} --assets ${PROJECT_SOURCE_DIR}/assets/examples
+            --out ${PROJECT_BINARY_DIR}/scenario/examples/${stem} --no-timing --method simip)
+  set_tests_properties(scenario.examples.${stem} PROPERTIES LABELS scenario TIMEOUT 180)
+endforeach()
+
 add_subdirectory(cli)
 if(SIMIP_WITH_PYTHON)
   add_subdirectory(docs)

@@ -459,7 +459,11 @@ GripperCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
                       a.LocalBounds().corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)));
     top_z = std::max(top_z, corners.back().z());
   }
-  if (a.is_container()) contact = o.X_WO * Eigen::Vector3d(a.radius - a.wall / 2, 0, a.height);
+  if (a.is_container()) {
+    const double rim_r =
+        a.shape == ShapeKind::kTube ? a.radius - a.wall / 2 : a.inner_radius() + 0.0015;
+    contact = o.X_WO * a.X_OC() * Eigen::Vector3d(rim_r, 0, a.cavity_rim());
+  }
   contact.z() = a.is_container() ? contact.z() : top_z;
   cmd.grasp_W = contact;
   const uint64_t kind = rng.Below(3);
@@ -585,8 +589,7 @@ std::vector<bool> Missing(const std::string& out, const DatasetSpec& spec, int e
 
 void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
                const std::function<void()>& on_done) {
-  const AssetCatalogue catalogue =
-      o.assets_dir.empty() ? AssetCatalogue::Default() : AssetCatalogue::LoadDir(o.assets_dir);
+  const AssetCatalogue catalogue = AssetCatalogue::WithUserDirs(o.assets_dir);
   Renderer renderer(catalogue);
   Writer writer(o.out, o.spec, on_done);
   for (int e : episodes) {

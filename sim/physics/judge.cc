@@ -32,6 +32,9 @@ std::vector<Eigen::Vector3d> HullPoints(const AssetDef& a, const Eigen::Isometry
         pts.push_back(X_WO * Eigen::Vector3d(x, y, a.height));
       }
       break;
+    case ShapeKind::kMesh:
+      for (const auto& p : a.CollisionHullPoints()) pts.push_back(X_WO * p);
+      break;
     case ShapeKind::kSphere: {
       const Eigen::Vector3d c = X_WO * Eigen::Vector3d(0, 0, a.radius);
       for (int i = 0; i < kRimPoints; ++i) {
@@ -128,15 +131,15 @@ SceneVerdict JudgeScene(const std::vector<BodyState>& states, const AssetCatalog
         const AssetDef& ta = catalogue.Get(states[t].asset);
         if (!ta.is_container() || ta.inner_radius() >= best_r) continue;
         if (TiltDeg(ta, states[t].X_WO, false) > 25.0) continue;  // tipped: holds nothing
-        const Eigen::Isometry3d X_TW = states[t].X_WO.inverse();
+        const Eigen::Isometry3d X_TW = (states[t].X_WO * ta.X_OC()).inverse();
         double r_max = 0, z_min = 1e9;
         for (const auto& p : pts) {
           const Eigen::Vector3d p_T = X_TW * p;
           r_max = std::max(r_max, std::hypot(p_T.x(), p_T.y()));
           z_min = std::min(z_min, p_T.z());
         }
-        if (r_max <= ta.inner_radius() + opt.wall_tolerance_m && z_min > ta.bottom - 0.004 &&
-            z_min < ta.height) {
+        if (r_max <= ta.inner_radius() + opt.wall_tolerance_m &&
+            z_min > ta.cavity_floor() - 0.004 && z_min < ta.cavity_rim()) {
           best_r = ta.inner_radius();
           container_of[i] = static_cast<int>(t);
           v.kind = "container";
@@ -262,7 +265,8 @@ PlaceUnder PlaceUnderPoint(const World& world, double x, double y, const std::ve
     return out;
   }
   std::vector<BodyState> states = world.State();
-  if (a.is_container() && std::hypot(p.x(), p.y()) < a.inner_radius()) {
+  const Eigen::Vector3d p_C = a.X_OC().inverse() * p;
+  if (a.is_container() && std::hypot(p_C.x(), p_C.y()) < a.inner_radius()) {
     out.kind = "container";
     out.where = states.at(static_cast<size_t>(hit.body)).name;
   } else {

@@ -4,6 +4,7 @@
 #include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 #include <btBulletDynamicsCommon.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -17,6 +18,7 @@ namespace {
 
 constexpr double kTableThickness = 0.04;
 constexpr int kTubeSegments = 16;
+constexpr double kMeshMargin = 0.0003;  // of a mesh's convex parts, m
 
 btVector3 Bt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 Eigen::Vector3d Ei(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
@@ -107,9 +109,11 @@ struct World::Impl {
   }
 
   btRigidBody* AddRigid(btCollisionShape* shape, double mass, const btTransform& X, double friction,
-                        double rolling, double restitution) {
+                        double rolling, double restitution,
+                        const Eigen::Vector3d* principal_inertia = nullptr) {
     btVector3 inertia(0, 0, 0);
     if (mass > 0) shape->calculateLocalInertia(mass, inertia);
+    if (mass > 0 && principal_inertia) inertia = Bt(Eigen::Vector3d(mass * *principal_inertia));
     auto* ms = new btDefaultMotionState(X);
     motion_states.emplace_back(ms);
     btRigidBody::btRigidBodyConstructionInfo info(mass, ms, shape, inertia);
@@ -124,6 +128,34 @@ struct World::Impl {
     if (mass > 0) rb->setActivationState(DISABLE_DEACTIVATION);
     world.addRigidBody(rb);
     return rb;
+  }
+
+  /// A mesh's convex parts in its principal-axes frame at the centre of mass (uniform density);
+  /// X_OB and the principal moments per kg returned. The parts' margin is kept small because
+  /// a hull's margin lies outside its points.
+  btCollisionShape* MakeMeshShape(const MeshModel& mesh, Eigen::Isometry3d& X_OB,
+                                  Eigen::Vector3d& moments) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(mesh.inertia_per_kg);
+    Eigen::Matrix3d R = eig.eigenvectors();
+    if (R.determinant() < 0) R.col(2) = -R.col(2);
+    moments = eig.eigenvalues().cwiseMax(1e-9);
+    X_OB = Eigen::Isometry3d::Identity();
+    X_OB.linear() = R;
+    X_OB.translation() = mesh.com;
+    auto* compound = new btCompoundShape();
+    Keep(compound);
+    for (const ConvexPart& part : mesh.parts) {
+      auto* hull = new btConvexHullShape();
+      for (const auto& p : part.points)
+        hull->addPoint(Bt(Eigen::Vector3d(R.transpose() * (p - mesh.com))), false);
+      hull->recalcLocalAabb();
+      shapes.emplace_back(hull);
+      hull->setMargin(kMeshMargin);
+      btTransform t;
+      t.setIdentity();
+      compound->addChildShape(t, hull);
+    }
+    return compound;
   }
 
   /// Collision shape of an asset in its body frame (COM at origin); X_OB returned.
@@ -173,6 +205,8 @@ struct World::Impl {
         }
         return compound;
       }
+      case ShapeKind::kMesh:
+        break;  // AddBody
     }
     throw std::logic_error("unknown shape");
   }
@@ -183,9 +217,11 @@ struct World::Impl {
     b.asset = &a;
     b.name = name;
     b.id = static_cast<int>(bodies.size()) + 1;
-    btCollisionShape* shape = MakeShape(a, b.X_OB);
+    Eigen::Vector3d moments = Eigen::Vector3d::Zero();
+    const bool mesh = a.shape == ShapeKind::kMesh;
+    btCollisionShape* shape = mesh ? MakeMeshShape(*a.mesh, b.X_OB, moments) : MakeShape(a, b.X_OB);
     b.rb = AddRigid(shape, is_static ? 0.0 : a.mass_kg, Bt(X_WO * b.X_OB), a.friction,
-                    a.rolling_friction, a.restitution);
+                    a.rolling_friction, a.restitution, mesh ? &moments : nullptr);
     bodies.push_back(b);
   }
 
@@ -243,7 +279,8 @@ World::World(const SceneSpec& scene, const AssetCatalogue& catalogue, const Worl
       const auto it = pose_of.find(o->in);
       if (it == pose_of.end()) throw std::invalid_argument("unplaced container " + o->in);
       const AssetDef& ca = catalogue.Get(scene.FindObject(o->in)->asset);
-      const Eigen::Vector3d p_W = it->second * Eigen::Vector3d(0, 0, ca.bottom + gap);
+      const Eigen::Vector3d p_W =
+          it->second * ca.X_OC() * Eigen::Vector3d(0, 0, ca.cavity_floor() + gap);
       X_WO = Translation(p_W.x(), p_W.y(), p_W.z()) * RotZ(Deg(o->yaw_deg)) *
              a.PoseOffset(o->vertical);
     }
@@ -563,11 +600,12 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
       if (&t == &s || t.is_box) continue;
       const AssetDef& ta = catalogue.Get(t.asset);
       if (!ta.is_container()) continue;
-      const Eigen::Vector3d p_T = t.X_WO.inverse() * c_W;
-      const Eigen::Vector3d up_T = t.X_WO.linear().transpose() * Eigen::Vector3d::UnitZ();
+      const Eigen::Isometry3d X_WC = t.X_WO * ta.X_OC();
+      const Eigen::Vector3d p_T = X_WC.inverse() * c_W;
+      const Eigen::Vector3d up_T = X_WC.linear().transpose() * Eigen::Vector3d::UnitZ();
       if (up_T.z() < 0.9) continue;  // tipped containers hold nothing
       if (std::hypot(p_T.x(), p_T.y()) < ta.inner_radius() &&
-          p_T.z() - half_h > ta.bottom - 0.006 && p_T.z() < ta.height + half_h &&
+          p_T.z() - half_h > ta.cavity_floor() - 0.006 && p_T.z() < ta.cavity_rim() + half_h &&
           ta.inner_radius() < best_r) {
         best_r = ta.inner_radius();
         s.container = t.name;

@@ -1,6 +1,8 @@
 #include "sim/render/mesh.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 #include <utility>
 
@@ -132,6 +134,66 @@ class Builder {
   Mesh& m_;
 };
 
+// A user's mesh: every triangle its own three vertices (so each carries its surface's label),
+// coloured by vertex colours, else the file's material, else the asset's colour; one range
+// per texture.
+Mesh BuildMeshAssetMesh(const AssetDef& a) {
+  Mesh m;
+  m.closed = false;
+  const MeshModel& model = *a.mesh;
+  const SurfaceAffordances& af = a.affordances;
+  const uint32_t label_of[3] = {af.side, af.top, af.inside};
+  std::map<const TextureImage*, std::vector<uint32_t>> by_texture;
+  size_t tri = 0;
+  for (const MeshGroup& g : model.visual.groups) {
+    const MeshMaterial& mat = model.visual.materials[static_cast<size_t>(g.material)];
+    const TextureImage* tex = g.uvs.empty() ? nullptr : mat.texture.get();
+    auto& indices = by_texture[tex];
+    for (const auto& t : g.triangles) {
+      const uint32_t label = label_of[model.surface[tri++]];
+      for (int k = 0; k < 3; ++k) {
+        const int i = t[k];
+        MeshVertex v{};
+        for (int d = 0; d < 3; ++d) {
+          v.p[d] = static_cast<float>(g.positions[i][d]);
+          v.n[d] = g.normals[i][d];
+        }
+        Eigen::Vector3f c = mat.color_from_file ? mat.color : a.color;
+        if (!g.colors.empty()) c = g.colors[i];
+        if (tex) c = mat.color_from_file ? mat.color : Eigen::Vector3f::Ones();
+        for (int d = 0; d < 3; ++d) v.c[d] = c[d];
+        if (!g.uvs.empty()) {
+          v.uv[0] = g.uvs[i].x();
+          v.uv[1] = g.uvs[i].y();
+        }
+        v.label = label;
+        indices.push_back(static_cast<uint32_t>(m.vertices.size()));
+        m.vertices.push_back(v);
+      }
+    }
+  }
+  // Untextured first, then by texture in the order the materials list them (deterministic).
+  std::vector<const TextureImage*> order;
+  if (by_texture.count(nullptr)) order.push_back(nullptr);
+  for (const auto& mat : model.visual.materials) {
+    if (mat.texture && by_texture.count(mat.texture.get()) &&
+        std::find(order.begin(), order.end(), mat.texture.get()) == order.end())
+      order.push_back(mat.texture.get());
+  }
+  for (const TextureImage* tex : order) {
+    MeshRange r;
+    r.first = static_cast<uint32_t>(m.indices.size());
+    const auto& idx = by_texture[tex];
+    m.indices.insert(m.indices.end(), idx.begin(), idx.end());
+    r.count = static_cast<uint32_t>(idx.size());
+    for (const auto& mat : model.visual.materials) {
+      if (mat.texture.get() == tex) r.texture = mat.texture;
+    }
+    m.ranges.push_back(std::move(r));
+  }
+  return m;
+}
+
 }  // namespace
 
 Mesh BuildAssetMesh(const AssetDef& a) {
@@ -161,6 +223,8 @@ Mesh BuildAssetMesh(const AssetDef& a) {
       b.Disc(a.radius, 0, 0, -1, a.color, af.side);
       break;
     }
+    case ShapeKind::kMesh:
+      return BuildMeshAssetMesh(a);
     case ShapeKind::kCompartmentBox:
       for (const BoxPiece& p : BoxPieces(a)) {
         if (p.kind == BoxPiece::Kind::kFloor) {

@@ -23,25 +23,27 @@ namespace {
 
 constexpr int kMaxAmodalObjects = 32;
 
+// Inputs and uniforms both vertex stages share.
+#define SIMIP_VERTEX_INPUTS                 \
+  "layout(location = 0) in vec3 a_pos;\n"   \
+  "layout(location = 1) in vec3 a_nrm;\n"   \
+  "layout(location = 2) in vec3 a_col;\n"   \
+  "layout(location = 3) in uint a_label;\n" \
+  "uniform mat4 u_M;\n"                     \
+  "uniform mat4 u_V;\n"                     \
+  "uniform mat4 u_P;\n"                     \
+  "uniform vec3 u_light;\n"                 \
+  "uniform vec3 u_cam;\n"                   \
+  "uniform float u_ambient;\n"              \
+  "uniform float u_diffuse;\n"              \
+  "uniform vec3 u_tint;\n"                  \
+  "uniform uint u_instance;\n"              \
+  "uniform uint u_class;\n"
+
 // Lighting is computed per vertex (the meshes' flat faces have one normal per face, so only the
 // apple's sphere is interpolated differently from per-pixel shading); the fragment shader only
 // writes the targets, which keeps llvmpipe's per-fragment work to four interpolants.
-const char* kVertexShader = R"(#version 450 core
-layout(location = 0) in vec3 a_pos;
-layout(location = 1) in vec3 a_nrm;
-layout(location = 2) in vec3 a_col;
-layout(location = 3) in uint a_label;
-uniform mat4 u_M;
-uniform mat4 u_V;
-uniform mat4 u_P;
-uniform vec3 u_light;
-uniform vec3 u_cam;
-uniform float u_ambient;
-uniform float u_diffuse;
-uniform vec3 u_tint;
-uniform uint u_instance;
-uniform uint u_class;
-out vec3 v_rgb;
+const char* kVertexShader = "#version 450 core\n" SIMIP_VERTEX_INPUTS R"(out vec3 v_rgb;
 out float v_depth;
 flat out uint v_label;
 void main() {
@@ -73,6 +75,50 @@ void main() {
   o_depth = v_depth;
   // Amodal masks in the same pass: without early_fragment_tests the depth test runs after the
   // shader, so hidden fragments still set their object's bit.
+  if (u_bit != 0u) imageAtomicOr(u_amodal, ivec2(gl_FragCoord.xy), u_bit);
+}
+)";
+
+// The same pass for textured meshes: the vertex stage passes the light and the texture
+// coordinates, the fragment stage multiplies in the texel (sRGB, squared to linear as the
+// output's square root expects). Labels, depth and amodal bits are written exactly as above.
+const char* kTexturedVertexShader =
+    "#version 450 core\n" SIMIP_VERTEX_INPUTS R"(layout(location = 4) in vec2 a_uv;
+out vec3 v_lit;
+out vec2 v_uv;
+out float v_depth;
+flat out uint v_label;
+void main() {
+  vec4 pw = u_M * vec4(a_pos, 1.0);
+  vec4 pc = u_V * pw;
+  vec3 n = normalize(mat3(u_M) * a_nrm);
+  if (dot(n, u_cam - pw.xyz) < 0.0) n = -n;
+  float d = max(dot(n, u_light), 0.0);
+  v_lit = a_col * u_tint * (u_ambient + u_diffuse * d);
+  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
+  v_label = u_instance | (u_class << 16) | ((a_label & 15u) << 20) |
+            (((a_label >> 8) & 255u) << 24);
+  v_depth = pc.z;
+  gl_Position = u_P * pc;
+}
+)";
+
+const char* kTexturedShadeShader = R"(#version 450 core
+in vec3 v_lit;
+in vec2 v_uv;
+in float v_depth;
+flat in uint v_label;
+uniform uint u_bit;
+uniform sampler2D u_tex;
+layout(r32ui, binding = 0) uniform uimage2D u_amodal;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out uint o_label;
+layout(location = 2) out float o_depth;
+void main() {
+  vec3 t = texture(u_tex, v_uv).rgb;
+  o_color = vec4(sqrt(clamp(t * t * v_lit, 0.0, 1.0)), 1.0);
+  o_label = v_label;
+  o_depth = v_depth;
   if (u_bit != 0u) imageAtomicOr(u_amodal, ivec2(gl_FragCoord.xy), u_bit);
 }
 )";
@@ -155,10 +201,42 @@ void FillTableDepth(const Camera& c, cv::Mat& depth) {
   }
 }
 
+struct GpuRange {
+  GLsizei first = 0, count = 0;
+  GLuint texture = 0;  ///< 0: untextured
+};
+
 struct GpuMesh {
   GLuint vao = 0, vbo = 0, ebo = 0;
   GLsizei count = 0;
   size_t triangles = 0;
+  bool closed = true;
+  std::vector<GpuRange> ranges;
+};
+
+/// Uniform locations of one of the two shading programs.
+struct ShadeProgram {
+  GLuint id = 0;
+  GLint M = -1, V = -1, P = -1, light = -1, cam = -1, ambient = -1, diffuse = -1, tint = -1,
+        instance = -1, cls = -1, bit = -1, tex = -1;
+
+  static ShadeProgram Make(GLuint id) {
+    ShadeProgram p;
+    p.id = id;
+    p.M = glGetUniformLocation(id, "u_M");
+    p.V = glGetUniformLocation(id, "u_V");
+    p.P = glGetUniformLocation(id, "u_P");
+    p.light = glGetUniformLocation(id, "u_light");
+    p.cam = glGetUniformLocation(id, "u_cam");
+    p.ambient = glGetUniformLocation(id, "u_ambient");
+    p.diffuse = glGetUniformLocation(id, "u_diffuse");
+    p.tint = glGetUniformLocation(id, "u_tint");
+    p.instance = glGetUniformLocation(id, "u_instance");
+    p.cls = glGetUniformLocation(id, "u_class");
+    p.bit = glGetUniformLocation(id, "u_bit");
+    p.tex = glGetUniformLocation(id, "u_tex");
+    return p;
+  }
 };
 
 }  // namespace
@@ -181,6 +259,8 @@ struct Renderer::Impl {
   OSMesaContext ctx = nullptr;
   unsigned char dummy[4 * 4 * 4] = {};
   GLuint shade = 0;
+  ShadeProgram plain, textured;
+  std::map<const TextureImage*, GLuint> textures;
   GLuint fbo = 0, tex[4] = {}, depth_rb = 0;
   int fbo_w = 0, fbo_h = 0;
   std::map<std::string, GpuMesh> meshes;
@@ -219,10 +299,38 @@ struct Renderer::Impl {
     glEnableVertexAttribArray(3);
     glVertexAttribIPointer(3, 1, GL_UNSIGNED_INT, stride,
                            reinterpret_cast<void*>(offsetof(MeshVertex, label)));
+    glEnableVertexAttribArray(4);
+    glVertexAttribPointer(4, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<void*>(offsetof(MeshVertex, uv)));
     glBindVertexArray(0);
     g.count = static_cast<GLsizei>(m.indices.size());
     g.triangles = m.triangles();
+    g.closed = m.closed;
+    for (const MeshRange& r : m.ranges) {
+      g.ranges.push_back({static_cast<GLsizei>(r.first), static_cast<GLsizei>(r.count),
+                          r.texture ? TextureFor(*r.texture) : 0});
+    }
+    if (g.ranges.empty()) g.ranges.push_back({0, g.count, 0});
     return g;
+  }
+
+  GLuint TextureFor(const TextureImage& t) {
+    auto it = textures.find(&t);
+    if (it != textures.end()) return it->second;
+    GLuint id = 0;
+    glGenTextures(1, &id);
+    glBindTexture(GL_TEXTURE_2D, id);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, t.width, t.height, 0, GL_RGB, GL_UNSIGNED_BYTE,
+                 t.rgb.data());
+    glGenerateMipmap(GL_TEXTURE_2D);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    textures.emplace(&t, id);
+    return id;
   }
 
   const GpuMesh& MeshFor(const std::string& asset) {
@@ -279,6 +387,8 @@ Renderer::Renderer(const AssetCatalogue& catalogue) : impl_(std::make_unique<Imp
   if (!impl_->ctx) throw std::runtime_error("cannot create an OSMesa OpenGL 4.5 core context");
   impl_->MakeCurrent();
   impl_->shade = Link(kVertexShader, kShadeShader);
+  impl_->plain = ShadeProgram::Make(impl_->shade);
+  impl_->textured = ShadeProgram::Make(Link(kTexturedVertexShader, kTexturedShadeShader));
   impl_->table = impl_->Upload(
       BuildTableMesh(kTableHalfXPhys, kTableHalfYPhys, Eigen::Vector3f(1.0f, 1.0f, 1.0f)));
 }
@@ -362,41 +472,58 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
 
-  glUseProgram(m.shade);
-  const GLint loc_M = glGetUniformLocation(m.shade, "u_M");
-  glUniformMatrix4fv(glGetUniformLocation(m.shade, "u_V"), 1, GL_FALSE, V.data());
-  glUniformMatrix4fv(glGetUniformLocation(m.shade, "u_P"), 1, GL_FALSE, P.data());
-  glUniform3fv(glGetUniformLocation(m.shade, "u_light"), 1, light.data());
-  glUniform3fv(glGetUniformLocation(m.shade, "u_cam"), 1, cam.data());
-  glUniform1f(glGetUniformLocation(m.shade, "u_ambient"), m.appearance.ambient);
-  glUniform1f(glGetUniformLocation(m.shade, "u_diffuse"), m.appearance.diffuse);
-  const GLint loc_inst = glGetUniformLocation(m.shade, "u_instance");
-  const GLint loc_cls = glGetUniformLocation(m.shade, "u_class");
-  const GLint loc_bit = glGetUniformLocation(m.shade, "u_bit");
-  glUniform1ui(loc_bit, 0);
-
-  const GLint loc_tint = glGetUniformLocation(m.shade, "u_tint");
-  auto draw = [&](const GpuMesh& g, const Eigen::Isometry3d& X, GLint loc_model) {
-    const Eigen::Matrix4f M = X.matrix().cast<float>();
-    glUniformMatrix4fv(loc_model, 1, GL_FALSE, M.data());
-    glBindVertexArray(g.vao);
-    glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
-  };
-  // The table mesh is white and tinted by the appearance; objects are not tinted.
-  glUniform1ui(loc_inst, 0);
-  glUniform1ui(loc_cls, 0);
-  glUniform3fv(loc_tint, 1, m.appearance.table_color.data());
-  if (!table_fills_view) draw(m.table, Eigen::Isometry3d::Identity(), loc_M);
   const Eigen::Vector3f one = Eigen::Vector3f::Ones();
-  glUniform3fv(loc_tint, 1, one.data());
+  for (const ShadeProgram* p : {&m.textured, &m.plain}) {
+    glUseProgram(p->id);
+    glUniformMatrix4fv(p->V, 1, GL_FALSE, V.data());
+    glUniformMatrix4fv(p->P, 1, GL_FALSE, P.data());
+    glUniform3fv(p->light, 1, light.data());
+    glUniform3fv(p->cam, 1, cam.data());
+    glUniform1f(p->ambient, m.appearance.ambient);
+    glUniform1f(p->diffuse, m.appearance.diffuse);
+    glUniform1ui(p->bit, 0);
+    glUniform3fv(p->tint, 1, one.data());
+    if (p->tex >= 0) glUniform1i(p->tex, 0);
+  }
+  // The table mesh is white and tinted by the appearance; objects are not tinted.
+  const ShadeProgram& plain = m.plain;
+  glUniform1ui(plain.instance, 0);
+  glUniform1ui(plain.cls, 0);
+  glUniform3fv(plain.tint, 1, m.appearance.table_color.data());
+  auto set_model = [](const ShadeProgram& p, const Eigen::Isometry3d& X) {
+    const Eigen::Matrix4f M = X.matrix().cast<float>();
+    glUniformMatrix4fv(p.M, 1, GL_FALSE, M.data());
+  };
+  if (!table_fills_view) {
+    set_model(plain, Eigen::Isometry3d::Identity());
+    glBindVertexArray(m.table.vao);
+    glDrawElements(GL_TRIANGLES, m.table.count, GL_UNSIGNED_INT, nullptr);
+  }
+  glUniform3fv(plain.tint, 1, one.data());
   const int amodal_count =
       amodal ? std::min<int>(static_cast<int>(m.drawables.size()), kMaxAmodalObjects) : 0;
+  const ShadeProgram* current = &plain;
   for (size_t i = 0; i < m.drawables.size(); ++i) {
     const Drawable& d = m.drawables[i];
-    glUniform1ui(loc_inst, static_cast<GLuint>(d.instance));
-    glUniform1ui(loc_cls, static_cast<GLuint>(d.cls));
-    glUniform1ui(loc_bit, static_cast<int>(i) < amodal_count ? 1u << i : 0u);
-    draw(m.meshes.at(d.asset), d.X_WO, loc_M);
+    const GpuMesh& g = m.meshes.at(d.asset);
+    // A user's mesh may be open or inconsistently wound: draw both sides.
+    if (!g.closed) glDisable(GL_CULL_FACE);
+    glBindVertexArray(g.vao);
+    for (const GpuRange& r : g.ranges) {
+      const ShadeProgram& p = r.texture ? m.textured : plain;
+      if (&p != current) {
+        glUseProgram(p.id);
+        current = &p;
+      }
+      if (r.texture) glBindTexture(GL_TEXTURE_2D, r.texture);
+      glUniform1ui(p.instance, static_cast<GLuint>(d.instance));
+      glUniform1ui(p.cls, static_cast<GLuint>(d.cls));
+      glUniform1ui(p.bit, static_cast<int>(i) < amodal_count ? 1u << i : 0u);
+      set_model(p, d.X_WO);
+      glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
+                     reinterpret_cast<void*>(static_cast<uintptr_t>(r.first) * sizeof(uint32_t)));
+    }
+    if (!g.closed) glEnable(GL_CULL_FACE);
   }
 
   View view;

@@ -192,6 +192,78 @@ void ParseCompartmentLayout(JsonObjectReader& shape, AssetDef& def) {
   }
 }
 
+constexpr double kMinMeshSizeM = 0.005;
+constexpr double kMaxMeshSizeM = 1.5;
+
+// `{"type": "mesh", "visual": FILE, "unit" | "scale", "collision", "up"}`; paths relative to
+// the asset file. A problem of the mesh file is reported at the key that names it.
+void ParseMeshShape(JsonObjectReader& s, AssetDef& def, bool& shape_ok) {
+  namespace fs = std::filesystem;
+  def.shape = ShapeKind::kMesh;
+  const fs::path dir = fs::path(s.file()).parent_path();
+  auto resolve = [&](const std::string& f) {
+    fs::path p(f);
+    return (p.is_relative() ? dir / p : p).lexically_normal().string();
+  };
+  MeshSpec spec;
+  auto visual = s.String("visual", true);
+  if (visual) spec.visual = resolve(*visual);
+  const bool has_unit = s.Has("unit"), has_scale = s.Has("scale");
+  if (has_unit && has_scale) s.Problem("scale", "give \"unit\" or \"scale\", not both");
+  if (auto unit = s.String("unit", false)) {
+    if (*unit == "m") {
+      spec.scale = 1.0;
+    } else if (*unit == "cm") {
+      spec.scale = 0.01;
+    } else if (*unit == "mm") {
+      spec.scale = 0.001;
+    } else {
+      s.Problem("unit", "unknown unit \"" + *unit + "\" (expected m, cm or mm)");
+    }
+  }
+  if (auto scale = s.Number("scale", false, 1e-6, 1e3)) spec.scale = *scale;
+  if (!has_unit && !has_scale) s.Problem("unit", "missing: the mesh file's unit, m, cm or mm");
+  if (auto up = s.String("up", false)) {
+    if (*up == "y") {
+      spec.up_y = true;
+    } else if (*up != "z") {
+      s.Problem("up", "expected \"z\" or \"y\", got \"" + *up + "\"");
+    }
+  }
+  spec.collision = "hull";
+  if (auto c = s.String("collision", false)) {
+    spec.collision = (*c == "hull" || *c == "decompose" || *c == "hacd") ? *c : resolve(*c);
+  }
+  if (!s.ok() || !visual) {
+    shape_ok = false;
+    return;
+  }
+  try {
+    def.mesh = LoadMeshModel(spec);
+  } catch (const InputError& e) {
+    for (const auto& p : e.problems()) {
+      s.Problem(p.field == "collision" ? "collision" : "visual",
+                fs::path(p.file).filename().string() + ": " + p.what);
+    }
+    shape_ok = false;
+    return;
+  }
+  const double size = def.mesh->bounds.sizes().maxCoeff();
+  if (!(size >= kMinMeshSizeM && size <= kMaxMeshSizeM)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the mesh is %.4g m across after its unit; objects are 5 mm to 1.5 m (is "
+                  "\"unit\" right?)",
+                  size);
+    s.Problem(has_scale ? "scale" : "unit", buf);
+    shape_ok = false;
+  }
+  if (def.mesh->volume_m3 < 1e-9) {
+    s.Problem("visual", "degenerate mass: the surface encloses no volume");
+    shape_ok = false;
+  }
+}
+
 void ParseShape(JsonObjectReader& top, AssetDef& def, bool& shape_ok) {
   shape_ok = false;
   const JsonNode* node = top.Node("shape", true, JsonNode::Type::kObject);
@@ -239,6 +311,8 @@ void ParseShape(JsonObjectReader& top, AssetDef& def, bool& shape_ok) {
       s.Problem("bottom_mm", "bottom " + Mm(b) + " must be lower than the height " + Mm(h));
       shape_ok = false;
     }
+  } else if (*type == "mesh") {
+    ParseMeshShape(s, def, shape_ok);
   } else if (*type == "compartment_box") {
     def.shape = ShapeKind::kCompartmentBox;
     const size_t before = def.compartments.size();
@@ -246,11 +320,21 @@ void ParseShape(JsonObjectReader& top, AssetDef& def, bool& shape_ok) {
     shape_ok = def.compartments.size() > before;
   } else {
     s.Problem("type", "unknown shape \"" + *type +
-                          "\" (expected box, cylinder, sphere, tube or compartment_box)");
+                          "\" (expected box, cylinder, sphere, tube, mesh or compartment_box)");
     shape_ok = false;
   }
   s.Finish();
   if (!s.ok()) shape_ok = false;
+}
+
+// Table I from geometry: grasp and obstruct outside, a hole where a cavity opens upward, and
+// place-on on a level face wide enough to stand on.
+SurfaceAffordances AutoAffordances(const MeshModel& m) {
+  SurfaceAffordances a;
+  a.side = kGrasp | kObstruct;
+  a.top = m.support ? kGrasp | kPlaceOn : kGrasp | kObstruct;
+  a.inside = m.container ? kHole : 0;
+  return a;
 }
 
 void ParsePoses(JsonObjectReader& top, AssetDef& def, bool shape_ok) {
@@ -273,8 +357,8 @@ void ParsePoses(JsonObjectReader& top, AssetDef& def, bool shape_ok) {
       }
     }
     vr.Finish();
-    if (shape_ok && def.shape != ShapeKind::kBox) {
-      top.Problem("poses", "only box shapes (cuboids) have a vertical pose");
+    if (shape_ok && def.shape != ShapeKind::kBox && def.shape != ShapeKind::kMesh) {
+      top.Problem("poses", "only box shapes (cuboids) and meshes have a vertical pose");
     } else if (vr.ok() && a != Eigen::Vector3d::Zero()) {
       def.has_vertical = true;
       def.R_vertical = Eigen::AngleAxisd(*angle * std::numbers::pi / 180.0, a).toRotationMatrix();
@@ -298,14 +382,54 @@ Eigen::AlignedBox3d AssetDef::LocalBounds() const {
     case ShapeKind::kSphere:
       return Eigen::AlignedBox3d(Eigen::Vector3d(-radius, -radius, 0),
                                  Eigen::Vector3d(radius, radius, 2 * radius));
+    case ShapeKind::kMesh:
+      return mesh ? mesh->bounds
+                  : Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   }
   return {};
+}
+
+double AssetDef::inner_radius() const {
+  if (shape == ShapeKind::kTube) return radius - wall;
+  if (is_container()) return mesh->cavity_radius;
+  return 0.0;
+}
+
+Eigen::Isometry3d AssetDef::X_OC() const {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  if (shape != ShapeKind::kMesh || !mesh) return X;
+  X.linear() = mesh->R_up.transpose();
+  X.translation() =
+      mesh->R_up.transpose() * Eigen::Vector3d(mesh->cavity_centre.x(), mesh->cavity_centre.y(), 0);
+  return X;
+}
+
+double AssetDef::cavity_floor() const {
+  return shape == ShapeKind::kMesh && mesh ? mesh->cavity_floor : bottom;
+}
+
+double AssetDef::cavity_rim() const {
+  return shape == ShapeKind::kMesh && mesh ? mesh->cavity_rim : height;
+}
+
+std::vector<Eigen::Vector3d> AssetDef::CollisionHullPoints() const {
+  if (shape == ShapeKind::kMesh && mesh) return mesh->hull_points;
+  std::vector<Eigen::Vector3d> out;
+  const Eigen::AlignedBox3d b = LocalBounds();
+  for (int i = 0; i < 8; ++i)
+    out.push_back(b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(i)));
+  return out;
 }
 
 namespace {
 
 // Bounds of the shape after rotation R (about O), as an axis-aligned box.
 Eigen::AlignedBox3d RotatedBounds(const AssetDef& a, const Eigen::Matrix3d& R) {
+  if (a.shape == ShapeKind::kMesh && a.mesh) {
+    Eigen::AlignedBox3d out;
+    for (const auto& p : a.mesh->hull_points) out.extend(R * p);
+    return out;
+  }
   const Eigen::AlignedBox3d b = a.LocalBounds();
   if (a.round() && R.isIdentity()) return b;
   Eigen::AlignedBox3d out;
@@ -315,9 +439,11 @@ Eigen::AlignedBox3d RotatedBounds(const AssetDef& a, const Eigen::Matrix3d& R) {
   return out;
 }
 
-const Eigen::Matrix3d& PoseRotation(const AssetDef& a, bool vertical) {
-  static const Eigen::Matrix3d kIdentity = Eigen::Matrix3d::Identity();
-  return vertical && a.has_vertical ? a.R_vertical : kIdentity;
+// The pose's rotation of O: a mesh is first stood upright (its file's up to +z).
+Eigen::Matrix3d PoseRotation(const AssetDef& a, bool vertical) {
+  const Eigen::Matrix3d up =
+      a.shape == ShapeKind::kMesh && a.mesh ? a.mesh->R_up : Eigen::Matrix3d::Identity();
+  return (vertical && a.has_vertical ? a.R_vertical : Eigen::Matrix3d::Identity()) * up;
 }
 
 }  // namespace
@@ -337,7 +463,7 @@ double AssetDef::RestingHeight(bool vertical) const {
 }
 
 Eigen::Isometry3d AssetDef::PoseOffset(bool vertical) const {
-  const Eigen::Matrix3d& R = PoseRotation(*this, vertical);
+  const Eigen::Matrix3d R = PoseRotation(*this, vertical);
   const Eigen::AlignedBox3d b = RotatedBounds(*this, R);
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = R;
@@ -390,7 +516,9 @@ AssetDef AssetFromJson(const JsonNode& root, const std::string& file) {
                                    : "shape \"compartment_box\" needs class \"box\"");
     }
   }
-  if (auto c = ParseColor(r, "color", true)) def.color = *c;
+  const bool is_mesh = def.shape == ShapeKind::kMesh;
+  if (is_mesh) def.color = Eigen::Vector3f::Constant(0.6f);
+  if (auto c = ParseColor(r, "color", !is_mesh)) def.color = *c;
   def.inside_color = def.color;
   if (auto c = ParseColor(r, "inside_color", false)) def.inside_color = *c;
   if (auto m = r.Number("mass_kg", true, 0.001, 50)) def.mass_kg = *m;
@@ -398,7 +526,19 @@ AssetDef AssetFromJson(const JsonNode& root, const std::string& file) {
   if (auto f = r.Number("rolling_friction", false, 0, 5)) def.rolling_friction = *f;
   if (auto e = r.Number("restitution", false, 0, 1)) def.restitution = *e;
 
-  if (const JsonNode* aff = r.Node("affordances", true, JsonNode::Type::kObject)) {
+  // A mesh's affordances are "auto" (from its geometry) unless listed.
+  const JsonNode* aff_any = root.Find("affordances");
+  const bool auto_aff = is_mesh && (!aff_any || aff_any->type == JsonNode::Type::kString);
+  if (auto_aff) {
+    if (aff_any) {
+      if (auto v = r.String("affordances", false); v && *v != "auto") {
+        r.Problem("affordances", "expected \"auto\" or lists {\"top\": [...], \"side\": [...]}");
+      }
+    }
+    if (def.mesh) def.affordances = AutoAffordances(*def.mesh);
+  }
+  if (const JsonNode* aff =
+          auto_aff ? nullptr : r.Node("affordances", true, JsonNode::Type::kObject)) {
     JsonObjectReader ar(*aff, file, "affordances", problems);
     def.affordances.top = ParseAffordanceList(ar, "top", true).value_or(0);
     def.affordances.side = ParseAffordanceList(ar, "side", true).value_or(0);
@@ -477,13 +617,53 @@ AssetCatalogue AssetCatalogue::LoadDir(const std::string& dir) {
   return cat;
 }
 
-std::string AssetCatalogue::DefaultDir() {
-  if (const char* env = std::getenv("SIMIP_ASSETS"); env && *env) return env;
-  return std::string(SIMIP_SOURCE_DIR) + "/assets";
+std::string AssetCatalogue::BuiltinDir() { return std::string(SIMIP_SOURCE_DIR) + "/assets"; }
+
+std::vector<std::string> AssetCatalogue::Dirs(const std::string& user_dirs) {
+  std::vector<std::string> dirs = {BuiltinDir()};
+  auto add = [&](const std::string& list) {
+    size_t at = 0;
+    while (at <= list.size()) {
+      const size_t end = std::min(list.find(':', at), list.size());
+      const std::string d = list.substr(at, end - at);
+      if (!d.empty() && std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
+      at = end + 1;
+    }
+  };
+  if (const char* env = std::getenv("SIMIP_ASSETS"); env && *env) add(env);
+  add(user_dirs);
+  return dirs;
+}
+
+AssetCatalogue AssetCatalogue::WithUserDirs(const std::string& user_dirs) {
+  const std::vector<std::string> dirs = Dirs(user_dirs);
+  AssetCatalogue cat = LoadDir(dirs[0]);
+  std::vector<InputProblem> problems;
+  for (size_t i = 1; i < dirs.size(); ++i) {
+    try {
+      const AssetCatalogue more = LoadDir(dirs[i]);
+      for (const auto& [name, def] : more.all()) {
+        if (const AssetDef* taken = cat.Find(name)) {
+          problems.push_back(
+              {def.file, 1, "name",
+               "\"" + name + "\" is taken by " + taken->file +
+                   (i == 1 && dirs[0] == BuiltinDir() && taken->file.rfind(BuiltinDir(), 0) == 0
+                        ? " (a built-in asset); choose another name"
+                        : "; choose another name")});
+          continue;
+        }
+        cat.Add(def);
+      }
+    } catch (const InputError& e) {
+      problems.insert(problems.end(), e.problems().begin(), e.problems().end());
+    }
+  }
+  if (!problems.empty()) throw InputError(std::move(problems));
+  return cat;
 }
 
 const AssetCatalogue& AssetCatalogue::Default() {
-  static const AssetCatalogue kDefault = LoadDir(DefaultDir());
+  static const AssetCatalogue kDefault = WithUserDirs("");
   return kDefault;
 }
 

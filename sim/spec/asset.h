@@ -1,24 +1,26 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 #include "core/view.h"
+#include "sim/assets/mesh_model.h"
 
 namespace simip::sim {
 
 /// The primitive an asset is made of. Every object asset is one primitive; a box asset is
 /// built from its compartment layout (floor, outer walls, dividers).
 enum class ShapeKind {
-  kBox,       ///< solid cuboid, `size` = full extents (x, y, z)
-  kCylinder,  ///< solid cylinder about z, `radius`, `height`
-  kSphere,    ///< `radius`
-  kTube,      ///< open-top hollow cylinder (cup, can, bowl): `radius` outer, `wall`, `bottom`
+  kBox,             ///< solid cuboid, `size` = full extents (x, y, z)
+  kCylinder,        ///< solid cylinder about z, `radius`, `height`
+  kSphere,          ///< `radius`
+  kTube,            ///< open-top hollow cylinder (cup, can, bowl): `radius` outer, `wall`, `bottom`
   kCompartmentBox,  ///< a box: see AssetDef::compartments and the box_* fields
+  kMesh,            ///< a user's mesh file: see AssetDef::mesh
 };
 
 /// Affordance bits (core/view.h AffordanceBit) of each kind of surface of an asset.
@@ -45,12 +47,15 @@ struct AssetDef {
 
   ShapeKind shape = ShapeKind::kBox;
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< kBox extents; kCompartmentBox outer size
-  double radius = 0;  ///< kCylinder, kSphere, kTube outer radius
-  double height = 0;  ///< kCylinder, kTube
-  double wall = 0;    ///< kTube wall; kCompartmentBox outer wall thickness
-  double bottom = 0;  ///< kTube floor thickness; kCompartmentBox floor thickness
-  double divider = 0; ///< kCompartmentBox divider thickness
+  double radius = 0;                               ///< kCylinder, kSphere, kTube outer radius
+  double height = 0;                               ///< kCylinder, kTube
+  double wall = 0;     ///< kTube wall; kCompartmentBox outer wall thickness
+  double bottom = 0;   ///< kTube floor thickness; kCompartmentBox floor thickness
+  double divider = 0;  ///< kCompartmentBox divider thickness
   std::vector<Compartment> compartments;  ///< kCompartmentBox only
+  /// kMesh only: the surface, convex parts and what the geometry affords. The object frame O of
+  /// a mesh is the file's own frame after scaling; its upright pose turns the file's up to +z.
+  std::shared_ptr<const MeshModel> mesh;
 
   Eigen::Vector3f color = Eigen::Vector3f::Constant(0.5f);         ///< linear RGB in [0, 1]
   Eigen::Vector3f inside_color = Eigen::Vector3f::Constant(0.5f);  ///< tube inside / box floor
@@ -66,10 +71,19 @@ struct AssetDef {
   bool has_vertical = false;
   Eigen::Matrix3d R_vertical = Eigen::Matrix3d::Identity();
 
-  bool is_container() const { return shape == ShapeKind::kTube; }
+  /// A tube, or a mesh with a cavity that opens upward.
+  bool is_container() const {
+    return shape == ShapeKind::kTube || (shape == ShapeKind::kMesh && mesh && mesh->container);
+  }
   bool is_box() const { return shape == ShapeKind::kCompartmentBox; }
-  /// Inner radius of a container (radius − wall); 0 otherwise.
-  double inner_radius() const { return is_container() ? radius - wall : 0.0; }
+  /// Inner radius of a container (radius − wall; a mesh's inscribed cavity circle); 0 otherwise.
+  double inner_radius() const;
+  /// The cavity frame C of a container in O: z up (the upright pose), origin on the cavity's
+  /// axis at O's height 0 for a tube, at the upright frame's height 0 for a mesh.
+  Eigen::Isometry3d X_OC() const;
+  /// Height in C of a container's inner floor and of its rim.
+  double cavity_floor() const;
+  double cavity_rim() const;
   /// Axis-aligned bounds of the shape in the object frame O.
   Eigen::AlignedBox3d LocalBounds() const;
   /// Radius of the smallest circle about O's z axis that contains the footprint.
@@ -82,6 +96,8 @@ struct AssetDef {
   /// lowest point is at z = 0 and its footprint centred on O's z axis.
   Eigen::Isometry3d PoseOffset(bool vertical) const;
   /// Round footprint (cylinder, sphere, tube) as opposed to rectangular.
+  /// Points of the collision shape in O whose hull is the shape (a mesh's convex parts).
+  std::vector<Eigen::Vector3d> CollisionHullPoints() const;
   bool round() const {
     return shape == ShapeKind::kCylinder || shape == ShapeKind::kSphere ||
            shape == ShapeKind::kTube;
@@ -95,9 +111,15 @@ class AssetCatalogue {
   /// Loads every `*.json` in `dir` (sorted by file name) and validates each. Throws
   /// InputError listing every problem (file:line: field: what).
   static AssetCatalogue LoadDir(const std::string& dir);
-  /// The bundled catalogue: $SIMIP_ASSETS if set, else the source tree's assets/.
+  /// The bundled assets and the user's: the source tree's assets/, then every folder of
+  /// $SIMIP_ASSETS (colon-separated).
   static const AssetCatalogue& Default();
-  static std::string DefaultDir();
+  /// The bundled assets, $SIMIP_ASSETS, then the folders of `user_dirs` (colon-separated, as
+  /// `--assets` gives them). A user asset may not take a name that is already taken.
+  static AssetCatalogue WithUserDirs(const std::string& user_dirs);
+  /// Every folder WithUserDirs reads, in order.
+  static std::vector<std::string> Dirs(const std::string& user_dirs);
+  static std::string BuiltinDir();
 
   void Add(AssetDef def);
   const AssetDef* Find(const std::string& name) const;

@@ -415,24 +415,16 @@ class SceneParser {
   }
 
   void CheckDuplicates() {
-    std::map<std::string, size_t> names, assets;
+    // One asset may appear many times, under distinct names.
+    std::map<std::string, size_t> names;
     for (size_t i = 0; i < scene_.objects.size(); ++i) {
       const ObjectSpec& o = scene_.objects[i];
-      if (!o.name.empty()) {
-        auto [it, fresh] = names.emplace(o.name, i);
-        if (!fresh) {
-          ObjectProblem(
-              i, "name",
-              "duplicate name " + Quote(o.name) + " (also " + ObjectField(it->second) + ")");
-        }
-      }
-      if (defs_[i]) {
-        auto [it, fresh] = assets.emplace(o.asset, i);
-        if (!fresh) {
-          ObjectProblem(i, "asset",
-                        "asset " + Quote(o.asset) + " is used twice (also " +
-                            ObjectField(it->second) + "); the catalogue holds one of each");
-        }
+      if (o.name.empty()) continue;
+      auto [it, fresh] = names.emplace(o.name, i);
+      if (!fresh) {
+        ObjectProblem(
+            i, "name",
+            "duplicate name " + Quote(o.name) + " (also " + ObjectField(it->second) + ")");
       }
     }
   }
@@ -738,7 +730,7 @@ class PackEstimator {
     if (depth > static_cast<int>(parent_.size())) return h;
     for (size_t c = 0; c < parent_.size(); ++c) {
       if (parent_[c] == static_cast<int>(i)) {
-        h = std::max(h, defs_[i]->bottom + GroupHeight(c, vertical_[c], depth + 1));
+        h = std::max(h, defs_[i]->cavity_floor() + GroupHeight(c, vertical_[c], depth + 1));
       }
     }
     return h;

@@ -121,7 +121,7 @@ class ExecutorTest : public ::testing::Test {
 TEST_F(ExecutorTest, CupCarriesTheAppleIntoACompartment) {
   // Grasped at the rim: the ray hits the cup's wall, not the apple inside it.
   const Eigen::Vector3d g = Top("yellow_cup", cat_.Get("yellow_cup").radius - 0.0015);
-  GripperCommand c = Cmd(g, {});
+  GripperCommand c = Cmd(g, Eigen::Vector3d::Zero());
   c.place_gripper_W = Target("yellow_cup", g, c, CompartmentFloor("compartment_5"));
   const ExecutionResult r = Execute(c);
   EXPECT_TRUE(r.grasped);
@@ -139,7 +139,7 @@ TEST_F(ExecutorTest, CupCarriesTheAppleIntoACompartment) {
 TEST_F(ExecutorTest, GraspAtTheCupsCentreTakesTheAppleInIt) {
   const Eigen::Vector3d top = Top("yellow_cup");
   const RayHit hit = world_->RayDown(top.x(), top.y());
-  GripperCommand c = Cmd(top, {});
+  GripperCommand c = Cmd(top, Eigen::Vector3d::Zero());
   c.place_gripper_W = Target("red_apple", hit.p_W, c, CompartmentFloor("compartment_1"));
   ASSERT_TRUE(Execute(c).grasped);
   EXPECT_EQ(held_, world_->FindBody("red_apple"));
@@ -229,7 +229,7 @@ TEST_F(ExecutorTest, CuboidTurnedAboutAnOffCentreGraspEndsWhereTheRigidTurnSays)
 
 TEST_F(ExecutorTest, RollAndTurnStandTheCuboidUpInANarrowCompartment) {
   const Eigen::Vector3d g = Top("blue_cuboid");
-  GripperCommand c = Cmd(g, {}, 60);
+  GripperCommand c = Cmd(g, Eigen::Vector3d::Zero(), 60);
   c.flip = true;
   c.flip_axis_W = State("blue_cuboid").X_WO.linear() * Eigen::Vector3d::UnitY();
   c.flip_axis_W.z() = 0;
@@ -248,7 +248,7 @@ TEST_F(ExecutorTest, NoSnappingToCompartmentCentres) {
   Eigen::Vector3d place = CompartmentFloor("compartment_2");
   place.x() += 0.012;
   const Eigen::Vector3d g = Top("blue_cuboid");
-  GripperCommand c = Cmd(g, {});
+  GripperCommand c = Cmd(g, Eigen::Vector3d::Zero());
   c.place_gripper_W = Target("blue_cuboid", g, c, place);
   const int body = world_->FindBody("blue_cuboid");
   ASSERT_TRUE(Execute(c).grasped);
@@ -285,7 +285,7 @@ TEST_F(ExecutorTest, BowlLoweredOntoADividerEndsOnItTilted) {
   const Eigen::Vector3d want(divider_x + 0.015, 0.05 + (c1->min_m.y() + c1->max_m.y()) / 2,
                              box.bottom);
   const Eigen::Vector3d g = Top("blue_bowl", 0.068);
-  GripperCommand c = Cmd(g, {});
+  GripperCommand c = Cmd(g, Eigen::Vector3d::Zero());
   c.place_gripper_W = Target("blue_bowl", g, c, want);
   const ExecutionResult r = Execute(c);
   ASSERT_TRUE(r.grasped);
@@ -305,7 +305,7 @@ TEST_F(ExecutorTest, NoiseIsSeededAndMovesTheGripper) {
   noisy.noise.pos_mm = 5;
   noisy.noise.seed = 7;
   const Eigen::Vector3d g = Top("blue_cuboid");
-  GripperCommand c = Cmd(g, {}, 15);
+  GripperCommand c = Cmd(g, Eigen::Vector3d::Zero(), 15);
   c.place_gripper_W = Target("blue_cuboid", g, c, CompartmentFloor("compartment_2"));
   World a(scene_, cat_), b(scene_, cat_);
   a.Settle();
@@ -319,7 +319,7 @@ TEST_F(ExecutorTest, NoiseIsSeededAndMovesTheGripper) {
 
 TEST_F(ExecutorTest, SameCommandSameOutcomeBitForBit) {
   const Eigen::Vector3d g = Top("blue_cuboid");
-  GripperCommand c = Cmd(g, {}, 15);
+  GripperCommand c = Cmd(g, Eigen::Vector3d::Zero(), 15);
   c.place_gripper_W = Target("blue_cuboid", g, c, CompartmentFloor("compartment_2"));
   Execute(c);
   World again(scene_, cat_);

@@ -163,7 +163,9 @@ TEST_F(JudgeTest, TiltThresholdIsTenDegrees) {
     const SceneVerdict v = Judge({Obj("yellow_cup", X)});
     EXPECT_NEAR(v.objects[0].tilt_deg, deg, 1e-6);
     EXPECT_EQ(v.objects[0].packed, deg < 10.0) << deg << " " << v.objects[0].why;
-    if (deg > 10.0) EXPECT_EQ(v.objects[0].why, "tipped");
+    if (deg > 10.0) {
+      EXPECT_EQ(v.objects[0].why, "tipped");
+    }
   }
 }
 
@@ -199,7 +201,9 @@ TEST_F(JudgeTest, AtRestBelowOneCentimetrePerSecondAndPointTwoRadians) {
     const SceneVerdict v = Judge({b});
     EXPECT_EQ(v.objects[0].at_rest, rest) << lin << " " << ang;
     EXPECT_EQ(v.objects[0].packed, rest);
-    if (!rest) EXPECT_EQ(v.objects[0].why, "moving");
+    if (!rest) {
+      EXPECT_EQ(v.objects[0].why, "moving");
+    }
   }
 }
 

@@ -221,13 +221,16 @@ TEST(AssetCatalogue, LoadDirCollectsProblemsOfAllFiles) {
   }
 }
 
-TEST(AssetCatalogue, DefaultDirFollowsTheEnvironment) {
+TEST(AssetCatalogue, UserFoldersComeFromTheEnvironmentAndTheFlag) {
   const char* old = std::getenv("SIMIP_ASSETS");
   const std::string saved = old ? old : "";
-  setenv("SIMIP_ASSETS", "/somewhere/else", 1);
-  EXPECT_EQ(AssetCatalogue::DefaultDir(), "/somewhere/else");
+  setenv("SIMIP_ASSETS", "/somewhere/else:/and/there", 1);
+  EXPECT_EQ(AssetCatalogue::Dirs("/mine"),
+            (std::vector<std::string>{AssetCatalogue::BuiltinDir(), "/somewhere/else", "/and/there",
+                                      "/mine"}));
   unsetenv("SIMIP_ASSETS");
-  EXPECT_EQ(AssetCatalogue::DefaultDir(), std::string(SIMIP_SOURCE_DIR) + "/assets");
+  EXPECT_EQ(AssetCatalogue::Dirs(""),
+            std::vector<std::string>{std::string(SIMIP_SOURCE_DIR) + "/assets"});
   if (old) setenv("SIMIP_ASSETS", saved.c_str(), 1);
 }
 

@@ -50,7 +50,6 @@ const BadCase kBadCases[] = {
     {"box_as_object", "box_as_object.json:6: objects[1].asset: \"box_b\" is a box"},
     {"object_as_box", "object_as_box.json:3: box.asset: \"yellow_cup\" is an object, not a box"},
     {"duplicate_name", "duplicate_name.json:6: objects[1].name: duplicate name \"yellow_cup\" (also objects[0])"},
-    {"same_asset_twice", "same_asset_twice.json:6: objects[1].asset: asset \"yellow_cup\" is used twice (also objects[0])"},
     {"empty_name", "empty_name.json:5: objects[0].name: must not be empty"},
     {"overlap_objects", "overlap_objects.json:6: objects[1]: overlaps objects[0] (\"yellow_cup\")"},
     {"too_close", "too_close.json:6: objects[1]: overlaps objects[0] (\"yellow_cup\") (or is closer than 2.0 mm"},
@@ -101,6 +100,13 @@ INSTANTIATE_TEST_SUITE_P(Files, BadScene, ::testing::ValuesIn(kBadCases),
                          [](const ::testing::TestParamInfo<BadCase>& p) {
                            return std::string(p.param.file);
                          });
+
+TEST(SceneLoad, OneAssetMayAppearManyTimesUnderDistinctNames) {
+  const SceneSpec s = LoadScene(kBad + "same_asset_twice_ok.json", Cat());
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_EQ(s.objects[0].asset, s.objects[1].asset);
+  EXPECT_NE(s.objects[0].name, s.objects[1].name);
+}
 
 TEST(SceneLoad, CollectsEveryProblem) {
   const std::string msg = LoadError(kBad + "two_problems.json");
