@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: setup configure build demo test sanitize bench fuzz clean
+.PHONY: setup configure build demo test sanitize bench fuzz clean python-install
 
 setup:
 	@bash scripts/setup.sh
@@ -34,6 +34,11 @@ sanitize: setup
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS) -L 'unit|render|scenario'
+
+# `import simip` from any folder for PYTHON (default python3; the module's CPython version).
+PYTHON ?= python3
+python-install: build
+	@bash scripts/python_install.sh $(BUILD) $(PYTHON)
 
 bench: build
 	@bash scripts/bench.sh $(BUILD)

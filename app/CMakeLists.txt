@@ -9,7 +9,7 @@ add_library(simip_app
   cmd_loop.cc
   cmd_render.cc
 )
-target_link_libraries(simip_app PUBLIC simip::loop CLI11::CLI11)
+target_link_libraries(simip_app PUBLIC simip::loop simip::import CLI11::CLI11)
 simip_target_defaults(simip_app)
 
 add_executable(simip main.cc)

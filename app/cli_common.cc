@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 
 #include "core/errors.h"
@@ -12,9 +13,44 @@
 
 namespace simip::app {
 
+namespace {
+
+std::vector<std::string>& SceneDirs() {
+  static std::vector<std::string> dirs;
+  return dirs;
+}
+
+}  // namespace
+
+void UseSceneAssets(const std::vector<std::string>& paths) {
+  namespace fs = std::filesystem;
+  auto add = [](const std::string& scene) {
+    for (const auto& d : sim::SceneAssetDirs(scene)) {
+      auto& dirs = SceneDirs();
+      if (std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
+    }
+  };
+  for (const std::string& p : paths) {
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<std::string> files;
+      for (const auto& e : fs::recursive_directory_iterator(p, ec)) {
+        if (e.is_regular_file() && e.path().extension() == ".json")
+          files.push_back(e.path().string());
+      }
+      std::sort(files.begin(), files.end());
+      for (const auto& f : files) add(f);
+    } else if (fs::is_regular_file(p, ec)) {
+      add(p);
+    }
+  }
+}
+
 std::string CommonOptions::AssetDirs() const {
   std::string dirs;
-  for (const auto& d : assets) {
+  std::vector<std::string> all = assets;
+  all.insert(all.end(), SceneDirs().begin(), SceneDirs().end());
+  for (const auto& d : all) {
     if (!dirs.empty()) dirs += ':';
     dirs += d;
   }
@@ -22,7 +58,7 @@ std::string CommonOptions::AssetDirs() const {
 }
 
 const sim::AssetCatalogue& Catalogue(const CommonOptions& o) {
-  if (o.assets.empty()) return sim::AssetCatalogue::Default();
+  if (o.assets.empty() && SceneDirs().empty()) return sim::AssetCatalogue::Default();
   static std::unique_ptr<sim::AssetCatalogue> custom;
   if (!custom) {
     custom =
@@ -33,7 +69,11 @@ const sim::AssetCatalogue& Catalogue(const CommonOptions& o) {
 
 sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
                              bool random_scene) {
-  if (random_scene) return sim::RandomScene(o.seed, Catalogue(o));
+  if (random_scene) {
+    sim::RandomSceneOptions r;
+    if (!o.objects.empty()) r.objects = sim::ParseObjectList(o.objects, Catalogue(o));
+    return sim::RandomScene(o.seed, Catalogue(o), r);
+  }
   if (scene_path.empty())
     throw InputError("SCENE", 0, "", "a scene file or --random-scene is required");
   if (auto id = loop::ParseBenchSceneId(scene_path)) {

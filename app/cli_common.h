@@ -15,9 +15,14 @@ struct CommonOptions {
   uint64_t seed = 0;
   bool quiet = false;
   std::vector<std::string> assets;  ///< --assets DIR (repeatable): the user's asset folders
+  std::string objects;              ///< --objects jar*3,mug: what random scenes are drawn from
   /// The folders colon-separated, as worker options carry them.
   std::string AssetDirs() const;
 };
+
+/// Adds the asset folders the scene files (or the scenes under folders) name in "assets"; call
+/// before the first Catalogue().
+void UseSceneAssets(const std::vector<std::string>& paths);
 
 /// The catalogue named by --assets, or the bundled one.
 const sim::AssetCatalogue& Catalogue(const CommonOptions& o);

@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "core/errors.h"
 #include "core/io.h"
+#include "sim/assets/rest_poses.h"
 #include "sim/spec/asset.h"
 
 namespace simip::app {
@@ -139,6 +140,10 @@ int CheckAsset(const std::string& file) {
               m.parts.size() == 1 ? "" : "s");
   std::printf("rests upright %.1f mm high%s\n", a.RestingHeight(false) * 1e3,
               a.has_vertical ? "; has a vertical pose" : "");
+  for (const sim::RestPose& p : sim::FindRestPoses(m)) {
+    std::printf("rest pose: %3.0f%% of 48 drops, tilted %5.1f deg from upright, %.1f mm high\n",
+                100 * p.fraction, p.tilt_deg, p.height_m * 1e3);
+  }
   if (m.container) {
     std::printf("container: cavity %.1f mm across, floor %.1f mm, rim %.1f mm (upright frame)\n",
                 2e3 * m.cavity_radius, m.cavity_floor * 1e3, m.cavity_rim * 1e3);
@@ -149,6 +154,12 @@ int CheckAsset(const std::string& file) {
 
 int RunAssets(const AssetsArgs& args) {
   if (!args.check.empty()) return CheckAsset(args.check);
+  if (!args.import_file.empty()) {
+    const sim::ImportResult r = sim::ImportAsset(args.import_file, args.import);
+    for (const auto& n : r.notes) std::printf("%s\n", n.c_str());
+    std::printf("wrote %s\n", r.asset_file.c_str());
+    return CheckAsset(r.asset_file);
+  }
   const auto& catalogue = Catalogue(args.common);
   if (args.json) {
     for (const auto& [name, a] : catalogue.all()) {

@@ -95,6 +95,8 @@ int RunGenerate(const GenerateArgs& args) {
   s.scale = args.scale;
   s.png_compression = args.png_compression;
   s.occluder_free = args.occluder_free;
+  if (!args.common.objects.empty())
+    s.objects = sim::ParseObjectList(args.common.objects, Catalogue(args.common));
   s.randomize = ParseRandomize(args.randomize);
   if (args.folds > 0) {
     s.folds = args.folds;

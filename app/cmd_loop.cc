@@ -229,6 +229,12 @@ int RunRun(const RunArgs& args) {
     std::fprintf(stderr, "expectation not met: %s\n", expect.c_str());
     return 1;
   }
+  // A planner that crashed, timed out or answered nonsense fails the command, so CI notices
+  // (the run's outputs are written all the same).
+  if (!run.planner_error.empty()) {
+    std::fprintf(stderr, "error: the planner failed: %s\n", run.planner_error.c_str());
+    return 1;
+  }
   return 0;
 }
 
@@ -269,6 +275,13 @@ int RunBenchCommand(const BenchArgs& args) {
   if (o.methods.empty()) throw InputError("--methods", 0, "", "no method given");
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   o.scene_set = args.scene_set;
+  if (!args.common.objects.empty()) {
+    if (o.scene_set == "paper") {
+      throw InputError("--objects", 0, "",
+                       "the paper scene set draws the paper's objects; use --scene-set random");
+    }
+    o.objects = sim::ParseObjectList(args.common.objects, Catalogue(args.common));
+  }
   o.perception = args.perception;
   planner::CheckCompletion(args.completion);
   o.completion = args.completion;

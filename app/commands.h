@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "app/cli_common.h"
+#include "sim/assets/import.h"
 
 namespace simip::app {
 
@@ -22,7 +23,9 @@ int RunRender(const RenderArgs& args);
 struct AssetsArgs {
   CommonOptions common;
   bool json = false;
-  std::string check;  ///< `simip assets check FILE`
+  std::string check;        ///< `simip assets check FILE`
+  std::string import_file;  ///< `simip assets import FILE`
+  sim::ImportOptions import;
 };
 /// `simip assets`: one line per asset (name, class, shape and size).
 int RunAssets(const AssetsArgs& args);

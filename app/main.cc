@@ -49,6 +49,13 @@ void AddCommon(CLI::App* cmd, CommonOptions& o, const std::string& default_out,
         ->type_name("DIR");
 }
 
+void AddObjectsOption(CLI::App& cmd, CommonOptions& o) {
+  cmd.add_option("--objects", o.objects,
+                 "random scenes from these assets, with counts (jar*3,mug,red_apple; your own with "
+                 "--assets); default: a random subset of the bundled objects")
+      ->type_name("LIST");
+}
+
 void AddBoxLayoutOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--box-layout", value,
                  "learned perception: compartments from the box's fitted layout (on) or the "
@@ -70,6 +77,7 @@ int main(int argc, char** argv) {
   AddCommon(c_render, render.common, "out/render");
   c_render->add_option("SCENE", render.scene, "scene file (simip-scene/1)");
   c_render->add_flag("--random-scene", render.random_scene, "draw a random scene from --seed");
+  AddObjectsOption(*c_render, render.common);
   c_render->add_flag("--top-only", render.top_only, "render the top camera only");
   c_render->add_flag("--randomize-appearance", render.randomize_appearance,
                      "table colour and light drawn from --seed");
@@ -85,6 +93,7 @@ int main(int argc, char** argv) {
   AddCommon(c_plan, plan.common, "out/plan");
   c_plan->add_option("SCENE", plan.scene, "scene file");
   c_plan->add_flag("--random-scene", plan.random_scene, "draw a random scene from --seed");
+  AddObjectsOption(*c_plan, plan.common);
   c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
       ->capture_default_str();
   c_plan
@@ -111,6 +120,7 @@ int main(int argc, char** argv) {
   AddCommon(c_run, run.common, "out/run");
   c_run->add_option("SCENE", run.scene, "scene file");
   c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
+  AddObjectsOption(*c_run, run.common);
   c_run
       ->add_option("--method", run.method,
                    "simip | simip-greedy | simip-nocompletion | simip-replan | best-first | random")
@@ -215,6 +225,7 @@ int main(int argc, char** argv) {
   AddBoxLayoutOption(*c_bench, bench.box_layout);
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
+  AddObjectsOption(*c_bench, bench.common);
   c_bench->add_option("--scene-set", bench.scene_set, "random | paper (plan lengths as Table III)")
       ->capture_default_str()
       ->check(CLI::IsMember({"random", "paper"}));
@@ -271,6 +282,7 @@ int main(int argc, char** argv) {
   c_generate
       ->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
       ->check(CLI::Range(1, 1000));
+  AddObjectsOption(*c_generate, generate.common);
   c_generate->add_flag("--occluder-free", generate.occluder_free,
                        "also each occluded object's amodal mask and the top view without the "
                        "objects in front (completion ground truth)");
@@ -292,6 +304,23 @@ int main(int argc, char** argv) {
       "an asset file's size, watertightness, volume, mass, inertia, convex parts, "
       "cavity and warnings; exit 2 if it would break physics or labels");
   c_assets_check->add_option("FILE", assets.check, "an asset JSON file")->required();
+  auto* c_assets_import = c_assets->add_subcommand(
+      "import", "write DIR/NAME.json for a single-link URDF or a bare mesh (OBJ, PLY, STL, glTF)");
+  c_assets_import->add_option("FILE", assets.import_file, "FILE.urdf or a mesh file")->required();
+  c_assets_import->add_option("--out", assets.import.out_dir, "folder for the asset")
+      ->required()
+      ->type_name("DIR");
+  c_assets_import->add_option("--name", assets.import.name,
+                              "asset name (default: the URDF robot's name or the file's stem)");
+  c_assets_import->add_option("--class", assets.import.cls,
+                              "can, cup, plate, bowl, apple or cuboid (default: from the name)");
+  c_assets_import->add_option("--unit", assets.import.unit, "a bare mesh's unit")
+      ->check(CLI::IsMember({"m", "cm", "mm"}));
+  c_assets_import
+      ->add_option("--mass", assets.import.mass_kg,
+                   "kg (default: the URDF's inertial mass, else 0.1)")
+      ->check(CLI::Range(0.001, 50.0))
+      ->type_name("KG");
   simip::app::DescribeArgs describe;
   auto* c_describe = app.add_subcommand("describe", "an asset's shape; a box's compartments");
   AddCommon(c_describe, describe.common, "", kAssets);
@@ -400,6 +429,12 @@ int main(int argc, char** argv) {
   }
 
   try {
+    // Scenes that name their asset folders ("assets") bring them along.
+    if (*c_render) simip::app::UseSceneAssets({render.scene});
+    if (*c_plan) simip::app::UseSceneAssets({plan.scene});
+    if (*c_run) simip::app::UseSceneAssets({run.scene});
+    if (*c_execute) simip::app::UseSceneAssets({execute.scene});
+    if (*c_check) simip::app::UseSceneAssets(check.paths);
     if (*c_render) return simip::app::RunRender(render);
     if (*c_self) return simip::app::RunSelfcheck(selfcheck);
     if (*c_plan) return simip::app::RunPlan(plan);

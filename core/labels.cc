@@ -63,11 +63,17 @@ Json LabelsToJson(const SceneLabels& labels) {
   Json cams = Json::object();
   for (const auto& c : labels.cameras) cams[c.name] = CameraToJson(c);
   j["cameras"] = cams;
+  // What the ids of class.png mean (COCO's categories follow the same ids).
+  Json classes = Json::object();
+  for (int c = 1; c < kNumClasses; ++c)
+    classes[std::to_string(c)] = ClassName(static_cast<ObjectClass>(c));
+  j["classes"] = classes;
   Json objs = Json::array();
   for (const auto& o : labels.objects) {
     Json jo;
     jo["id"] = o.id;
     jo["name"] = o.name;
+    if (!o.asset.empty()) jo["asset"] = o.asset;
     jo["class"] = ClassName(o.cls);
     jo["lying"] = o.vertical ? "vertical" : "horizontal";
     jo["bbox"] = {o.bbox[0], o.bbox[1], o.bbox[2], o.bbox[3]};
@@ -96,6 +102,7 @@ SceneLabels LabelsFromJson(const Json& j, const std::string& file) {
       ObjectLabel o;
       o.id = jo.at("id").get<int>();
       o.name = jo.at("name").get<std::string>();
+      if (jo.contains("asset")) o.asset = jo.at("asset").get<std::string>();
       o.cls = ClassFromName(jo.at("class").get<std::string>());
       o.vertical = jo.at("lying").get<std::string>() == "vertical";
       for (int i = 0; i < 4; ++i) o.bbox[i] = jo.at("bbox").at(i).get<int>();

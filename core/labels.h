@@ -14,6 +14,7 @@ namespace simip {
 struct ObjectLabel {
   int id = 0;  ///< value in instance.png (1…); the box has an id too
   std::string name;
+  std::string asset;  ///< the asset it is an instance of (one asset may appear many times)
   ObjectClass cls = ObjectClass::kNone;
   bool vertical = false;       ///< "lying": horizontal / vertical
   int bbox[4] = {0, 0, 0, 0};  ///< top view visible bbox x, y, w, h (px); zeros if unseen

@@ -67,7 +67,7 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     const Method& method = o.methods[w.method];
     const std::string file = RunFile(o.out, w.index, method.name, w.repeat);
     if (fs::exists(file)) continue;  // resume (checked against the hash before)
-    const sim::SceneSpec scene = BenchScene(o.seed, w.index, catalogue, o.scene_set);
+    const sim::SceneSpec scene = BenchScene(o.seed, w.index, catalogue, o.scene_set, o.objects);
     LoopOptions lo;
     lo.method = method;
     lo.seed = Rng::Derive(o.seed, static_cast<uint64_t>(w.index));
@@ -127,13 +127,13 @@ int CountRunFiles(const std::string& dir) {
 }  // namespace
 
 sim::SceneSpec BenchScene(uint64_t seed, int g, const sim::AssetCatalogue& catalogue,
-                          const std::string& scene_set) {
+                          const std::string& scene_set, const std::vector<std::string>& objects) {
   sim::SceneSpec s;
   if (scene_set == "paper") {
     // PaperScene's plan lengths follow Table III over consecutive seeds.
     s = sim::PaperScene(seed * 1000003ull + static_cast<uint64_t>(g), catalogue);
   } else {
-    s = sim::RandomPackableScene(Rng::Derive(seed, static_cast<uint64_t>(g)), catalogue);
+    s = sim::RandomPackableScene(Rng::Derive(seed, static_cast<uint64_t>(g)), catalogue, objects);
   }
   s.file = scene_set + ":" + std::to_string(seed) + ":" + std::to_string(g);
   return s;
@@ -175,6 +175,11 @@ std::string BenchOptionsHash(const BenchOptions& o) {
                 o.completion == "on" ? "" : ("completion=" + o.completion + ";").c_str(),
                 o.box_layout ? "" : "box_layout=off;");
   h.Update(line);
+  if (!o.objects.empty()) {
+    std::string objects = "objects=";
+    for (const auto& n : o.objects) objects += n + ",";
+    h.Update(objects + ";");
+  }
   // Every asset folder's files (JSON, meshes, textures) are part of the configuration.
   for (const std::string& assets : sim::AssetCatalogue::Dirs(o.assets_dir)) {
     std::vector<fs::path> files;

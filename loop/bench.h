@@ -25,6 +25,7 @@ struct BenchOptions {
   std::string posedict_dir;           ///< pose dictionary directory
   std::string assets_dir;             ///< empty = bundled
   std::string scene_set = "random";   ///< random | paper (docs/judge.md)
+  std::vector<std::string> objects;   ///< `--objects` for the random set (ParseObjectList)
   int folds = 1;                      ///< disjoint test sets of `scenes` scenes each
   int random_repeats = 1;             ///< runs of the `random` method per scene (paper: 4)
   std::string perception = "oracle";  ///< oracle | learned | learned-rgbd
@@ -44,8 +45,10 @@ struct BenchOptions {
 /// the independent packability check (sim::CheckPackable) accepts it; `paper` — the number of
 /// groups outside drawn so that plan lengths follow the paper's Table III (sim::PaperScene).
 /// Never filtered by any planner's model.
+/// `objects` (ParseObjectList) draws the random set from those; the paper set ignores it.
 sim::SceneSpec BenchScene(uint64_t seed, int g, const sim::AssetCatalogue& catalogue,
-                          const std::string& scene_set = "random");
+                          const std::string& scene_set = "random",
+                          const std::vector<std::string>& objects = {});
 
 /// A bench scene named as in run.json's "scene": SET:SEED:INDEX (SET = paper | random).
 struct BenchSceneId {

@@ -91,8 +91,9 @@ Json VerdictJson(const sim::SceneVerdict& v) {
 /// One scene: reset, observe, step with the executor, plan with the built-in planners, judge.
 class Env {
  public:
-  Env(const std::string& scene, uint64_t seed, double scale, int max_steps)
-      : cat_(sim::AssetCatalogue::Default()),
+  Env(const std::string& scene, uint64_t seed, double scale, int max_steps,
+      const std::vector<std::string>& assets)
+      : cat_(Catalogue(assets)),
         scene_arg_(scene),
         spec_(SceneFrom(scene, seed, cat_)),
         rig_(CameraRig::Default(scale)),
@@ -284,7 +285,18 @@ class Env {
     return {{"judge", VerdictJson(v)}, {"steps", steps_}};
   }
 
-  const sim::AssetCatalogue& cat_;
+  // The bundled assets and the user's folders (docs/assets.md).
+  static sim::AssetCatalogue Catalogue(const std::vector<std::string>& assets) {
+    if (assets.empty()) return sim::AssetCatalogue::Default();
+    std::string dirs;
+    for (const auto& d : assets) {
+      if (!dirs.empty()) dirs += ':';
+      dirs += d;
+    }
+    return sim::AssetCatalogue::WithUserDirs(dirs);
+  }
+
+  const sim::AssetCatalogue cat_;
   std::string scene_arg_;
   sim::SceneSpec spec_;
   CameraRig rig_;
@@ -323,10 +335,12 @@ PYBIND11_MODULE(simip, m) {
   m.doc() = "simip: a physics-backed testbed for image-based task planning (docs/python.md)";
   py::register_exception<simip::InputError>(m, "InputError", PyExc_ValueError);
   py::class_<Env>(m, "Env")
-      .def(py::init<const std::string&, uint64_t, double, int>(), py::arg("scene") = "",
-           py::arg("seed") = 0, py::arg("scale") = 1.0, py::arg("max_steps") = 16,
+      .def(py::init<const std::string&, uint64_t, double, int, const std::vector<std::string>&>(),
+           py::arg("scene") = "", py::arg("seed") = 0, py::arg("scale") = 1.0,
+           py::arg("max_steps") = 16, py::arg("assets") = std::vector<std::string>{},
            "A scene file, a bench scene id ('paper:1:3'), or '' for a random scene from `seed`; "
-           "an episode is truncated after `max_steps` steps.")
+           "an episode is truncated after `max_steps` steps. `assets`: folders of your own "
+           "assets beside the bundled ones.")
       .def("reset", &Env::Reset, py::kw_only(), py::arg("seed") = py::none(),
            py::arg("options") = py::none(),
            "Rebuild and settle the scene; returns (observation, info).")

@@ -11,7 +11,7 @@ lock=/tmp/simip-build.lock
 
 CXX=clang++ flock "$lock" cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSIMIP_FUZZ_ONLY=ON >/dev/null
-flock "$lock" cmake --build "$build" --target scene_fuzz -j 2 >/dev/null
+flock "$lock" cmake --build "$build" --target scene_fuzz mesh_fuzz -j 2 >/dev/null
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
@@ -30,3 +30,16 @@ if [ "$status" -ne 0 ]; then
   exit 1
 fi
 echo "fuzz: $(grep -E '^Done [0-9]+ runs' "$build/fuzz.log" || echo "$runs runs") — no crash"
+
+# The mesh loaders (Assimp's formats, the convex decomposition, URDF import).
+mesh_runs="${FUZZ_MESH_RUNS:-600}"
+cp -r "$root/tests/fuzz/mesh_corpus" "$work/mesh_corpus"
+status=0
+"$build/tests/fuzz/mesh_fuzz" -runs="$mesh_runs" -max_len=8192 -timeout=20 -rss_limit_mb=2048 \
+  -artifact_prefix="$artifacts/mesh-" "$work/mesh_corpus" >"$build/mesh_fuzz.log" 2>&1 || status=$?
+if [ "$status" -ne 0 ]; then
+  tail -n 40 "$build/mesh_fuzz.log" >&2
+  echo "fuzz: mesh_fuzz failed (exit $status); input kept in $artifacts" >&2
+  exit 1
+fi
+echo "fuzz: mesh $(grep -E '^Done [0-9]+ runs' "$build/mesh_fuzz.log" || echo "$mesh_runs runs") — no crash"

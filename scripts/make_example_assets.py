@@ -265,7 +265,8 @@ def main():
         return (235, 180, 40) if stripe else (40, 90, 200)
     write_png(os.path.join(out, "crate.png"), 128, 128, label)
     assets.append(asset("crate", "cuboid", {"type": "mesh", "visual": "crate.obj", "unit": "cm",
-                                            "collision": "hull"}, [0.8, 0.8, 0.8], 0.3))
+                                            "collision": "hull"}, [0.8, 0.8, 0.8], 0.3,
+                        {"poses": "auto"}))
 
     for a in assets:
         with open(os.path.join(out, a["name"] + ".json"), "w") as f:

@@ -4,6 +4,7 @@ add_library(simip_assets
   assets/convex.cc
   assets/mesh_file.cc
   assets/mesh_model.cc
+  assets/rest_poses.cc
   assets/solid.cc
 )
 add_library(simip::assets ALIAS simip_assets)
@@ -25,6 +26,13 @@ add_library(simip::spec ALIAS simip_spec)
 target_link_libraries(simip_spec PUBLIC simip::core simip::assets)
 target_compile_definitions(simip_spec PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 simip_target_defaults(simip_spec)
+
+# simip::import — `simip assets import`: a single-link URDF (urdfdom) or a bare mesh to an asset.
+find_package(urdfdom REQUIRED)
+add_library(simip_import assets/import.cc)
+add_library(simip::import ALIAS simip_import)
+target_link_libraries(simip_import PUBLIC simip::spec PRIVATE urdfdom::urdfdom_model)
+simip_target_defaults(simip_import)
 
 if(SIMIP_FUZZ_ONLY)
   return()

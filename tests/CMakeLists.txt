@@ -30,15 +30,24 @@ foreach(scene ${SIMIP_SCENES})
   endif()
 endforeach()
 
-# The example mesh scenes, with the example mesh assets beside the bundled ones.
+# The example mesh scenes (they name their asset folder, assets/examples).
 file(GLOB SIMIP_MESH_SCENES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/examples/*.json)
 foreach(scene ${SIMIP_MESH_SCENES})
   get_filename_component(stem ${scene} NAME_WE)
   add_test(NAME scenario.examples.${stem}
-    COMMAND simip check ${scene} --assets ${PROJECT_SOURCE_DIR}/assets/examples
-            --out ${PROJECT_BINARY_DIR}/scenario/examples/${stem} --no-timing --method simip)
+    COMMAND simip check ${scene} --out ${PROJECT_BINARY_DIR}/scenario/examples/${stem}
+            --no-timing --method simip)
   set_tests_properties(scenario.examples.${stem} PROPERTIES LABELS scenario TIMEOUT 180)
 endforeach()
+
+# The example planner passes the scenarios it is meant for (examples/planners/, its docstring).
+add_test(NAME scenario.example_planner
+  COMMAND simip check ${PROJECT_SOURCE_DIR}/scenes/two_objects.json
+          ${PROJECT_SOURCE_DIR}/scenes/three_objects.json ${PROJECT_SOURCE_DIR}/scenes/rotation_needed.json
+          ${PROJECT_SOURCE_DIR}/scenes/design_example.json ${PROJECT_SOURCE_DIR}/scenes/box_c_one_per_compartment.json
+          --planner-cmd "python3 ${PROJECT_SOURCE_DIR}/examples/planners/one_per_compartment.py"
+          --out ${PROJECT_BINARY_DIR}/scenario/example_planner --no-timing)
+set_tests_properties(scenario.example_planner PROPERTIES LABELS scenario TIMEOUT 300)
 
 add_subdirectory(cli)
 if(SIMIP_WITH_PYTHON)

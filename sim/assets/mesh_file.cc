@@ -3,13 +3,19 @@
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <assimp/DefaultLogger.hpp>
 #include <assimp/Importer.hpp>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "core/errors.h"
 #include "core/sha256.h"
@@ -105,6 +111,60 @@ MeshMaterial MaterialOf(const aiScene& scene, const aiMaterial& mat,
   return out;
 }
 
+// Normals for a group the file gives none: at each triangle corner the area-weighted mean of
+// the faces around that vertex within 60° of the triangle (so a rim's edge stays sharp and a
+// bottle's side smooth); corners become vertices of their own. (Assimp's GenSmoothNormals does
+// the same but takes 0.3 s on a 10k-triangle mesh as Debian builds it.)
+void SmoothNormals(MeshGroup& g) {
+  const size_t nv = g.positions.size(), nt = g.triangles.size();
+  std::vector<Eigen::Vector3d> area(nt), unit(nt);
+  std::vector<std::vector<uint32_t>> around(nv);
+  for (size_t t = 0; t < nt; ++t) {
+    const auto& tri = g.triangles[t];
+    area[t] = 0.5 * (g.positions[tri[1]] - g.positions[tri[0]])
+                        .cross(g.positions[tri[2]] - g.positions[tri[0]]);
+    const double len = area[t].norm();
+    unit[t] = len > 0 ? Eigen::Vector3d(area[t] / len) : Eigen::Vector3d::UnitZ();
+    for (int k = 0; k < 3; ++k) around[tri[k]].push_back(static_cast<uint32_t>(t));
+  }
+  const double cos_max = 0.5;  // 60°
+  // A vertex's corners whose faces look the same way get the same normal (a disc's centre has
+  // hundreds of them): computed once per distinct face normal.
+  std::vector<std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>> memo(nv);
+  MeshGroup out;
+  out.name = g.name;
+  out.material = g.material;
+  for (size_t t = 0; t < nt; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const int v = g.triangles[t][k];
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      bool known = false;
+      for (const auto& [face, normal] : memo[v]) {
+        if (face == unit[t]) {
+          n = normal;
+          known = true;
+          break;
+        }
+      }
+      if (!known) {
+        for (uint32_t f : around[v]) {
+          if (unit[f].dot(unit[t]) >= cos_max) n += area[f];
+        }
+        const double len = n.norm();
+        n = len > 0 ? Eigen::Vector3d(n / len) : unit[t];
+        if (memo[v].size() < 16) memo[v].emplace_back(unit[t], n);
+      }
+      out.positions.push_back(g.positions[v]);
+      out.normals.push_back(n.cast<float>());
+      if (!g.uvs.empty()) out.uvs.push_back(g.uvs[v]);
+      if (!g.colors.empty()) out.colors.push_back(g.colors[v]);
+    }
+    const int base = static_cast<int>(3 * t);
+    out.triangles.emplace_back(base, base + 1, base + 2);
+  }
+  g = std::move(out);
+}
+
 void AddNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent, double scale,
              MeshFile& out) {
   const aiMatrix4x4 X = parent * node.mTransformation;
@@ -136,7 +196,9 @@ void AddNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent
       if (face.mNumIndices != 3) continue;
       g.triangles.emplace_back(face.mIndices[0], face.mIndices[1], face.mIndices[2]);
     }
-    if (!g.triangles.empty()) out.groups.push_back(std::move(g));
+    if (g.triangles.empty()) continue;
+    if (!m.HasNormals()) SmoothNormals(g);
+    out.groups.push_back(std::move(g));
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c)
     AddNode(scene, *node.mChildren[c], X, scale, out);
@@ -156,10 +218,11 @@ size_t MeshFile::vertices() const {
   return n;
 }
 
-MeshFile LoadMeshFile(const std::string& path, double scale) {
+namespace {
+
+// Reads the file with Assimp in this process (LoadMeshFile runs it in a child).
+MeshFile ReadMeshFile(const std::string& path, double scale) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw InputError(path, 0, "mesh", "no such mesh file");
   MeshFile out;
   out.path = path;
   out.sha256 = Sha256File(path);
@@ -167,13 +230,10 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
-  // Identical vertices are joined so that the mesh is one connected surface (convex
-  // decomposition and open-edge counts need that); normals are made only where the file has
-  // none.
+  // Identical vertices are joined so that the mesh is one connected surface (open-edge counts
+  // and the normals made where the file has none need that: SmoothNormals).
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_GenSmoothNormals | aiProcess_SortByPType |
-                         aiProcess_ValidateDataStructure;
+                         aiProcess_SortByPType | aiProcess_ValidateDataStructure;
   const aiScene* scene = importer.ReadFile(path, flags);
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
     std::string why = importer.GetErrorString();
@@ -204,6 +264,217 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
     if (g.material < 0 || g.material >= static_cast<int>(out.materials.size())) g.material = 0;
   }
   return out;
+}
+
+// A MeshFile (or the InputError that reading it gave) as bytes through a pipe.
+class Writer {
+ public:
+  void Raw(const void* p, size_t n) {
+    if (n > 0) b.append(static_cast<const char*>(p), n);  // an empty vector's data() may be null
+  }
+  template <class T>
+  void Pod(const T& v) {
+    Raw(&v, sizeof v);
+  }
+  void Str(const std::string& s) {
+    Pod<uint64_t>(s.size());
+    Raw(s.data(), s.size());
+  }
+  template <class T>
+  void Vec(const std::vector<T>& v) {
+    Pod<uint64_t>(v.size());
+    Raw(v.data(), v.size() * sizeof(T));
+  }
+  std::string b;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& bytes) : b_(bytes) {}
+  void Raw(void* p, size_t n) {
+    if (at_ + n > b_.size()) throw std::runtime_error("short");
+    if (n == 0) return;
+    std::memcpy(p, b_.data() + at_, n);
+    at_ += n;
+  }
+  template <class T>
+  T Pod() {
+    T v;
+    Raw(&v, sizeof v);
+    return v;
+  }
+  std::string Str() {
+    const auto n = Pod<uint64_t>();
+    if (n > b_.size() - at_) throw std::runtime_error("short");
+    std::string s(b_.data() + at_, n);
+    at_ += n;
+    return s;
+  }
+  template <class T>
+  std::vector<T> Vec() {
+    const auto n = Pod<uint64_t>();
+    if (n > (b_.size() - at_) / sizeof(T)) throw std::runtime_error("short");
+    std::vector<T> v(n);
+    Raw(v.data(), n * sizeof(T));
+    return v;
+  }
+
+ private:
+  const std::string& b_;
+  size_t at_ = 0;
+};
+
+void Encode(const MeshFile& m, Writer& w) {
+  w.Str(m.path);
+  w.Str(m.sha256);
+  w.Pod<uint64_t>(m.warnings.size());
+  for (const auto& s : m.warnings) w.Str(s);
+  w.Pod<uint64_t>(m.materials.size());
+  for (const auto& mat : m.materials) {
+    w.Pod(mat.color);
+    w.Pod<uint8_t>(mat.color_from_file);
+    w.Pod<uint8_t>(mat.texture != nullptr);
+    if (mat.texture) {
+      w.Pod<int32_t>(mat.texture->width);
+      w.Pod<int32_t>(mat.texture->height);
+      w.Vec(mat.texture->rgb);
+      w.Str(mat.texture->source);
+    }
+  }
+  w.Pod<uint64_t>(m.groups.size());
+  for (const auto& g : m.groups) {
+    w.Str(g.name);
+    w.Pod<int32_t>(g.material);
+    w.Vec(g.positions);
+    w.Vec(g.normals);
+    w.Vec(g.uvs);
+    w.Vec(g.colors);
+    w.Vec(g.triangles);
+  }
+}
+
+MeshFile Decode(Reader& r) {
+  MeshFile m;
+  m.path = r.Str();
+  m.sha256 = r.Str();
+  for (auto n = r.Pod<uint64_t>(); n > 0; --n) m.warnings.push_back(r.Str());
+  for (auto n = r.Pod<uint64_t>(); n > 0; --n) {
+    MeshMaterial mat;
+    mat.color = r.Pod<Eigen::Vector3f>();
+    mat.color_from_file = r.Pod<uint8_t>() != 0;
+    if (r.Pod<uint8_t>()) {
+      auto t = std::make_shared<TextureImage>();
+      t->width = r.Pod<int32_t>();
+      t->height = r.Pod<int32_t>();
+      t->rgb = r.Vec<uint8_t>();
+      t->source = r.Str();
+      mat.texture = std::move(t);
+    }
+    m.materials.push_back(std::move(mat));
+  }
+  for (auto n = r.Pod<uint64_t>(); n > 0; --n) {
+    MeshGroup g;
+    g.name = r.Str();
+    g.material = r.Pod<int32_t>();
+    g.positions = r.Vec<Eigen::Vector3d>();
+    g.normals = r.Vec<Eigen::Vector3f>();
+    g.uvs = r.Vec<Eigen::Vector2f>();
+    g.colors = r.Vec<Eigen::Vector3f>();
+    g.triangles = r.Vec<Eigen::Vector3i>();
+    m.groups.push_back(std::move(g));
+  }
+  return m;
+}
+
+}  // namespace
+
+// Assimp (as Debian builds it) stops the process on its internal checks (ai_assert) when a
+// file is malformed in some ways, and image decoders may fail as badly: the file is read in a
+// child process, so bad bytes are an error, never a crash of simip.
+MeshFile LoadMeshFile(const std::string& path, double scale) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path, 0, "mesh", "no such mesh file");
+  }
+  int fds[2];
+  if (pipe(fds) != 0) return ReadMeshFile(path, scale);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return ReadMeshFile(path, scale);
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    Writer w;
+    try {
+      const MeshFile m = ReadMeshFile(path, scale);
+      w.Pod<uint8_t>(0);
+      Encode(m, w);
+    } catch (const InputError& e) {
+      w.b.clear();
+      w.Pod<uint8_t>(1);
+      w.Pod<uint64_t>(e.problems().size());
+      for (const auto& p : e.problems()) {
+        w.Str(p.file);
+        w.Pod<int32_t>(p.line);
+        w.Str(p.field);
+        w.Str(p.what);
+      }
+    } catch (const std::exception& e) {
+      w.b.clear();
+      w.Pod<uint8_t>(2);
+      w.Str(e.what());
+    }
+    size_t done = 0;
+    while (done < w.b.size()) {
+      const ssize_t n = write(fds[1], w.b.data() + done, w.b.size() - done);
+      if (n <= 0) break;
+      done += static_cast<size_t>(n);
+    }
+    _exit(0);
+  }
+  close(fds[1]);
+  std::string bytes;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t n = read(fds[0], buf, sizeof buf);
+    if (n > 0) {
+      bytes.append(buf, static_cast<size_t>(n));
+    } else if (n == 0 || errno != EINTR) {
+      break;
+    }
+  }
+  close(fds[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  try {
+    if (!clean || bytes.empty()) throw std::runtime_error("stopped");
+    Reader r(bytes);
+    const auto kind = r.Pod<uint8_t>();
+    if (kind == 0) return Decode(r);
+    if (kind == 1) {
+      std::vector<InputProblem> problems;
+      for (auto n = r.Pod<uint64_t>(); n > 0; --n) {
+        InputProblem p;
+        p.file = r.Str();
+        p.line = r.Pod<int32_t>();
+        p.field = r.Str();
+        p.what = r.Str();
+        problems.push_back(std::move(p));
+      }
+      throw InputError(std::move(problems));
+    }
+    throw InputError(path, 0, "mesh", "cannot be read: " + r.Str());
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception&) {
+    throw InputError(path, 0, "mesh",
+                     "malformed: the mesh reader stopped on an internal check (Assimp's "
+                     "ai_assert) or crashed on it");
+  }
 }
 
 }  // namespace simip::sim

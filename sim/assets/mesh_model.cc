@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "core/errors.h"
+#include "core/io.h"
 #include "sim/assets/solid.h"
 
 namespace simip::sim {
@@ -19,9 +20,10 @@ constexpr double kLevelToleranceM = 0.001;
 
 // Open edges of the surface with equal positions joined: an edge used by other than two
 // triangles.
-size_t OpenEdges(const MeshFile& mesh) {
+// Also whether every edge used twice is used once each way (a consistent winding).
+size_t OpenEdges(const MeshFile& mesh, bool* consistent) {
   std::map<std::tuple<double, double, double>, int> index;
-  std::map<std::pair<int, int>, int> uses;
+  std::map<std::pair<int, int>, int> uses, forward;
   for (const auto& g : mesh.groups) {
     std::vector<int> id(g.positions.size());
     for (size_t i = 0; i < g.positions.size(); ++i) {
@@ -33,13 +35,19 @@ size_t OpenEdges(const MeshFile& mesh) {
       for (int k = 0; k < 3; ++k) {
         int a = id[t[k]], b = id[t[(k + 1) % 3]];
         if (a == b) continue;
+        const bool fwd = a < b;
         if (a > b) std::swap(a, b);
         ++uses[{a, b}];
+        forward[{a, b}] += fwd;
       }
     }
   }
   size_t open = 0;
-  for (const auto& [edge, n] : uses) open += n != 2;
+  *consistent = true;
+  for (const auto& [edge, n] : uses) {
+    open += n != 2;
+    if (n == 2 && forward[edge] != 1) *consistent = false;
+  }
   return open;
 }
 
@@ -61,6 +69,7 @@ void MassProperties(const MeshFile& mesh, MeshModel& m) {
     }
   }
   m.volume_m3 = std::abs(V);
+  m.signed_volume_m3 = V;
   if (std::abs(V) < 1e-15) return;
   m.com = first / V;
   const Eigen::Matrix3d Cc = C / V - m.com * m.com.transpose();
@@ -114,11 +123,29 @@ void LabelSurfaces(const SolidGrid& grid, const CavityShape& cavity, MeshModel& 
   }
 }
 
+// Moves a file's positions and normals by the origin; the content hash follows, so cached
+// parts of the moved mesh are its own.
+void ApplyOrigin(const Eigen::Isometry3d& origin, MeshFile& f) {
+  if (origin.isApprox(Eigen::Isometry3d::Identity(), 0.0)) return;
+  const Eigen::Matrix3f R = origin.linear().cast<float>();
+  for (auto& g : f.groups) {
+    for (auto& p : g.positions) p = origin * p;
+    for (auto& n : g.normals) n = R * n;
+  }
+  std::string key = f.sha256;
+  for (int i = 0; i < 16; ++i) {
+    key += '|';  // (not `"|" + …`: a GCC 12 -Wrestrict false positive)
+    key += std::to_string(origin.matrix()(i / 4, i % 4));
+  }
+  f.sha256 = Sha256Hex(key);
+}
+
 }  // namespace
 
 std::shared_ptr<const MeshModel> LoadMeshModel(const MeshSpec& spec) {
   auto m = std::make_shared<MeshModel>();
   m->visual = LoadMeshFile(spec.visual, spec.scale);
+  ApplyOrigin(spec.origin, m->visual);
   m->scale = spec.scale;
   if (spec.up_y) {
     m->R_up = Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
@@ -126,8 +153,10 @@ std::shared_ptr<const MeshModel> LoadMeshModel(const MeshSpec& spec) {
   for (const auto& g : m->visual.groups) {
     for (const auto& p : g.positions) m->bounds.extend(p);
   }
-  m->open_edges = OpenEdges(m->visual);
+  bool consistent = false;
+  m->open_edges = OpenEdges(m->visual, &consistent);
   m->closed = m->open_edges == 0;
+  m->consistently_wound = m->closed && consistent;
 
   if (spec.collision == "hull") {
     m->collision = "hull";
@@ -146,7 +175,9 @@ std::shared_ptr<const MeshModel> LoadMeshModel(const MeshSpec& spec) {
   } else {
     m->collision = "file";
     try {
-      m->parts = PartsPerGroup(LoadMeshFile(spec.collision, spec.scale));
+      MeshFile parts = LoadMeshFile(spec.collision, spec.scale);
+      ApplyOrigin(spec.origin, parts);
+      m->parts = PartsPerGroup(parts);
     } catch (const InputError& e) {
       std::vector<InputProblem> problems = e.problems();
       for (auto& p : problems) p.field = "collision";

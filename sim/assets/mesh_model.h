@@ -16,11 +16,15 @@ struct MeshSpec {
   double scale = 1.0;     ///< file units → metres
   bool up_y = false;      ///< the file's +y is up (else +z)
   std::string collision;  ///< "hull", "decompose", "hacd", or a resolved file of convex parts
+  /// The mesh's pose in the object frame after scaling (a URDF visual's origin): p_O =
+  /// origin · (s·p). Identity for a plain mesh asset.
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
 };
 
 /// What simip knows of a mesh object: its surface for the renderer, convex parts for physics,
 /// and what its geometry affords. Everything is in the object frame O, the mesh file's own
-/// frame after scaling (a point p of the file is at s·p in O), except what is named upright:
+/// frame after scaling (a point p of the file is at s·p in O; at origin · s·p with an
+/// origin), except what is named upright:
 /// the upright frame U is O turned so that the file's up is +z (p_U = R_up · p_O).
 struct MeshModel {
   MeshFile visual;
@@ -33,6 +37,10 @@ struct MeshModel {
 
   bool closed = false;  ///< the surface has no open edge
   size_t open_edges = 0;
+  /// Closed, and each edge's two triangles wind opposite ways: with `signed_volume_m3` it says
+  /// which side of every triangle is outside (the renderer may then cull back faces).
+  bool consistently_wound = false;
+  double signed_volume_m3 = 0;                    ///< > 0: counter-clockwise seen from outside
   double volume_m3 = 0;                           ///< of the closed surface (else of the parts)
   Eigen::Vector3d com = Eigen::Vector3d::Zero();  ///< centre of mass in O (uniform density)
   Eigen::Matrix3d inertia_per_kg = Eigen::Matrix3d::Identity();  ///< about com, O's axes

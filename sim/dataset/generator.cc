@@ -506,9 +506,12 @@ GripperCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
 
 }  // namespace
 
-SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalogue) {
+SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalogue,
+                       const std::vector<std::string>& objects) {
+  RandomSceneOptions o;
+  o.objects = objects;
   return RandomScene(Rng::Derive(Rng::Derive(seed, static_cast<uint64_t>(episode)), kSceneSalt),
-                     catalogue);
+                     catalogue, o);
 }
 
 namespace {
@@ -517,7 +520,7 @@ namespace {
 void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer, int e,
                 const std::vector<bool>& need, Writer& writer) {
   const uint64_t episode_seed = Rng::Derive(spec.seed, static_cast<uint64_t>(e));
-  World world(EpisodeScene(spec.seed, e, catalogue), catalogue);
+  World world(EpisodeScene(spec.seed, e, catalogue, spec.objects), catalogue);
   world.Settle();
   Rng action_rng(Rng::Derive(episode_seed, kActionSalt));
   const CameraRig base = CameraRig::Default(spec.scale);
@@ -726,6 +729,7 @@ Json DatasetSpec::ToJson() const {
   j["scale"] = scale;
   j["png_compression"] = png_compression;
   if (occluder_free) j["occluder_free"] = true;
+  if (!objects.empty()) j["objects"] = objects;
   return j;
 }
 
@@ -750,6 +754,7 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
     s.scale = j.at("scale").get<double>();
     s.png_compression = j.at("png_compression").get<int>();
     s.occluder_free = j.value("occluder_free", false);
+    if (j.contains("objects")) s.objects = j.at("objects").get<std::vector<std::string>>();
     return s;
   } catch (const Json::exception& e) {
     throw InputError(file, 0, "", std::string("malformed dataset spec: ") + e.what());
@@ -777,6 +782,17 @@ std::string DatasetSpec::CommandLine() const {
   c << " --episode-length " << episode_length << " --scale " << Json(scale).dump()
     << " --png-compression " << png_compression;
   if (occluder_free) c << " --occluder-free";
+  if (!objects.empty()) {
+    // Runs of one asset as asset*N, in order.
+    c << " --objects ";
+    for (size_t i = 0; i < objects.size();) {
+      size_t j = i;
+      while (j < objects.size() && objects[j] == objects[i]) ++j;
+      c << (i ? "," : "") << objects[i];
+      if (j - i > 1) c << "*" << (j - i);
+      i = j;
+    }
+  }
   return c.str();
 }
 

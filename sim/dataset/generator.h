@@ -42,6 +42,9 @@ struct DatasetSpec {
   /// `--occluder-free`: for every object another hides part of in the top view, its amodal mask
   /// and the top view rendered without the other objects (the exact truth for completion).
   bool occluder_free = false;
+  /// `--objects`: the objects every episode's scene is drawn from (ParseObjectList); empty: the
+  /// bundled objects.
+  std::vector<std::string> objects;
 
   Json ToJson() const;
   static DatasetSpec FromJson(const Json& j, const std::string& file);
@@ -68,7 +71,8 @@ struct GenerateResult {
 };
 
 /// The scene episode `episode` of `generate --seed seed` starts from (before it settles).
-SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalogue);
+SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalogue,
+                       const std::vector<std::string>& objects = {});
 
 /// The split an episode belongs to (deterministic in the seed; a whole episode is in one).
 std::string EpisodeSplit(const DatasetSpec& spec, int episode);

@@ -571,8 +571,16 @@ void ClassifyContainment(std::vector<BodyState>& states, const AssetCatalogue& c
     s.on_table = c_W.z() > -0.02 && std::abs(c_W.x()) < kTableHalfXPhys &&
                  std::abs(c_W.y()) < kTableHalfYPhys;
     // Vertical: the asset's long (x) axis points more up than sideways.
-    if (a.has_vertical)
+    if (a.has_vertical && a.shape == ShapeKind::kMesh) {
+      // The pose whose up (in O) is nearer to where world up now points in O.
+      const Eigen::Vector3d up_O = s.X_WO.linear().transpose() * Eigen::Vector3d::UnitZ();
+      const auto along = [&](bool v) {
+        return (a.PoseOffset(v).linear().transpose() * Eigen::Vector3d::UnitZ()).dot(up_O);
+      };
+      s.vertical = along(true) > along(false);
+    } else if (a.has_vertical) {
       s.vertical = std::abs((s.X_WO.linear() * Eigen::Vector3d::UnitX()).z()) > 0.7071;
+    }
     s.inside_box = false;
     s.container.clear();
     s.container_body = -1;

@@ -57,6 +57,7 @@ SceneLabels MakeLabels(const std::vector<BodyState>& states, const AssetCatalogu
     ObjectLabel o;
     o.id = s.id;
     o.name = s.name;
+    o.asset = s.asset;
     o.cls = s.cls;
     o.vertical = s.vertical;
     o.X_WO = s.X_WO;

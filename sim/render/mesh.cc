@@ -139,8 +139,11 @@ class Builder {
 // per texture.
 Mesh BuildMeshAssetMesh(const AssetDef& a) {
   Mesh m;
-  m.closed = false;
   const MeshModel& model = *a.mesh;
+  // A closed, consistently wound surface is drawn with back faces culled, as the primitives
+  // are (wound inward, its triangles are turned); any other is drawn from both sides.
+  m.closed = model.consistently_wound && model.signed_volume_m3 != 0;
+  const bool turn = m.closed && model.signed_volume_m3 < 0;
   const SurfaceAffordances& af = a.affordances;
   const uint32_t label_of[3] = {af.side, af.top, af.inside};
   std::map<const TextureImage*, std::vector<uint32_t>> by_texture;
@@ -152,7 +155,7 @@ Mesh BuildMeshAssetMesh(const AssetDef& a) {
     for (const auto& t : g.triangles) {
       const uint32_t label = label_of[model.surface[tri++]];
       for (int k = 0; k < 3; ++k) {
-        const int i = t[k];
+        const int i = t[turn && k > 0 ? 3 - k : k];
         MeshVertex v{};
         for (int d = 0; d < 3; ++d) {
           v.p[d] = static_cast<float>(g.positions[i][d]);

@@ -11,6 +11,7 @@
 
 #include "core/errors.h"
 #include "core/json_doc.h"
+#include "sim/assets/rest_poses.h"
 
 namespace simip::sim {
 namespace {
@@ -230,6 +231,19 @@ void ParseMeshShape(JsonObjectReader& s, AssetDef& def, bool& shape_ok) {
       s.Problem("up", "expected \"z\" or \"y\", got \"" + *up + "\"");
     }
   }
+  if (const JsonNode* origin = s.Node("origin", false, JsonNode::Type::kObject)) {
+    JsonObjectReader o(*origin, s.file(), s.Field("origin"), s.problems());
+    const auto xyz = o.Numbers("xyz", true, 3, -10.0, 10.0);
+    const auto rpy = o.Numbers("rpy", true, 3, -10.0, 10.0);
+    o.Finish();
+    if (xyz && rpy) {
+      spec.origin.translation() = Eigen::Vector3d((*xyz)[0], (*xyz)[1], (*xyz)[2]);
+      spec.origin.linear() = (Eigen::AngleAxisd((*rpy)[2], Eigen::Vector3d::UnitZ()) *
+                              Eigen::AngleAxisd((*rpy)[1], Eigen::Vector3d::UnitY()) *
+                              Eigen::AngleAxisd((*rpy)[0], Eigen::Vector3d::UnitX()))
+                                 .toRotationMatrix();
+    }
+  }
   spec.collision = "hull";
   if (auto c = s.String("collision", false)) {
     spec.collision = (*c == "hull" || *c == "decompose" || *c == "hacd") ? *c : resolve(*c);
@@ -337,7 +351,34 @@ SurfaceAffordances AutoAffordances(const MeshModel& m) {
   return a;
 }
 
-void ParsePoses(JsonObjectReader& top, AssetDef& def, bool shape_ok) {
+// `"poses": "auto"` on a mesh: its vertical pose is the most frequent way it comes to rest on
+// its side (tilted 30° to 150° from upright) when dropped (FindRestPoses).
+void AutoPoses(JsonObjectReader& top, AssetDef& def) {
+  if (def.shape != ShapeKind::kMesh) {
+    top.Problem("poses", "\"auto\" is for meshes (rest poses found by dropping them)");
+    return;
+  }
+  if (!def.mesh) return;
+  for (const RestPose& p : FindRestPoses(*def.mesh)) {
+    if (p.tilt_deg > 30.0 && p.tilt_deg < 150.0) {
+      def.has_vertical = true;
+      def.R_vertical = p.R * def.mesh->R_up.transpose();
+      return;
+    }
+  }
+}
+
+void ParsePoses(const JsonNode& root, JsonObjectReader& top, AssetDef& def, bool shape_ok) {
+  if (const JsonNode* any = root.Find("poses"); any && any->type == JsonNode::Type::kString) {
+    const auto v = top.String("poses", false);
+    if (v && *v != "auto") {
+      top.Problem("poses",
+                  "expected \"auto\" or {\"vertical\": {\"axis\": ..., \"angle_deg\": ...}}");
+    } else if (v && shape_ok) {
+      AutoPoses(top, def);
+    }
+    return;
+  }
   const JsonNode* node = top.Node("poses", false, JsonNode::Type::kObject);
   if (!node) return;
   JsonObjectReader poses(*node, top.file(), "poses", top.problems());
@@ -545,7 +586,7 @@ AssetDef AssetFromJson(const JsonNode& root, const std::string& file) {
     def.affordances.inside = ParseAffordanceList(ar, "inside", false).value_or(0);
     ar.Finish();
   }
-  ParsePoses(r, def, shape_ok);
+  ParsePoses(root, r, def, shape_ok);
   r.Finish();
   problems.ThrowIfAny();
   return def;
@@ -621,13 +662,22 @@ std::string AssetCatalogue::BuiltinDir() { return std::string(SIMIP_SOURCE_DIR) 
 
 std::vector<std::string> AssetCatalogue::Dirs(const std::string& user_dirs) {
   std::vector<std::string> dirs = {BuiltinDir()};
+  // One folder named two ways (a scene's "../../assets/examples" and --assets) is read once.
+  auto same = [](const std::string& a, const std::string& b) {
+    std::error_code ec;
+    const auto ca = std::filesystem::weakly_canonical(a, ec);
+    const auto cb = std::filesystem::weakly_canonical(b, ec);
+    return a == b || (!ca.empty() && ca == cb);
+  };
   auto add = [&](const std::string& list) {
     size_t at = 0;
     while (at <= list.size()) {
       const size_t end = std::min(list.find(':', at), list.size());
       const std::string d = list.substr(at, end - at);
-      if (!d.empty() && std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
       at = end + 1;
+      if (d.empty()) continue;
+      if (std::none_of(dirs.begin(), dirs.end(), [&](const std::string& x) { return same(x, d); }))
+        dirs.push_back(d);
     }
   };
   if (const char* env = std::getenv("SIMIP_ASSETS"); env && *env) add(env);
@@ -652,7 +702,9 @@ AssetCatalogue AssetCatalogue::WithUserDirs(const std::string& user_dirs) {
                         : "; choose another name")});
           continue;
         }
-        cat.Add(def);
+        AssetDef mine = def;
+        mine.user = true;
+        cat.Add(std::move(mine));
       }
     } catch (const InputError& e) {
       problems.insert(problems.end(), e.problems().begin(), e.problems().end());

@@ -42,7 +42,8 @@ struct Compartment {
 /// object resting horizontally on the table at yaw 0 has X_WO = translation (x, y, 0).
 struct AssetDef {
   std::string name;
-  std::string file;  ///< where it was loaded from
+  std::string file;   ///< where it was loaded from
+  bool user = false;  ///< from a user's folder (--assets, $SIMIP_ASSETS), not the bundled ones
   ObjectClass cls = ObjectClass::kNone;
 
   ShapeKind shape = ShapeKind::kBox;

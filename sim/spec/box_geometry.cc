@@ -20,7 +20,9 @@ std::vector<BoxPiece> BoxPieces(const AssetDef& box) {
   for (size_t i = 0; i < box.compartments.size(); ++i) {
     const auto& c = box.compartments[i];
     const Eigen::Vector2d mid = (c.min_m + c.max_m) / 2, ext = c.max_m - c.min_m;
-    pieces.push_back({BoxPiece::Kind::kFloor, {mid.x(), mid.y(), f / 2}, {ext.x(), ext.y(), f},
+    pieces.push_back({BoxPiece::Kind::kFloor,
+                      {mid.x(), mid.y(), f / 2},
+                      {ext.x(), ext.y(), f},
                       static_cast<int>(i + 1)});
   }
 
@@ -46,8 +48,8 @@ std::vector<BoxPiece> BoxPieces(const AssetDef& box) {
     double x = ix0;
     auto emit = [&](double xa, double xb) {
       if (xb - xa < kEps) return;
-      pieces.push_back({BoxPiece::Kind::kDivider, {(xa + xb) / 2, ym, h / 2}, {xb - xa, yb - ya, h},
-                        0});
+      pieces.push_back(
+          {BoxPiece::Kind::kDivider, {(xa + xb) / 2, ym, h / 2}, {xb - xa, yb - ya, h}, 0});
     };
     for (const auto& [a, b] : covered) {
       emit(x, a);

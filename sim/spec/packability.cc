@@ -405,10 +405,14 @@ SceneSpec PaperScene(uint64_t seed, const AssetCatalogue& catalogue, PaperSceneI
   return s;
 }
 
-SceneSpec RandomPackableScene(uint64_t seed, const AssetCatalogue& catalogue) {
+SceneSpec RandomPackableScene(uint64_t seed, const AssetCatalogue& catalogue,
+                              const std::vector<std::string>& objects) {
+  RandomSceneOptions with;
+  with.objects = objects;
   for (int a = 0; a < kPackableSceneDraws; ++a) {
-    SceneSpec s = RandomScene(
-        Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), static_cast<uint64_t>(a)), catalogue);
+    SceneSpec s =
+        RandomScene(Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), static_cast<uint64_t>(a)),
+                    catalogue, with);
     if (CheckPackable(s, catalogue).packable) return s;
   }
   RandomSceneOptions o;

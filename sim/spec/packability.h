@@ -94,7 +94,8 @@ constexpr int kPaperSceneDraws = 400;
 /// RandomScene(Rng::Derive(Rng::Derive(seed, kBenchStreamSalt), a)) for a = 0, 1 … until
 /// CheckPackable; after
 /// kPackableSceneDraws unpackable draws, the box-only scene RandomScene(seed) with no objects.
-SceneSpec RandomPackableScene(uint64_t seed, const AssetCatalogue& catalogue);
+SceneSpec RandomPackableScene(uint64_t seed, const AssetCatalogue& catalogue,
+                              const std::vector<std::string>& objects = {});
 constexpr int kPackableSceneDraws = 200;
 
 }  // namespace simip::sim

@@ -1,5 +1,7 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,36 @@ double RoundDeg(double v) { return RoundTo(v, 0.1); }
 
 }  // namespace
 
+std::vector<std::string> ParseObjectList(const std::string& list, const AssetCatalogue& catalogue) {
+  std::vector<std::string> out;
+  size_t at = 0;
+  while (at <= list.size()) {
+    const size_t end = std::min(list.find(',', at), list.size());
+    std::string item = list.substr(at, end - at);
+    at = end + 1;
+    if (item.empty()) continue;
+    int count = 1;
+    if (const size_t star = item.find('*'); star != std::string::npos) {
+      const std::string n = item.substr(star + 1);
+      char* stop = nullptr;
+      const long c = std::strtol(n.c_str(), &stop, 10);
+      if (n.empty() || *stop != '\0' || c < 1 || c > 32) {
+        throw InputError("--objects", 0, "", "\"" + item + "\": a count is 1 to 32 (jar*3)");
+      }
+      count = static_cast<int>(c);
+      item = item.substr(0, star);
+    }
+    const AssetDef* a = catalogue.Find(item);
+    if (!a)
+      throw InputError("--objects", 0, "",
+                       "unknown asset \"" + item + "\" (simip assets lists them)");
+    if (a->is_box()) throw InputError("--objects", 0, "", "\"" + item + "\" is a box");
+    for (int k = 0; k < count; ++k) out.push_back(item);
+  }
+  if (out.empty()) throw InputError("--objects", 0, "", "names no asset");
+  return out;
+}
+
 SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
                       const RandomSceneOptions& options) {
   Rng rng(seed);
@@ -32,7 +64,10 @@ SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
   scene.file = "random-scene:" + std::to_string(seed);
   scene.description = "random scene, seed " + std::to_string(seed);
 
-  const std::vector<std::string> boxes = catalogue.BoxNames();
+  std::vector<std::string> boxes;
+  for (const std::string& b : catalogue.BoxNames()) {
+    if (!catalogue.Get(b).user) boxes.push_back(b);
+  }
   std::string box_name = options.box_asset;
   if (box_name.empty()) {
     if (boxes.empty()) throw InputError("random-scene", 0, "box_asset", "no box in the catalogue");
@@ -55,13 +90,24 @@ SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
   std::vector<Footprint> on_table = {
       FootprintOf(*box, scene.box.x, scene.box.y, scene.box.yaw_deg, false)};
 
-  std::vector<std::string> names = catalogue.ObjectNames();
-  rng.Shuffle(names);
-  const int total = static_cast<int>(names.size());
-  const int lo = std::clamp(options.min_objects, 0, total);
-  const int hi = std::clamp(options.max_objects, lo, total);
-  const int count = lo + static_cast<int>(rng.Below(static_cast<uint64_t>(hi - lo + 1)));
-  names.resize(static_cast<size_t>(count));
+  std::vector<std::string> names;
+  if (!options.objects.empty()) {
+    names = options.objects;
+    rng.Shuffle(names);
+  } else {
+    for (const std::string& n : catalogue.ObjectNames()) {
+      if (!catalogue.Get(n).user) names.push_back(n);
+    }
+    rng.Shuffle(names);
+    const int total = static_cast<int>(names.size());
+    const int lo = std::clamp(options.min_objects, 0, total);
+    const int hi = std::clamp(options.max_objects, lo, total);
+    const int count = lo + static_cast<int>(rng.Below(static_cast<uint64_t>(hi - lo + 1)));
+    names.resize(static_cast<size_t>(count));
+  }
+  // A repeated asset's instances are asset_1, asset_2, … in drawing order.
+  std::map<std::string, int> copies, seen;
+  for (const auto& n : names) ++copies[n];
 
   std::vector<bool> compartment_used(box->compartments.size(), false);
   std::vector<bool> container_used;  // per scene.objects entry
@@ -69,7 +115,7 @@ SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
   for (const std::string& name : names) {
     const AssetDef& def = catalogue.Get(name);
     ObjectSpec o;
-    o.name = name;
+    o.name = copies[name] > 1 ? name + "_" + std::to_string(++seen[name]) : name;
     o.asset = name;
     o.vertical = def.has_vertical && rng.Chance(options.p_vertical);
     const bool want_box = rng.Chance(options.p_in_box);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <numbers>
@@ -197,6 +198,17 @@ class SceneParser {
     if (auto d = r.String("description", false)) {
       scene_.description = *d;
       if (!IsValidUtf8(*d)) r.Problem("description", "not valid UTF-8");
+    }
+    if (const JsonNode* assets = r.Node("assets", false, JsonNode::Type::kArray)) {
+      for (size_t i = 0; i < assets->items.size(); ++i) {
+        const JsonNode& a = assets->items[i];
+        if (a.type != JsonNode::Type::kString || a.string.empty()) {
+          problems_.Add(file_, a.line, "assets[" + std::to_string(i) + "]",
+                        "expected a folder name (relative to the scene file)");
+        } else {
+          scene_.assets.push_back(a.string);
+        }
+      }
     }
     if (const JsonNode* box = r.Node("box", true, JsonNode::Type::kObject)) ParseBox(*box);
     if (const JsonNode* objs = r.Node("objects", true, JsonNode::Type::kArray)) {
@@ -589,6 +601,23 @@ SceneSpec ParseScene(const std::string& text, const std::string& file,
   return SceneParser(root, file, catalogue).Parse();
 }
 
+std::vector<std::string> SceneAssetDirs(const std::string& scene_path) {
+  std::vector<std::string> dirs;
+  try {
+    const JsonNode root = LoadJsonFile(scene_path);
+    const JsonNode* assets = root.Find("assets");
+    if (!assets || assets->type != JsonNode::Type::kArray) return dirs;
+    const std::filesystem::path base = std::filesystem::path(scene_path).parent_path();
+    for (const JsonNode& a : assets->items) {
+      if (a.type != JsonNode::Type::kString || a.string.empty()) continue;
+      const std::filesystem::path p(a.string);
+      dirs.push_back((p.is_relative() ? base / p : p).lexically_normal().string());
+    }
+  } catch (const std::exception&) {
+  }
+  return dirs;
+}
+
 SceneSpec LoadScene(const std::string& path, const AssetCatalogue& catalogue) {
   const JsonNode root = LoadJsonFile(path);
   return SceneParser(root, path, catalogue).Parse();
@@ -635,6 +664,7 @@ Json SceneToJson(const SceneSpec& scene) {
   Json j;
   j["format"] = "simip-scene/1";
   if (!scene.description.empty()) j["description"] = scene.description;
+  if (!scene.assets.empty()) j["assets"] = scene.assets;
   j["box"] = {{"asset", scene.box.asset},
               {"x", scene.box.x},
               {"y", scene.box.y},

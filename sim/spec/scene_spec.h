@@ -56,9 +56,16 @@ struct ExpectSpec {
 };
 
 /// What a scene *is*: immutable, parsed and validated from `simip-scene/1` JSON.
+/// The asset folders a scene file names (`"assets"`), resolved against its folder; empty when
+/// it names none or cannot be read (the scene loader reports that).
+std::vector<std::string> SceneAssetDirs(const std::string& scene_path);
+
 struct SceneSpec {
   std::string file;
   std::string description;  ///< optional free text (`"description"`)
+  /// `"assets"`: folders of the user's assets the scene needs, relative to the scene file, as
+  /// written (the commands add them beside the bundled assets; SceneAssetDirs).
+  std::vector<std::string> assets;
   BoxSpec box;
   std::vector<ObjectSpec> objects;  ///< file order
   ExpectSpec expect;
@@ -137,7 +144,15 @@ struct RandomSceneOptions {
   double p_stacked = 0.1;   ///< chance that a drawn object starts inside a container
   double p_vertical = 0.3;  ///< chance that a two-pose object starts vertical
   std::string box_asset;    ///< empty = random box
+  /// The objects to draw from, one entry per instance (ParseObjectList): all of them go on the
+  /// table, a repeated asset under the names asset_1, asset_2, … Empty: a random subset of the
+  /// bundled objects (never the user's, so the scene sets stay the paper's).
+  std::vector<std::string> objects;
 };
+
+/// `--objects jar*3,mug,red_apple`: asset names with counts, expanded in order. Throws
+/// InputError ("--objects", what) on an unknown asset, a box, or a bad count.
+std::vector<std::string> ParseObjectList(const std::string& list, const AssetCatalogue& catalogue);
 
 /// A scene drawn the way the paper collected its data: a box and a random subset of the
 /// objects at random non-overlapping poses on the table, some possibly already in the box or

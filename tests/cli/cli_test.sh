@@ -132,4 +132,26 @@ check "merging unrelated benches exits 2" "[ $? -eq 2 ] && grep -q 'hash' '$work
 "$simip" merge "$work/shard0" "$work/shard0" --out "$work/dup_merge" --quiet 2>"$work/err"
 check "merging a shard twice exits 2" "[ $? -eq 2 ] && grep -q 'overlapping shards' '$work/err'"
 
+# A planner that crashes fails `run` (and `check`), so CI notices; the run's outputs are kept.
+"$simip" run "$src/scenes/one_object.json" --planner-cmd "python3 -c 'import sys; sys.exit(3)'" \
+  --out "$work/crash" --quiet 2>"$work/err"
+check "a crashed planner fails run" "[ $? -eq 1 ] && grep -q '^error: the planner failed' '$work/err'"
+check "a crashed planner's run is written" "grep -q '\"planner_error\"' '$work/crash/run.json'"
+"$simip" check "$src/scenes/one_object.json" --planner-cmd "python3 -c 'import sys; sys.exit(3)'" \
+  --out "$work/crash_check" >/dev/null 2>&1
+check "a crashed planner fails check" "[ $? -eq 1 ]"
+
+# Your own objects: a URDF imported, an asset checked, a scene that names its asset folder.
+mkdir -p "$work/urdf"
+cp "$src/assets/examples/bottle.ply" "$work/urdf/"
+printf '<?xml version="1.0"?>\n<robot name="jar"><link name="body"><inertial><mass value="0.25"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial><visual><geometry><mesh filename="bottle.ply" scale="0.8 0.8 0.8"/></geometry></visual></link></robot>\n' > "$work/urdf/jar.urdf"
+"$simip" assets import "$work/urdf/jar.urdf" --out "$work/mine" --class can >"$work/import.txt"
+check "assets import exit 0" "[ $? -eq 0 ] && [ -s '$work/mine/jar.json' ] && grep -q 'mass 0.250 kg' '$work/import.txt'"
+"$simip" render --random-scene --seed 3 --assets "$work/mine" --objects 'jar*2,red_apple' --out "$work/jars" --quiet
+check "two jars in a random scene" "grep -q '\"jar_2\"' '$work/jars/labels.json'"
+"$simip" assets check "$src/assets/examples/nope.json" 2>"$work/err" >/dev/null
+check "assets check of a missing file exits 2" "[ $? -eq 2 ] && grep -q '^error: ' '$work/err'"
+"$simip" check "$src/scenes/examples/apple_in_mug.json" --out "$work/mesh_check" >/dev/null
+check "a scene brings its asset folder" "[ $? -eq 0 ]"
+
 finish

@@ -104,7 +104,7 @@ for line in commands:
         m = re.search(r"every split has one from --scenes (\d+)", probe.stdout)
         if m:
             argv[argv.index("--scenes") + 1] = m.group(1)
-    if argv[1] == "check":
+    if argv[1] == "check" and "--junit" in argv:
         # With an outside planner a scenario may fail (exit 1): the command is that it runs and
         # writes the JUnit file; exit 2 would be bad input.
         junit = argv[argv.index("--junit") + 1]

@@ -118,3 +118,18 @@ def test_a_random_agent_loop_as_gymnasium_users_write_it():
     with pytest.raises(ValueError, match="closed"):
         env.judge()
 
+
+
+def test_your_own_mesh_assets_beside_the_bundled_ones():
+    scene = os.path.join(SRC, "scenes", "examples", "mesh_objects.json")
+    e = simip.Env(scene, assets=[os.path.join(SRC, "assets", "examples")])
+    obs, info = e.reset()
+    names = set(obs["names"].values())
+    assert {"mug", "tray", "crate", "bottle_1", "bottle_2"} <= names
+    plan = e.plan("simip")
+    assert plan["status"] == "solved"
+    for step in plan["steps"]:
+        obs, reward, terminated, truncated, info = e.step(step)
+    assert terminated and info["judge"]["all_packed"]
+    with pytest.raises(ValueError):
+        simip.Env(scene)  # the bundled catalogue alone has no mug

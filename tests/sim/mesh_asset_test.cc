@@ -9,6 +9,7 @@
 
 #include "core/errors.h"
 #include "core/io.h"
+#include "sim/assets/rest_poses.h"
 #include "sim/physics/executor.h"
 #include "sim/physics/judge.h"
 #include "sim/physics/world.h"
@@ -286,6 +287,48 @@ TEST(MeshWorld, TheSameMugInMillimetresAndInMetresIsTheSameScene) {
   EXPECT_LT((a.translation() - b.translation()).norm(), 1e-4);
   EXPECT_LT(Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle(), 1e-3);
   fs::remove_all(dir);
+}
+
+// Rest poses by physics: the crate (12 x 7 x 5 cm) dropped 48 times rests flat (either face,
+// 5 cm high) or on a side (7 or 12 cm high); "poses": "auto" makes its most frequent side pose
+// its vertical pose, which the scene's "lying" and the world's state then use.
+TEST(MeshWorld, RestPosesComeFromDroppingTheObject) {
+  const AssetDef& crate = Examples().Get("crate");
+  const std::vector<RestPose> poses = FindRestPoses(*crate.mesh);
+  ASSERT_FALSE(poses.empty());
+  double total = 0, flat = 0, side = 0;
+  for (const auto& p : poses) {
+    total += p.fraction;
+    std::printf("crate rest pose: %.0f%% tilt %.1f deg height %.1f mm\n", 100 * p.fraction,
+                p.tilt_deg, p.height_m * 1e3);
+    if ((p.tilt_deg < 10 || p.tilt_deg > 170) && std::abs(p.height_m - 0.05) < 0.002)
+      flat += p.fraction;
+    if (std::abs(p.tilt_deg - 90) < 10 &&
+        (std::abs(p.height_m - 0.07) < 0.002 || std::abs(p.height_m - 0.12) < 0.002))
+      side += p.fraction;
+  }
+  EXPECT_NEAR(total, 1.0, 1e-9);
+  EXPECT_GT(flat, 0.3);  // the largest faces win most drops
+  EXPECT_GT(side, 0.0);
+  EXPECT_NEAR(flat + side, 1.0, 1e-9);  // nothing rests on an edge
+  ASSERT_TRUE(crate.has_vertical);
+  const double h = crate.RestingHeight(true);
+  EXPECT_TRUE(std::abs(h - 0.07) < 0.002 || std::abs(h - 0.12) < 0.002) << h;
+  // Cached: the second call reads the same poses back.
+  const std::vector<RestPose> again = FindRestPoses(*crate.mesh);
+  ASSERT_EQ(again.size(), poses.size());
+  for (size_t i = 0; i < poses.size(); ++i) EXPECT_EQ(again[i].R, poses[i].R);
+
+  World w(Scene(R"({"format": "simip-scene/1",
+    "box": {"asset": "box_a", "x": -0.25, "y": 0, "yaw_deg": 0},
+    "objects": [{"name": "crate", "asset": "crate", "x": 0.2, "y": 0.0, "lying": "vertical"}]})"),
+          Examples());
+  w.Settle(1500);
+  const BodyState& s = Find(w.State(), "crate");
+  EXPECT_TRUE(s.vertical);
+  double top = -1e9;
+  for (const auto& p : crate.mesh->hull_points) top = std::max(top, (s.X_WO * p).z());
+  EXPECT_NEAR(top, h, 0.002);  // still standing on its side
 }
 
 TEST(MeshWorld, TwoIdenticalBottlesAreTwoBodiesAndTwoInstances) {

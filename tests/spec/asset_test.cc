@@ -138,7 +138,7 @@ const BadCase kBadCases[] = {
     {"affordance_not_string", "affordance_not_string.json:9: affordances.top[0]: expected a string"},
     {"unknown_surface", "unknown_surface.json:9: affordances.bottom: unknown key"},
     {"box_class_tube", "box_class_tube.json:4: class: class \"box\" needs shape type \"compartment_box\""},
-    {"poses_on_tube", "poses_on_tube.json:10: poses: only box shapes (cuboids) have a vertical pose"},
+    {"poses_on_tube", "poses_on_tube.json:10: poses: only box shapes (cuboids) and meshes have a vertical pose"},
     {"bad_pose_axis", "bad_pose_axis.json:10: poses.vertical.axis: expected \"x\" or \"y\", got \"w\""},
     {"box_widths_wrong", "box_widths_wrong.json:7: shape.rows[1].widths_mm: widths plus dividers are 372.0 mm but the inside is 384.0 mm wide"},
     {"box_depths_wrong", "box_depths_wrong.json:6: shape.rows: row depths plus dividers are 274.0 mm but the inside is 284.0 mm deep"},

@@ -52,9 +52,11 @@ TEST_F(MeshInput, EveryBadMeshIsNamedWithItsLine) {
                 .find(json + ":4: shape.visual: nope.obj: no such mesh file"),
             std::string::npos);
   Write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
-  EXPECT_NE(Error(R"({"type": "mesh", "visual": "points.obj", "unit": "mm"})")
-                .find(json + ":4: shape.visual: points.obj: has no triangles"),
-            std::string::npos);
+  const std::string points = Error(R"({"type": "mesh", "visual": "points.obj", "unit": "mm"})");
+  EXPECT_NE(points.find(json + ":4: shape.visual: points.obj: "), std::string::npos) << points;
+  EXPECT_TRUE(points.find("no faces") != std::string::npos ||
+              points.find("no triangles") != std::string::npos)
+      << points;
   Write("garbage.ply",
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n");
   const std::string garbage = Error(R"({"type": "mesh", "visual": "garbage.ply", "unit": "mm"})");
@@ -81,7 +83,7 @@ TEST_F(MeshInput, EveryBadMeshIsNamedWithItsLine) {
   Write("open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
   const std::string open = Error(R"({"type": "mesh", "visual": "open.obj", "unit": "cm",
                                      "collision": "decompose"})");
-  EXPECT_NE(open.find(json + ":4: shape.collision: open.obj: \"decompose\" needs a closed surface"),
+  EXPECT_NE(open.find(json + ":5: shape.collision: open.obj: \"decompose\" needs a closed surface"),
             std::string::npos)
       << open;
   EXPECT_NE(
