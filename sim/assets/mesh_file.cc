@@ -3,6 +3,7 @@
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +12,8 @@
 #include <assimp/Importer.hpp>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -406,6 +409,9 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
   }
   if (pid == 0) {
     close(fds[0]);
+    // The default action for a crash in the reader: no handler of the parent's (a fuzzer's
+    // crash report) runs in the child.
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) signal(sig, SIG_DFL);
     Writer w;
     try {
       const MeshFile m = ReadMeshFile(path, scale);
@@ -435,9 +441,24 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
     _exit(0);
   }
   close(fds[1]);
+  // A reader that hangs on a malformed file is stopped: $SIMIP_MESH_READ_TIMEOUT_S seconds
+  // without a byte (default 120; an error path only, never a result).
+  int timeout_s = 120;
+  if (const char* t = std::getenv("SIMIP_MESH_READ_TIMEOUT_S"); t && std::atoi(t) > 0) {
+    timeout_s = std::atoi(t);
+  }
   std::string bytes;
   char buf[1 << 16];
+  bool hung = false;
   for (;;) {
+    pollfd pfd{fds[0], POLLIN, 0};
+    const int ready = poll(&pfd, 1, timeout_s * 1000);
+    if (ready == 0) {
+      hung = true;
+      kill(pid, SIGKILL);
+      break;
+    }
+    if (ready < 0 && errno == EINTR) continue;
     const ssize_t n = read(fds[0], buf, sizeof buf);
     if (n > 0) {
       bytes.append(buf, static_cast<size_t>(n));
@@ -448,6 +469,11 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
   close(fds[0]);
   int status = 0;
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (hung) {
+    throw InputError(
+        path, 0, "mesh",
+        "the mesh reader found no end in " + std::to_string(timeout_s) + " s (a malformed file)");
   }
   const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
   try {

@@ -25,6 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::ofstream(dir / "cup.obj") << "v 0 0 0\nv 40 0 0\nv 0 40 0\nv 0 0 40\n"
                                       "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
     setenv("SIMIP_CACHE", (dir / "cache").c_str(), 1);
+    setenv("SIMIP_MESH_READ_TIMEOUT_S", "5", 1);  // within libFuzzer's -timeout
     return true;
   }();
   (void)made;
