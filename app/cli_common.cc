@@ -22,26 +22,39 @@ std::vector<std::string>& SceneDirs() {
 
 }  // namespace
 
-void UseSceneAssets(const std::vector<std::string>& paths) {
+std::vector<std::string> ScenarioFiles(const std::vector<std::string>& paths) {
   namespace fs = std::filesystem;
-  auto add = [](const std::string& scene) {
-    for (const auto& d : sim::SceneAssetDirs(scene)) {
-      auto& dirs = SceneDirs();
-      if (std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
-    }
-  };
+  std::vector<std::string> files;
   for (const std::string& p : paths) {
     std::error_code ec;
     if (fs::is_directory(p, ec)) {
-      std::vector<std::string> files;
+      std::vector<std::string> mine;
       for (const auto& e : fs::recursive_directory_iterator(p, ec)) {
         if (e.is_regular_file() && e.path().extension() == ".json")
-          files.push_back(e.path().string());
+          mine.push_back(e.path().string());
       }
-      std::sort(files.begin(), files.end());
-      for (const auto& f : files) add(f);
+      std::sort(mine.begin(), mine.end());
+      files.insert(files.end(), mine.begin(), mine.end());
     } else if (fs::is_regular_file(p, ec)) {
-      add(p);
+      files.push_back(p);
+    } else {
+      throw InputError(p, 0, "", "no such file or directory");
+    }
+  }
+  return files;
+}
+
+void UseSceneAssets(const std::vector<std::string>& paths) {
+  std::vector<std::string> files;
+  try {
+    files = ScenarioFiles(paths);
+  } catch (const InputError&) {
+    return;  // the command itself reports the missing path
+  }
+  auto& dirs = SceneDirs();
+  for (const auto& f : files) {
+    for (const auto& d : sim::SceneAssetDirs(f)) {
+      if (std::find(dirs.begin(), dirs.end(), d) == dirs.end()) dirs.push_back(d);
     }
   }
 }

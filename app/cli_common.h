@@ -20,6 +20,10 @@ struct CommonOptions {
   std::string AssetDirs() const;
 };
 
+/// The .json files of `paths`: files as given, folders searched recursively (sorted). Throws
+/// InputError for a path that does not exist.
+std::vector<std::string> ScenarioFiles(const std::vector<std::string>& paths);
+
 /// Adds the asset folders the scene files (or the scenes under folders) name in "assets"; call
 /// before the first Catalogue().
 void UseSceneAssets(const std::vector<std::string>& paths);

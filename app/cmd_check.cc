@@ -51,27 +51,6 @@ std::string XmlEscape(const std::string& s) {
   return o;
 }
 
-std::vector<std::string> ScenarioFiles(const std::vector<std::string>& paths) {
-  std::vector<std::string> files;
-  for (const std::string& p : paths) {
-    std::error_code ec;
-    if (fs::is_directory(p, ec)) {
-      std::vector<std::string> mine;
-      for (const auto& e : fs::recursive_directory_iterator(p, ec)) {
-        if (e.is_regular_file() && e.path().extension() == ".json")
-          mine.push_back(e.path().string());
-      }
-      std::sort(mine.begin(), mine.end());
-      files.insert(files.end(), mine.begin(), mine.end());
-    } else if (fs::is_regular_file(p, ec)) {
-      files.push_back(p);
-    } else {
-      throw InputError(p, 0, "", "no such file or directory");
-    }
-  }
-  return files;
-}
-
 /// The method the scenarios are judged as: --method, or "external" with --planner-cmd.
 std::string MethodName(const CheckArgs& args) {
   return args.planner_cmd.empty() ? args.method : "external";
