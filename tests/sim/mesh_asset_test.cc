@@ -180,7 +180,7 @@ TEST(MeshWorld, EveryExampleRestsOnTheTableWithin3mm) {
                   name + R"(", "x": 0.2, "y": 0.05, "yaw_deg": 30}]})"),
             Examples());
     w.Settle(1500);
-    const BodyState& s = Find(w.State(), "o");
+    const BodyState s = Find(w.State(), "o");
     const AssetDef& a = Examples().Get(name);
     double lowest = 1e9;
     for (const auto& g : a.mesh->visual.groups)
@@ -217,7 +217,7 @@ double AppleDroppedOverMug(const AssetCatalogue& cat, const std::string& mug_ass
   EXPECT_TRUE(r.grasped);
   EXPECT_TRUE(r.released);
   w.Settle(1500);
-  const BodyState& after = Find(w.State(), "red_apple");
+  const BodyState after = Find(w.State(), "red_apple");
   *container = after.container;
   return after.X_WO.translation().z();
 }
@@ -324,7 +324,7 @@ TEST(MeshWorld, RestPosesComeFromDroppingTheObject) {
     "objects": [{"name": "crate", "asset": "crate", "x": 0.2, "y": 0.0, "lying": "vertical"}]})"),
           Examples());
   w.Settle(1500);
-  const BodyState& s = Find(w.State(), "crate");
+  const BodyState s = Find(w.State(), "crate");
   EXPECT_TRUE(s.vertical);
   double top = -1e9;
   for (const auto& p : crate.mesh->hull_points) top = std::max(top, (s.X_WO * p).z());

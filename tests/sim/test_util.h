@@ -14,5 +14,10 @@ inline const BodyState& Find(const std::vector<BodyState>& states, const std::st
   if (!b) throw std::out_of_range(name);
   return *b;
 }
+/// From a temporary (`Find(w.State(), ...)`) the state is returned by value: a reference into
+/// the vector would dangle.
+inline BodyState Find(std::vector<BodyState>&& states, const std::string& name) {
+  return Find(static_cast<const std::vector<BodyState>&>(states), name);
+}
 
 }  // namespace simip::sim
