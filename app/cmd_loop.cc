@@ -81,7 +81,7 @@ int RunPlan(const PlanArgs& args) {
     throw InputError("--search", 0, "",
                      "unknown search '" + args.search + "' (greedy, dfs, best-first, random)");
   planner::CheckCompletion(args.completion);
-  const planner::PoseDictionary dict = LoadDictionary(args.posedict);
+  planner::PoseDictionary dict = LoadDictionary(args.posedict);
   planner::PerceptionOptions popt;
   popt.dictionary = &dict;
   popt.box_layout = args.box_layout == "on";
@@ -133,6 +133,9 @@ int RunPlan(const PlanArgs& args) {
     sim::World world(scene, catalogue);
     world.Settle();
     sim::Renderer renderer(catalogue);
+    std::vector<std::string> assets;
+    for (const sim::ObjectSpec& o : scene.objects) assets.push_back(o.asset);
+    dict = loop::WithUserAssetEntries(dict, catalogue, assets, renderer);
     const sim::Capture cap =
         sim::CaptureState(world.State(), catalogue, renderer, CameraRig::Default(), false);
     const loop::PlannerView seen(args.view, args.perception,
@@ -408,7 +411,23 @@ int RunPosedict(const PosedictArgs& args) {
   }
   const auto& catalogue = Catalogue(args.common);
   sim::Renderer renderer(catalogue);
-  const planner::PoseDictionary dict = loop::BuildPoseDictionary(catalogue, renderer);
+  std::vector<std::string> bundled, user;
+  for (const std::string& name : catalogue.ObjectNames())
+    (catalogue.Get(name).user ? user : bundled).push_back(name);
+  if (!args.common.assets.empty()) {
+    // The user's objects: their entries in the cache the planner reads them from (else built
+    // there on first use).
+    for (const std::string& name : user) {
+      bool built = false;
+      const planner::PoseDictionary e = loop::UserAssetEntries(catalogue, name, renderer, &built);
+      if (!args.common.quiet)
+        std::printf("%s: %zu %s %s %s/\n", name.c_str(), e.size(),
+                    e.size() == 1 ? "entry" : "entries", built ? "built in" : "already in",
+                    loop::PosedictCacheDir().c_str());
+    }
+    return 0;
+  }
+  const planner::PoseDictionary dict = loop::BuildPoseDictionary(catalogue, renderer, 1.0, bundled);
   dict.Save(args.common.out);
   if (!args.common.quiet)
     std::printf("%zu entries written to %s/\n", dict.size(), args.common.out.c_str());

@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -91,6 +92,15 @@ std::string Sha256Hex(std::string_view bytes) {
   Sha256 h;
   h.Update(bytes);
   return h.HexDigest();
+}
+
+std::string CacheDir(const std::string& kind) {
+  if (const char* c = std::getenv("SIMIP_CACHE"); c && *c) return std::string(c) + "/" + kind;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) {
+    return std::string(x) + "/simip/" + kind;
+  }
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/simip/" + kind;
+  return "/tmp/simip-cache/" + kind;
 }
 
 }  // namespace simip

@@ -26,5 +26,8 @@ void WriteJsonAtomic(const std::string& path, const Json& json);
 std::string ReadFile(const std::string& path);
 /// Lower-case hex SHA-256 of `bytes`.
 std::string Sha256Hex(std::string_view bytes);
+/// simip's cache folder for `kind` ("convex", "posedict"): $SIMIP_CACHE/kind, else
+/// $XDG_CACHE_HOME/simip/kind, else ~/.cache/simip/kind (/tmp/simip-cache/kind without $HOME).
+std::string CacheDir(const std::string& kind);
 
 }  // namespace simip

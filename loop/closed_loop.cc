@@ -10,6 +10,7 @@
 #include "loop/bench.h"
 #include "loop/metrics.h"
 #include "loop/planner_view.h"
+#include "loop/posedict_builder.h"
 #include "planner/perception.h"
 #include "planner/perception_factory.h"
 #include "planner/plan_output.h"
@@ -148,6 +149,7 @@ planner::Identity IdentityFromLabels(const SceneLabels& labels) {
       id.box = o.name;
     } else {
       id.objects[o.id] = o.name;
+      if (!o.asset.empty() && o.asset != o.name) id.assets[o.id] = o.asset;
     }
   }
   for (const CompartmentLabel& c : labels.compartments) id.compartments[c.part] = c.name;
@@ -180,6 +182,23 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     for (const auto& o : v0.objects) {
       expected_vertical[o.body] = o.vertical;
       if (!o.packed) run.outside_before.push_back(o.name);
+    }
+  }
+
+  // The user's objects are known to the planner as the bundled ones are: by their entries,
+  // rendered alone (built on first use and cached).
+  std::vector<std::string> assets;
+  for (const sim::ObjectSpec& o : scene.objects) assets.push_back(o.asset);
+  if (dictionary) {
+    bool missing = false;
+    for (const std::string& a : assets) {
+      const sim::AssetDef* def = catalogue.Find(a);
+      missing = missing || (def && def->user && !dictionary->Find(a, false));
+    }
+    if (missing) {
+      run.dictionary = std::make_shared<const planner::PoseDictionary>(
+          WithUserAssetEntries(*dictionary, catalogue, assets, renderer));
+      dictionary = run.dictionary.get();
     }
   }
 

@@ -112,6 +112,9 @@ struct RunResult {
   std::string method;
   uint64_t seed = 0;
   planner::Plan plan;  ///< the first plan (for simip-replan: the plan made on the initial view)
+  /// The dictionary the plans refer to when the scene's user assets added entries to the one
+  /// given (kept alive with the plans); null otherwise.
+  std::shared_ptr<const planner::PoseDictionary> dictionary;
   int replans = 0;
   std::vector<StepRecord> steps;
   bool imagined_success = false;

@@ -189,14 +189,16 @@ const Appearance& PoseCache::Get(const Appearance& base, double angle_deg) {
 
 bool Imagination::CanFlip(int id) const {
   const Layer* l = scene_.Find(id);
-  return l && l->children.empty() && dictionary_ && dictionary_->Find(l->name, !l->vertical);
+  return l && l->children.empty() && dictionary_ &&
+         dictionary_->Find(l->dictionary_key(), !l->vertical);
 }
 
 const Appearance& Imagination::Pose(int id, bool flip, int rotate_deg) {
   const Layer* l = scene_.Find(id);
   CV_Assert(l);
   if (flip) {
-    const PoseEntry* e = dictionary_ ? dictionary_->Find(l->name, !l->vertical) : nullptr;
+    const PoseEntry* e =
+        dictionary_ ? dictionary_->Find(l->dictionary_key(), !l->vertical) : nullptr;
     CV_Assert(e);
     return cache_->Get(e->appearance, rotate_deg);
   }
@@ -300,7 +302,7 @@ const SurfaceModel* Imagination::Placed(const Action& a, const ActionCheck& c,
   if (!l->model) return nullptr;
   const SurfaceModel* model = l->model.get();
   if (a.flip) {
-    model = dictionary_->Find(l->name, !l->vertical)->model.get();
+    model = dictionary_->Find(l->dictionary_key(), !l->vertical)->model.get();
   } else {
     *yaw += l->yaw_rad;
   }
@@ -393,7 +395,7 @@ ParsedScene Imagination::Apply(const Action& a) const {
                nullptr, &inst, nullptr);
   const int parent = inst.empty() ? 0 : inst.at<uint16_t>(0, 0);
   if (a.flip && CanFlip(a.object_id)) {
-    const PoseEntry* e = dictionary_->Find(l->name, !l->vertical);
+    const PoseEntry* e = dictionary_->Find(l->dictionary_key(), !l->vertical);
     l->base = e->appearance;
     l->vertical = !l->vertical;
     l->angle_deg = 0.0;

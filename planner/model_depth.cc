@@ -515,8 +515,11 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
       }
     }
     o.support = best;
+    const auto kind = maps.identity.assets.find(id);
     const auto named = maps.identity.objects.find(id);
-    const std::string name = named != maps.identity.objects.end() ? named->second : "";
+    const std::string name = kind != maps.identity.assets.end()     ? kind->second
+                             : named != maps.identity.objects.end() ? named->second
+                                                                    : "";
     const auto pose = maps.vertical.find(id);
     const cv::Point c = px[px.size() / 2];
     o.entry = EntryFor(dictionary, name, static_cast<ObjectClass>(maps.class_id.at<uchar>(c)),

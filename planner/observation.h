@@ -26,7 +26,9 @@ constexpr unsigned kOracleChannels = kChannelDepth | kChannelInstance | kChannel
 
 /// Names of what the label images number (the oracle's `names` channel).
 struct Identity {
-  std::map<int, std::string> objects;       ///< instance id → name ("yellow_cup")
+  std::map<int, std::string> objects;  ///< instance id → name ("yellow_cup", "jar_2")
+  /// instance id → asset ("jar"), the pose dictionary's key; an object not listed is its name
+  std::map<int, std::string> assets;
   std::string box;                          ///< "box_a"
   std::map<int, std::string> compartments;  ///< part number → "box_a/compartment_2"
 };

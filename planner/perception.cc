@@ -441,6 +441,8 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
       l.name = named != identity.objects.end()
                    ? named->second
                    : std::string(ClassName(l.cls)) + "_" + std::to_string(id);
+      const auto kind = identity.assets.find(id);
+      l.asset = kind != identity.assets.end() ? kind->second : l.name;
     }
     if (const auto known = maps.vertical.find(id); known != maps.vertical.end()) {
       l.vertical = known->second;
@@ -452,7 +454,7 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
       const double support_z = bd > 0 ? camera.Unproject(c.x, c.y, bd).z() : 0.0;
       const cv::Mat vis = maps.instance(vis_box) == id;
       const double h = TopHeight(camera, maps.depth(vis_box), vis, vis_box.tl(), support_z);
-      l.vertical = EstimateVertical(options.dictionary, l.name, camera, h);
+      l.vertical = EstimateVertical(options.dictionary, l.dictionary_key(), camera, h);
     }
     cv::Mat visible = maps.instance(box) == id;
     if (options.mask_margin_px > 0 && !maps.depth.empty()) {

@@ -75,6 +75,8 @@ Eigen::Vector3d OriginForTarget(const Camera& camera, cv::Point2d to, double sur
 struct Layer {
   int id = 0;  ///< instance id of the perceived object
   std::string name;
+  std::string asset;  ///< what the pose dictionary knows it as (empty: its name)
+  const std::string& dictionary_key() const { return asset.empty() ? name : asset; }
   ObjectClass cls = ObjectClass::kNone;
   bool vertical = false;  ///< pose: lying horizontal or standing vertical
 

@@ -15,6 +15,7 @@
 #include "core/runtime.h"
 #include "loop/bench.h"
 #include "loop/closed_loop.h"
+#include "loop/posedict_builder.h"
 #include "planner/perception.h"
 #include "planner/plan_input.h"
 #include "planner/plan_output.h"
@@ -263,6 +264,9 @@ class Env {
 
  private:
   void Restart() {
+    std::vector<std::string> assets;
+    for (const sim::ObjectSpec& o : spec_.objects) assets.push_back(o.asset);
+    dict_ = loop::WithUserAssetEntries(dict_, cat_, assets, renderer_);
     world_ = std::make_unique<sim::World>(spec_, cat_);
     world_->Settle();
     expected_vertical_.clear();

@@ -214,13 +214,6 @@ std::vector<ConvexPart> Decompose(const MeshFile& mesh, double scale, const Eige
   return parts;
 }
 
-std::string ConvexCacheDir() {
-  if (const char* c = std::getenv("SIMIP_CACHE"); c && *c) return std::string(c) + "/convex";
-  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) {
-    return std::string(x) + "/simip/convex";
-  }
-  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/simip/convex";
-  return "/tmp/simip-cache/convex";
-}
+std::string ConvexCacheDir() { return CacheDir("convex"); }
 
 }  // namespace simip::sim
