@@ -3,10 +3,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 
 #include "core/errors.h"
 #include "loop/bench.h"
@@ -131,6 +133,27 @@ void Progress::Tick(int done) {
 
 void Progress::Done() {
   if (enabled_) std::fprintf(stderr, "\n");
+}
+
+std::pair<double, double> ParseNoise(const std::string& flag, const std::string& v) {
+  if (v.empty()) return {0.0, 0.0};
+  const size_t comma = v.find(',');
+  double a = 0, b = 0;
+  try {
+    size_t used = 0;
+    a = std::stod(v.substr(0, comma), &used);
+    if (used != v.substr(0, comma).size()) throw std::invalid_argument(v);
+    if (comma != std::string::npos) {
+      b = std::stod(v.substr(comma + 1), &used);
+      if (used != v.substr(comma + 1).size()) throw std::invalid_argument(v);
+    }
+  } catch (const std::exception&) {
+    throw InputError(flag, 0, "", "expected POS_MM,YAW_DEG (e.g. 2,1), got '" + v + "'");
+  }
+  if (!std::isfinite(a) || !std::isfinite(b) || a < 0 || b < 0 || a > 100 || b > 90) {
+    throw InputError(flag, 0, "", "noise must be in [0, 100] mm and [0, 90] degrees: '" + v + "'");
+  }
+  return {a, b};
 }
 
 }  // namespace simip::app

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/spec/scene_spec.h"
@@ -35,6 +36,10 @@ const sim::AssetCatalogue& Catalogue(const CommonOptions& o);
 /// random scene for --random-scene with the seed.
 sim::SceneSpec SceneFromArgs(const CommonOptions& o, const std::string& scene_path,
                              bool random_scene);
+
+/// `--exec-noise POS_MM,YAW_DEG` → the two numbers (both ≥ 0, finite); empty → 0, 0. Throws
+/// InputError naming `flag`.
+std::pair<double, double> ParseNoise(const std::string& flag, const std::string& v);
 
 /// A non-negative integer from the environment (`fallback` when unset or empty); throws
 /// InputError naming the variable when it is not one.

@@ -8,12 +8,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
+#include <tuple>
 
 #include "app/commands.h"
 #include "core/errors.h"
 #include "core/io.h"
 #include "loop/expect.h"
 #include "loop/external_planner.h"
+#include "loop/planner_view.h"
+#include "planner/perception_factory.h"
 #include "planner/pose_dictionary.h"
 #include "sim/render/renderer.h"
 
@@ -67,7 +70,11 @@ Json RunOne(const Scenario& s, const CheckArgs& args, const sim::AssetCatalogue&
   lo.timing = !args.no_timing;
   lo.keep_images = !args.common.out.empty();
   lo.perception = args.perception;
-  lo.models_dir = DefaultModelsDir();
+  lo.completion = args.completion;
+  lo.view = args.view;
+  lo.box_layout = args.box_layout == "on";
+  lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
+  std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   const std::string method_name = MethodName(args);
   // An external planner's files: kept beside the run with --out, else in a scratch folder.
   const std::string scratch =
@@ -113,6 +120,11 @@ int RunCheck(const CheckArgs& args) {
                      "unknown perception '" + args.perception +
                          "' (oracle, learned, learned-rgbd, learned-flat)");
   }
+  // The loop's options are checked here, once, as `run` checks them (not in every worker).
+  planner::CheckCompletion(args.completion);
+  ParseNoise("--exec-noise", args.exec_noise);
+  loop::PlannerView(args.view, args.planner_cmd.empty() ? args.perception : "external",
+                    args.models.empty() ? DefaultModelsDir() : args.models, 1.0);
   const auto& catalogue = Catalogue(args.common);
   std::vector<Scenario> all;
   for (const std::string& f : ScenarioFiles(args.paths)) {

@@ -46,28 +46,6 @@ void CheckPerception(const std::string& p) {
   }
 }
 
-/// "POS_MM,YAW_DEG" → the two numbers (both ≥ 0, finite); empty → 0, 0.
-std::pair<double, double> ParseNoise(const std::string& flag, const std::string& v) {
-  if (v.empty()) return {0.0, 0.0};
-  const size_t comma = v.find(',');
-  double a = 0, b = 0;
-  try {
-    size_t used = 0;
-    a = std::stod(v.substr(0, comma), &used);
-    if (used != v.substr(0, comma).size()) throw std::invalid_argument(v);
-    if (comma != std::string::npos) {
-      b = std::stod(v.substr(comma + 1), &used);
-      if (used != v.substr(comma + 1).size()) throw std::invalid_argument(v);
-    }
-  } catch (const std::exception&) {
-    throw InputError(flag, 0, "", "expected POS_MM,YAW_DEG (e.g. 2,1), got '" + v + "'");
-  }
-  if (!std::isfinite(a) || !std::isfinite(b) || a < 0 || b < 0 || a > 100 || b > 90) {
-    throw InputError(flag, 0, "", "noise must be in [0, 100] mm and [0, 90] degrees: '" + v + "'");
-  }
-  return {a, b};
-}
-
 }  // namespace
 
 std::string DefaultPosedictDir() {
@@ -178,7 +156,7 @@ int RunRun(const RunArgs& args) {
   lo.completion = args.completion;
   lo.view = args.view;
   lo.box_layout = args.box_layout == "on";
-  lo.models_dir = DefaultModelsDir();
+  lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   if (!args.plan_file.empty()) {
     lo.external = loop::FixedPlanner(planner::LoadPlanFile(args.plan_file));

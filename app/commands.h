@@ -80,6 +80,7 @@ struct RunArgs {
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
+  std::string models;       ///< learned weights folder (default DefaultModelsDir())
   std::string exec_noise;   ///< "POS_MM,YAW_DEG"
   std::string planner_cmd;  ///< plan with this external command instead (docs/protocol.md)
   double planner_timeout = 60;
@@ -92,6 +93,11 @@ struct CheckArgs {
   std::vector<std::string> paths;
   std::string method = "simip";
   std::string perception = "oracle";
+  std::string completion = "on";  ///< as `run`'s
+  std::string view = "top";
+  std::string box_layout = "on";
+  std::string exec_noise;  ///< "POS_MM,YAW_DEG"
+  std::string models;      ///< learned weights folder (default DefaultModelsDir())
   std::string posedict;
   int jobs = 1;
   std::string junit;

@@ -56,6 +56,29 @@ void AddObjectsOption(CLI::App& cmd, CommonOptions& o) {
       ->type_name("LIST");
 }
 
+/// The closed loop's flags, with one name, one help and one default wherever they appear.
+void AddCompletionOption(CLI::App& cmd, std::string& value, const std::string& more = "") {
+  cmd.add_option("--completion", value,
+                 "learned | oracle | off | on (learned for learned perception, else oracle)" + more)
+      ->capture_default_str();
+}
+
+void AddViewOption(CLI::App& cmd, std::string& value) {
+  cmd.add_option("--view", value,
+                 "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
+      ->capture_default_str();
+}
+
+void AddExecNoiseOption(CLI::App& cmd, std::string& value) {
+  cmd.add_option("--exec-noise", value,
+                 "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw (default "
+                 "none)");
+}
+
+void AddModelsOption(CLI::App& cmd, std::string& value) {
+  cmd.add_option("--models", value, "learned weights folder (default models/learned)");
+}
+
 void AddBoxLayoutOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--box-layout", value,
                  "learned perception: compartments from the box's fitted layout (on) or the "
@@ -96,20 +119,14 @@ int main(int argc, char** argv) {
   AddObjectsOption(*c_plan, plan.common);
   c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
       ->capture_default_str();
-  c_plan
-      ->add_option("--completion", plan.completion,
-                   "learned | oracle | off | on (learned for learned perception, else oracle)")
-      ->capture_default_str();
+  AddCompletionOption(*c_plan, plan.completion);
   c_plan
       ->add_option("--perception", plan.perception,
                    "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
-  c_plan
-      ->add_option("--view", plan.view,
-                   "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
-      ->capture_default_str();
+  AddViewOption(*c_plan, plan.view);
   AddBoxLayoutOption(*c_plan, plan.box_layout);
-  c_plan->add_option("--models", plan.models, "learned weights folder (default models/learned)");
+  AddModelsOption(*c_plan, plan.models);
   c_plan->add_option("--rgb", plan.rgb, "plan from this top-view picture alone (no scene)");
   c_plan->add_option("--camera", plan.camera, "camera JSON for --rgb (K, X_WC, width, height)");
   c_plan->add_option("--posedict", plan.posedict, "pose dictionary directory");
@@ -126,24 +143,18 @@ int main(int argc, char** argv) {
                    "simip | simip-greedy | simip-nocompletion | simip-replan | best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
-  c_run
-      ->add_option("--completion", run.completion,
-                   "learned | oracle | off | on (learned for learned perception, else oracle)")
-      ->capture_default_str();
+  AddCompletionOption(*c_run, run.completion);
   c_run
       ->add_option("--perception", run.perception, "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
-  c_run
-      ->add_option("--view", run.view,
-                   "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
-      ->capture_default_str();
+  AddViewOption(*c_run, run.view);
   AddBoxLayoutOption(*c_run, run.box_layout);
+  AddModelsOption(*c_run, run.models);
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
   c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
   c_run->add_flag("--check-expect", run.check_expect,
                   "exit 1 if the scene's expect block is not met");
-  c_run->add_option("--exec-noise", run.exec_noise,
-                    "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  AddExecNoiseOption(*c_run, run.exec_noise);
   c_run->add_option("--planner-cmd", run.planner_cmd,
                     "plan with this external command (JSON lines, docs/protocol.md)");
   c_run->add_option("--planner-timeout", run.planner_timeout, "seconds for the external planner")
@@ -157,8 +168,7 @@ int main(int argc, char** argv) {
   c_execute->add_option("SCENE", execute.scene, "scene file or bench scene id")->required();
   c_execute->add_option("--plan", execute.plan_file, "plan.json (docs/outputs.md)")->required();
   c_execute->add_flag("--no-timing", execute.no_timing, "write 0 for timings");
-  c_execute->add_option("--exec-noise", execute.exec_noise,
-                        "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  AddExecNoiseOption(*c_execute, execute.exec_noise);
   c_execute->add_flag("--check-expect", execute.check_expect,
                       "exit 1 if the scene's expect block is not met");
 
@@ -173,6 +183,11 @@ int main(int argc, char** argv) {
       ->add_option("--perception", check.perception,
                    "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
+  AddCompletionOption(*c_check, check.completion);
+  AddViewOption(*c_check, check.view);
+  AddBoxLayoutOption(*c_check, check.box_layout);
+  AddModelsOption(*c_check, check.models);
+  AddExecNoiseOption(*c_check, check.exec_noise);
   c_check->add_option("--posedict", check.posedict, "pose dictionary directory");
   c_check->add_option("--jobs", check.jobs, "worker processes")->check(CLI::Range(1, 64));
   c_check->add_option("--junit", check.junit, "write JUnit XML here");
@@ -213,15 +228,8 @@ int main(int argc, char** argv) {
       ->add_option("--perception", bench.perception,
                    "oracle | learned | learned-rgbd | learned-flat")
       ->capture_default_str();
-  c_bench
-      ->add_option("--completion", bench.completion,
-                   "learned | oracle | on (learned for learned perception, else oracle); "
-                   "simip-nocompletion is always off")
-      ->capture_default_str();
-  c_bench
-      ->add_option("--view", bench.view,
-                   "top view the planner sees: top | ipm | ipm-corrected (side cameras; learned)")
-      ->capture_default_str();
+  AddCompletionOption(*c_bench, bench.completion, "; simip-nocompletion is always off");
+  AddViewOption(*c_bench, bench.view);
   AddBoxLayoutOption(*c_bench, bench.box_layout);
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
@@ -235,8 +243,7 @@ int main(int argc, char** argv) {
       ->add_option("--random-repeats", bench.random_repeats,
                    "runs of the random baseline per scene (default 4 with --folds > 1, else 1)")
       ->check(CLI::Range(1, 100));
-  c_bench->add_option("--exec-noise", bench.exec_noise,
-                      "POS_MM,YAW_DEG: seeded Gaussian noise on grasp/place points and yaw");
+  AddExecNoiseOption(*c_bench, bench.exec_noise);
   c_bench->add_option("--exec-noise-sweep", bench.exec_noise_sweep,
                       "POS_MM,...: one bench per position noise (yaw noise POS/2 degrees)");
   c_bench->add_option("--planner-cmd", bench.planner_cmd,

@@ -71,4 +71,17 @@ check "deterministic XML (jobs 1 = jobs 2)" "cmp -s '$work/c1.xml' '$work/c2.xml
 "$simip" check "$work/nope" 2>"$work/err" >/dev/null
 check "missing path: exit 2" "[ $? -eq 2 ] && grep -q '^error: .*nope: no such file' '$work/err'"
 
+# The closed loop's flags reach the loop as in `run`: completion, execution noise, the view.
+"$simip" check "$src/scenes/two_objects.json" --out "$work/plain" --no-timing >/dev/null 2>&1
+"$simip" check "$src/scenes/two_objects.json" --out "$work/flags" --no-timing \
+  --completion off --exec-noise 3,2 >/dev/null 2>&1
+check "check --completion off reaches the plan" \
+  "grep -q '\"completion\": \"off\"' '$work/flags/two_objects/plan.json' && grep -q '\"completion\": \"oracle\"' '$work/plain/two_objects/plan.json'"
+check "check --exec-noise moves the execution" \
+  "! cmp -s '$work/plain/two_objects/run.json' '$work/flags/two_objects/run.json'"
+"$simip" check "$src/scenes/two_objects.json" --view ipm 2>"$work/err" >/dev/null
+check "check --view ipm with oracle perception: exit 2" "[ $? -eq 2 ] && grep -q '^error: --view: ' '$work/err'"
+"$simip" check "$src/scenes/two_objects.json" --exec-noise 2x 2>"$work/err" >/dev/null
+check "check --exec-noise malformed: exit 2" "[ $? -eq 2 ] && grep -q '^error: --exec-noise: ' '$work/err'"
+
 finish
