@@ -88,7 +88,11 @@ int RunGenerate(const GenerateArgs& args) {
   o.assets_dir = args.common.AssetDirs();
   o.jobs = args.jobs;
   sim::DatasetSpec& s = o.spec;
-  s.captures = args.scenes;
+  if ((args.scenes > 0) == (args.captures > 0)) {
+    throw InputError("--scenes", 0, "",
+                     "give --scenes N (scenes of --captures-per-scene captures) or --captures N");
+  }
+  s.captures = args.scenes > 0 ? args.scenes * args.episode_length : args.captures;
   s.seed = args.common.seed;
   s.all_cameras = args.cameras == "all";
   s.episode_length = args.episode_length;
@@ -107,6 +111,7 @@ int RunGenerate(const GenerateArgs& args) {
   }
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   const sim::GenerateResult r = sim::GenerateDataset(o);
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (!o.quiet) {
     const double rate = r.seconds > 0 ? r.done_now / r.seconds : 0;
     std::printf("%d captures in %.1f s (%.2f captures/s, %d jobs)%s\n", r.done_now, r.seconds, rate,

@@ -162,7 +162,8 @@ namespace simip::app {
 
 struct GenerateArgs {
   CommonOptions common;
-  int scenes = 0;
+  int scenes = 0;    ///< --scenes N: N scenes of --captures-per-scene captures each
+  int captures = 0;  ///< --captures N: exactly N captures (the last scene may be cut short)
   std::string cameras = "top";
   int jobs = 1;
   int shard_index = -1;

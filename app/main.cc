@@ -264,9 +264,15 @@ int main(int argc, char** argv) {
   simip::app::GenerateArgs generate;
   auto* c_generate = app.add_subcommand("generate", "synthetic dataset: COCO, amodal, affordances");
   AddCommon(c_generate, generate.common, "");
-  c_generate->add_option("--scenes", generate.scenes, "number of captures")
-      ->required()
-      ->check(CLI::Range(1, 10000000));
+  auto* o_scenes = c_generate
+                       ->add_option("--scenes", generate.scenes,
+                                    "number of scenes, each of --captures-per-scene captures")
+                       ->check(CLI::Range(1, 10000000));
+  c_generate
+      ->add_option("--captures", generate.captures,
+                   "exactly this many captures instead (the last scene may be cut short)")
+      ->check(CLI::Range(1, 10000000))
+      ->excludes(o_scenes);
   c_generate->add_option("--cameras", generate.cameras, "top | all")->capture_default_str();
   c_generate->add_option("--jobs", generate.jobs, "worker processes")->check(CLI::Range(1, 64));
   c_generate
@@ -287,7 +293,9 @@ int main(int argc, char** argv) {
   c_generate->add_option("--scale", generate.scale, "resolution scale (1 = 1024x768)")
       ->check(CLI::Range(0.125, 2.0));
   c_generate
-      ->add_option("--episode-length", generate.episode_length, "captures per scene (1 + actions)")
+      ->add_option("--captures-per-scene,--episode-length", generate.episode_length,
+                   "captures per scene: the settled scene, then one after each random action")
+      ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   AddObjectsOption(*c_generate, generate.common);
   c_generate->add_flag("--occluder-free", generate.occluder_free,

@@ -19,7 +19,7 @@ spec:
       containers:
         - name: generate
           image: simip:latest   # built from this repository (build/simip on PATH)
-          command: ["simip", "generate", "--out", "/data/ds", "--scenes", "10000", "--seed", "1",
+          command: ["simip", "generate", "--out", "/data/ds", "--scenes", "2000", "--seed", "1",
                     "--num-shards", "8", "--jobs", "2", "--quiet"]
           resources:
             requests: {cpu: "2", memory: 1Gi}

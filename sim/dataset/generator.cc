@@ -715,6 +715,7 @@ Json DatasetSpec::ToJson() const {
   Json j;
   j["format"] = kDatasetFormat;
   j["captures"] = captures;
+  j["scenes"] = episodes();
   j["seed"] = seed;
   j["cameras"] = all_cameras ? "all" : "top";
   j["episode_length"] = episode_length;
@@ -763,8 +764,13 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
 
 std::string DatasetSpec::CommandLine() const {
   std::ostringstream c;
-  c << "simip generate --scenes " << captures << " --seed " << seed << " --cameras "
-    << (all_cameras ? "all" : "top");
+  c << "simip generate ";
+  if (captures % episode_length == 0) {
+    c << "--scenes " << episodes();
+  } else {
+    c << "--captures " << captures;
+  }
+  c << " --seed " << seed << " --cameras " << (all_cameras ? "all" : "top");
   if (folds > 0) {
     c << " --folds " << folds;
   } else {
@@ -779,7 +785,7 @@ std::string DatasetSpec::CommandLine() const {
   if (randomize.camera) r += ",camera";
   if (randomize.noise) r += ",noise";
   if (!r.empty()) c << " --randomize " << r.substr(1);
-  c << " --episode-length " << episode_length << " --scale " << Json(scale).dump()
+  c << " --captures-per-scene " << episode_length << " --scale " << Json(scale).dump()
     << " --png-compression " << png_compression;
   if (occluder_free) c << " --occluder-free";
   if (!objects.empty()) {
@@ -794,6 +800,15 @@ std::string DatasetSpec::CommandLine() const {
     }
   }
   return c.str();
+}
+
+std::vector<std::string> DatasetSpec::SplitNames() const {
+  std::vector<std::string> names;
+  for (int k = 0; k < folds; ++k) names.push_back("fold" + std::to_string(k));
+  if (folds <= 0) {
+    for (const auto& sp : splits) names.push_back(sp.name);
+  }
+  return names;
 }
 
 std::string EpisodeSplit(const DatasetSpec& spec, int episode) {
@@ -830,32 +845,36 @@ GenerateResult GenerateDataset(const GenerateOptions& o) {
   if (spec.captures < 1 || spec.episode_length < 1 || spec.splits.empty()) {
     throw InputError("--scenes", 0, "", "nothing to generate");
   }
-  // Every split gets at least one episode, or the dataset is refused before anything is made.
+  GenerateResult result;
+  // A split without a scene is made empty, with a warning that says how many scenes fill
+  // every split (an episode's split depends only on the seed and its index).
   {
-    std::vector<std::string> names;
-    for (int k = 0; k < spec.folds; ++k) names.push_back("fold" + std::to_string(k));
-    if (spec.folds <= 0) {
-      for (const auto& sp : spec.splits) names.push_back(sp.name);
-    }
+    const std::vector<std::string> names = spec.SplitNames();
     std::map<std::string, int> per;
     for (int e = 0; e < spec.episodes(); ++e) ++per[EpisodeSplit(spec, e)];
+    std::string empty;
+    int n_empty = 0;
     for (const std::string& name : names) {
       if (per[name] > 0) continue;
-      // An episode's split depends only on the seed and its index: count on until each split
-      // has one.
+      empty += n_empty++ ? ", '" : "'";  // (not `"'" + name`: GCC 12 -Wrestrict)
+      empty += name;
+      empty += '\'';
+    }
+    if (n_empty) {
       std::map<std::string, int> m;
       int need = 0;
       for (int e = 0; e < 1000000 && !need; ++e) {
         ++m[EpisodeSplit(spec, e)];
         bool all = true;
         for (const std::string& q : names) all &= m[q] > 0;
-        if (all) need = (e + 1) * spec.episode_length;
+        if (all) need = e + 1;
       }
-      throw InputError("--scenes", 0, "",
-                       "split '" + name + "' gets no scene with --scenes " +
-                           std::to_string(spec.captures) + " (seed " + std::to_string(spec.seed) +
-                           "): every split has one from --scenes " + std::to_string(need) +
-                           ", or change --split");
+      result.warnings.push_back(std::string(n_empty > 1 ? "splits " : "split ") + empty +
+                                (n_empty > 1 ? " get" : " gets") + " no scene of " +
+                                std::to_string(spec.episodes()) + " (seed " +
+                                std::to_string(spec.seed) +
+                                ") and stay empty: every split has one from --scenes " +
+                                std::to_string(need) + ", or change --split");
     }
   }
   const std::string spec_file = o.out + "/generate.json";
@@ -865,8 +884,10 @@ GenerateResult GenerateDataset(const GenerateOptions& o) {
     // More scenes with the same options extend a dataset: capture i depends only on the seed
     // and i. Anything else differing is refused, naming what differs.
     const bool grows = a["captures"].get<int>() <= b["captures"].get<int>();
-    a.erase("captures");
-    b.erase("captures");
+    for (const char* grown : {"captures", "scenes"}) {
+      a.erase(grown);
+      b.erase(grown);
+    }
     if (a != b || !grows) {
       std::string diff;
       const Json was = old.ToJson(), now = spec.ToJson();  // named: items() of a temporary dangles
@@ -886,7 +907,6 @@ GenerateResult GenerateDataset(const GenerateOptions& o) {
   RemoveStaleTemporaries(o);
 
   std::vector<int> episodes;
-  GenerateResult result;
   int todo = 0;
   for (int e = o.shard_index; e < spec.episodes(); e += o.num_shards) {
     const int first = e * spec.episode_length;
@@ -1026,6 +1046,7 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
     int64_t n_images = 0, n_annotations = 0;
   };
   std::map<std::string, SplitCoco> per_split;
+  for (const std::string& name : spec->SplitNames()) per_split[name];  // empty ones too
   for (int c = 0; c < spec->captures; ++c) {
     const std::string& src = dirs[static_cast<size_t>(source[c])];
     const bool copy = !SameDir(src, out);

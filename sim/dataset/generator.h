@@ -30,10 +30,10 @@ struct SplitDef {
 /// Everything that determines the dataset's bytes (written to generate.json). Shard and job
 /// settings are not part of it: every sharding produces the same dataset.
 struct DatasetSpec {
-  int captures = 0;  ///< `--scenes N`: number of captures
+  int captures = 0;  ///< number of captures: `--scenes N` × episode_length, or `--captures N`
   uint64_t seed = 0;
   bool all_cameras = false;  ///< top only, or top + side0…3
-  int episode_length = 6;    ///< captures per episode (scene + L−1 actions)
+  int episode_length = 6;    ///< `--captures-per-scene`: captures per scene (scene + L−1 actions)
   std::vector<SplitDef> splits = {{"train", 0.8}, {"val", 0.1}, {"test", 0.1}};
   int folds = 0;  ///< > 0: splits are fold0…fold{k−1} with equal weights
   Randomize randomize;
@@ -50,6 +50,8 @@ struct DatasetSpec {
   static DatasetSpec FromJson(const Json& j, const std::string& file);
   /// `simip generate …` flags that reproduce this dataset (recorded in the manifest).
   std::string CommandLine() const;
+  /// The splits' names: fold0…fold{k−1} with folds, else those of `splits`.
+  std::vector<std::string> SplitNames() const;
   int episodes() const { return (captures + episode_length - 1) / episode_length; }
 };
 
@@ -68,6 +70,8 @@ struct GenerateResult {
   int skipped = 0;   ///< captures of this shard that were already there (resume)
   double seconds = 0;
   bool merged = false;  ///< annotations.json and manifest.json written (single shard)
+  /// What the user should know and may change (a split with no scene); nothing is refused.
+  std::vector<std::string> warnings;
 };
 
 /// The scene episode `episode` of `generate --seed seed` starts from (before it settles).

@@ -405,18 +405,29 @@ TEST(Generate, MoreScenesWithTheSameOptionsExtendADataset) {
   }
 }
 
-TEST(Generate, AnEmptySplitIsAnErrorThatSaysHowManyScenesItNeeds) {
+// Too few scenes for the splits: the dataset is made, the empty splits stay empty (with their
+// COCO files) and a warning says how many scenes fill every split.
+TEST(Generate, AnEmptySplitIsAWarningThatSaysHowManyScenesFillEverySplit) {
   GenerateOptions o = Small(TempDir("empty"), 2);
   o.spec.splits = {{"train", 0.8}, {"val", 0.1}, {"test", 0.1}};
-  try {
-    GenerateDataset(o);
-    FAIL() << "an empty split was accepted";
-  } catch (const InputError& e) {
-    const std::string w = e.what();
-    EXPECT_NE(w.find("gets no scene with --scenes 2"), std::string::npos) << w;
-    EXPECT_NE(w.find("every split has one from --scenes "), std::string::npos) << w;
+  const GenerateResult r = GenerateDataset(o);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  const std::string& w = r.warnings[0];
+  EXPECT_NE(w.find("no scene of 1 (seed 11)"), std::string::npos) << w;
+  EXPECT_NE(w.find("every split has one from --scenes "), std::string::npos) << w;
+  EXPECT_TRUE(r.merged);
+  int empty = 0;
+  for (const char* split : {"train", "val", "test"}) {
+    const std::string f = o.out + "/annotations/" + split + ".json";
+    ASSERT_TRUE(fs::exists(f)) << f;
+    empty += Json::parse(ReadFile(f)).at("images").empty();
   }
-  EXPECT_FALSE(fs::exists(o.out + "/generate.json"));
+  EXPECT_EQ(empty, 2);  // one scene: one split has it
+  // The scene count it names does fill every split.
+  const size_t at = w.find("from --scenes ") + 14;
+  GenerateOptions enough = Small(TempDir("enough"), std::stoi(w.substr(at)) * 3);
+  enough.spec.splits = o.spec.splits;
+  EXPECT_TRUE(GenerateDataset(enough).warnings.empty());
 }
 
 }  // namespace

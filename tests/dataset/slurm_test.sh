@@ -90,8 +90,8 @@ for _ in $(seq 60); do
 done
 [ $ready -eq 1 ] || skip "the node did not become idle in 60 s (state '$state'): $(grep -iE 'error|fatal' "$work/slurmd.log" "$work/slurmctld.log" | tail -2 | tr '\n' ' ')"
 
-flags=(--scale 0.25 --episode-length 2 --split train)
-export OUT=$work/ds SCENES=8 SEED=4 SIMIP=$simip
+flags=(--scale 0.25 --captures-per-scene 2 --split train)
+export OUT=$work/ds SCENES=4 SEED=4 SIMIP=$simip
 jid=$(timeout 10 sbatch --parsable --array=0-3 --cpus-per-task=1 --output="$work/gen-%a.out" \
   "$src/scripts/slurm/generate.sbatch" "${flags[@]}") || fail "sbatch of the array failed"
 mid=$(timeout 10 sbatch --parsable --dependency=afterok:"$jid" --output="$work/merge.out" \
@@ -110,7 +110,7 @@ state=$(timeout 5 scontrol show job "$mid" 2>/dev/null | grep -o 'JobState=[A-Z]
 tasks=$(ls "$work"/gen-*.out 2>/dev/null | wc -l)
 [ "$tasks" -eq 4 ] || fail "$tasks array task logs, expected 4"
 
-timeout 300 "$simip" generate --out "$work/single" --scenes 8 --seed 4 "${flags[@]}" --quiet ||
+timeout 300 "$simip" generate --out "$work/single" --scenes 4 --seed 4 "${flags[@]}" --quiet ||
   fail "single-process run failed"
 diff -r "$work/single" "$work/ds" >"$work/diff.txt" || fail "slurm dataset differs from the single run: $(head -5 "$work/diff.txt")"
 echo "1 passed, 0 failed: 4-task Slurm array + merge = single process (byte-identical)"

@@ -63,6 +63,8 @@ def scaled(cmd):
             cmd += " --scenes 2"
     if sub == "generate":
         cmd = re.sub(r"--scenes \d+", "--scenes 2", cmd)
+        if "--captures-per-scene" not in cmd:
+            cmd += " --captures-per-scene 1"
     cmd = cmd.replace("--seed S", "--seed 1")
     cmd = cmd.replace("my_plan.json", work + "/out/plan/plan.json")
     cmd = cmd.replace("my_planner.py", os.path.join(src, "examples/planners/one_per_compartment.py"))
@@ -98,7 +100,7 @@ for line in commands:
             outs = ["noise_sweep.md"]
         outs = [os.path.join(o, f) for f in outs]
     if argv[1] == "generate":
-        # Too few scenes for the splits: the error names the count that fills them all.
+        # Too few scenes for the splits: the warning names the count that fills them all.
         probe = subprocess.run(argv, cwd=src, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True)
         m = re.search(r"every split has one from --scenes (\d+)", probe.stdout)
