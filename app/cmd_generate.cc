@@ -99,6 +99,7 @@ int RunGenerate(const GenerateArgs& args) {
   s.scale = args.scale;
   s.png_compression = args.png_compression;
   s.occluder_free = args.occluder_free;
+  s.vis = args.vis;
   if (!args.common.objects.empty())
     s.objects = sim::ParseObjectList(args.common.objects, Catalogue(args.common));
   s.randomize = ParseRandomize(args.randomize);
@@ -112,6 +113,11 @@ int RunGenerate(const GenerateArgs& args) {
   ResolveShard(args.shard_index, args.num_shards, &o.shard_index, &o.num_shards);
   const sim::GenerateResult r = sim::GenerateDataset(o);
   for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (r.repaired) {
+    std::fprintf(stderr,
+                 "repaired: %d captures had a missing or damaged file and were made again\n",
+                 r.repaired);
+  }
   if (!o.quiet) {
     const double rate = r.seconds > 0 ? r.done_now / r.seconds : 0;
     std::printf("%d captures in %.1f s (%.2f captures/s, %d jobs)%s\n", r.done_now, r.seconds, rate,

@@ -175,6 +175,7 @@ struct GenerateArgs {
   int episode_length = 6;
   int png_compression = 1;
   bool occluder_free = false;
+  int vis = 8;
 };
 /// `simip generate`: a synthetic COCO dataset (README "Datasets").
 int RunGenerate(const GenerateArgs& args);

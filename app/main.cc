@@ -301,6 +301,12 @@ int main(int argc, char** argv) {
   c_generate->add_flag("--occluder-free", generate.occluder_free,
                        "also each occluded object's amodal mask and the top view without the "
                        "objects in front (completion ground truth)");
+  c_generate
+      ->add_option("--vis", generate.vis,
+                   "colour previews (_vis.png) of the label images of the first N captures "
+                   "(0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000000));
   c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
       ->check(CLI::Range(0, 9));
 

@@ -268,6 +268,13 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
       WritePngListed(out, rel, *mat, spec.png_compression, files);
       if (std::string(kind) != "rgb") image[std::string(kind) + "_file"] = rel;
     }
+    if (job.capture < spec.vis) {
+      // Colour previews beside the label images of the first captures (`--vis`).
+      for (const auto& [kind, vis] : LabelPreviews(v)) {
+        if (kind == "part") continue;  // (datasets have no part image)
+        WritePngListed(out, stem + "_" + kind + "_vis.png", vis, spec.png_compression, files);
+      }
+    }
     image["depth_unit_m"] = 0.001;
     image["camera_model"] = CameraToJson(v.camera);
     image["randomization"] = random_json;
@@ -731,6 +738,7 @@ Json DatasetSpec::ToJson() const {
   j["png_compression"] = png_compression;
   if (occluder_free) j["occluder_free"] = true;
   if (!objects.empty()) j["objects"] = objects;
+  j["vis"] = vis;
   return j;
 }
 
@@ -755,6 +763,7 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
     s.scale = j.at("scale").get<double>();
     s.png_compression = j.at("png_compression").get<int>();
     s.occluder_free = j.value("occluder_free", false);
+    s.vis = j.value("vis", 0);  // (datasets from before `--vis` have no previews)
     if (j.contains("objects")) s.objects = j.at("objects").get<std::vector<std::string>>();
     return s;
   } catch (const Json::exception& e) {
@@ -788,6 +797,7 @@ std::string DatasetSpec::CommandLine() const {
   c << " --captures-per-scene " << episode_length << " --scale " << Json(scale).dump()
     << " --png-compression " << png_compression;
   if (occluder_free) c << " --occluder-free";
+  c << " --vis " << vis;
   if (!objects.empty()) {
     // Runs of one asset as asset*N, in order.
     c << " --objects ";
@@ -833,6 +843,30 @@ std::string EpisodeSplit(const DatasetSpec& spec, int episode) {
   }
   return spec.splits.back().name;
 }
+
+namespace {
+
+/// Whether every file a capture's fragment lists is there with its size and sha256 (the
+/// manifest lists the same), and the fragment itself parses.
+bool CaptureIntact(const std::string& dir, const std::string& frag_path) {
+  try {
+    const Json frag = Json::parse(ReadFile(frag_path));
+    for (const auto& f : frag.at("files")) {
+      const std::string path = dir + "/" + f.at("path").get<std::string>();
+      std::error_code ec;
+      if (!fs::is_regular_file(path, ec) ||
+          fs::file_size(path, ec) != f.at("bytes").get<uint64_t>()) {
+        return false;
+      }
+      if (Sha256File(path) != f.at("sha256").get<std::string>()) return false;
+    }
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
 
 bool IsDatasetDir(const std::string& dir) {
   std::error_code ec;
@@ -912,7 +946,16 @@ GenerateResult GenerateDataset(const GenerateOptions& o) {
     const int first = e * spec.episode_length;
     const int n = std::min(spec.episode_length, spec.captures - first);
     int missing = 0;
-    for (int p = 0; p < n; ++p) missing += !fs::exists(FragmentPath(o.out, first + p));
+    for (int p = 0; p < n; ++p) {
+      const std::string frag = FragmentPath(o.out, first + p);
+      if (fs::exists(frag) && !CaptureIntact(o.out, frag)) {
+        // A file of the capture was deleted or damaged: the capture is made again (the same
+        // bytes: everything is a function of the seed and the capture number).
+        fs::remove(frag);
+        ++result.repaired;
+      }
+      missing += !fs::exists(frag);
+    }
     result.skipped += n - missing;
     todo += missing;
     if (missing > 0) episodes.push_back(e);

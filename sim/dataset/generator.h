@@ -45,6 +45,9 @@ struct DatasetSpec {
   /// `--objects`: the objects every episode's scene is drawn from (ParseObjectList); empty: the
   /// bundled objects.
   std::vector<std::string> objects;
+  /// `--vis N`: colour previews (`<id>_{depth,instance,class,affordance}_vis.png`) of the label
+  /// images of captures 0…N−1, which look black in a viewer.
+  int vis = 8;
 
   Json ToJson() const;
   static DatasetSpec FromJson(const Json& j, const std::string& file);
@@ -68,6 +71,7 @@ struct GenerateOptions {
 struct GenerateResult {
   int done_now = 0;  ///< captures rendered and written by this call
   int skipped = 0;   ///< captures of this shard that were already there (resume)
+  int repaired = 0;  ///< captures made again because a file of theirs was missing or damaged
   double seconds = 0;
   bool merged = false;  ///< annotations.json and manifest.json written (single shard)
   /// What the user should know and may change (a split with no scene); nothing is refused.

@@ -139,6 +139,22 @@ cv::Mat AffordancePreview(const cv::Mat& aff) {
 
 }  // namespace
 
+std::vector<std::pair<std::string, cv::Mat>> LabelPreviews(const View& view) {
+  std::vector<std::pair<std::string, cv::Mat>> out;
+  if (view.depth.empty()) return out;
+  cv::Mat near;
+  cv::normalize(view.depth, near, 0, 255, cv::NORM_MINMAX, CV_8UC1, view.depth > 0);
+  cv::Mat depth_vis;
+  cv::applyColorMap(255 - near, depth_vis, cv::COLORMAP_VIRIDIS);
+  depth_vis.setTo(cv::Scalar(0, 0, 0), view.depth <= 0);
+  out.emplace_back("depth", depth_vis);
+  out.emplace_back("instance", Preview(view.instance));
+  out.emplace_back("class", Preview(view.class_id));
+  if (!view.part.empty()) out.emplace_back("part", Preview(view.part));
+  out.emplace_back("affordance", AffordancePreview(view.affordance));
+  return out;
+}
+
 void WriteView(const std::string& dir, const View& view) {
   WritePngAtomic(dir + "/rgb.png", view.rgb);
   if (!view.depth.empty()) {
@@ -149,17 +165,9 @@ void WriteView(const std::string& dir, const View& view) {
     WritePngAtomic(dir + "/class.png", view.class_id);
     WritePngAtomic(dir + "/affordance.png", view.affordance);
     WritePngAtomic(dir + "/part.png", view.part);
-    // Colour previews beside the label images (which look black in a viewer).
-    cv::Mat near;
-    cv::normalize(view.depth, near, 0, 255, cv::NORM_MINMAX, CV_8UC1, view.depth > 0);
-    cv::Mat depth_vis;
-    cv::applyColorMap(255 - near, depth_vis, cv::COLORMAP_VIRIDIS);
-    depth_vis.setTo(cv::Scalar(0, 0, 0), view.depth <= 0);
-    WritePngAtomic(dir + "/depth_vis.png", depth_vis);
-    WritePngAtomic(dir + "/instance_vis.png", Preview(view.instance));
-    WritePngAtomic(dir + "/class_vis.png", Preview(view.class_id));
-    WritePngAtomic(dir + "/part_vis.png", Preview(view.part));
-    WritePngAtomic(dir + "/affordance_vis.png", AffordancePreview(view.affordance));
+    for (const auto& [kind, vis] : LabelPreviews(view)) {
+      WritePngAtomic(dir + "/" + kind + "_vis.png", vis);
+    }
   }
   for (const auto& [id, mask] : view.amodal) {
     WritePngAtomic(dir + "/amodal/" + std::to_string(id) + ".png", mask);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/camera.h"
@@ -41,6 +42,9 @@ void WriteCapture(const std::string& dir, const Capture& capture);
 void WriteIpm(const std::string& dir, const Capture& capture);
 
 /// Writes one view's images under `dir` (no labels.json).
+/// Colour previews of a view's label images, which look black in a viewer: (kind, BGR image)
+/// for depth (near bright), instance, class, part (when there is one) and affordance.
+std::vector<std::pair<std::string, cv::Mat>> LabelPreviews(const View& view);
 void WriteView(const std::string& dir, const View& view);
 
 }  // namespace simip::sim

@@ -430,5 +430,58 @@ TEST(Generate, AnEmptySplitIsAWarningThatSaysHowManyScenesFillEverySplit) {
   EXPECT_TRUE(GenerateDataset(enough).warnings.empty());
 }
 
+// Re-running the same command repairs a dataset: a deleted label image and a damaged RGB image
+// are made again, byte for byte, and nothing else is touched.
+TEST(Generate, ReRunningRepairsADeletedOrDamagedFile) {
+  const GenerateOptions o = Small(TempDir("repair"), 6);
+  GenerateDataset(o);
+  const auto before = Tree(o.out);
+  std::string depth, rgb;
+  for (const auto& [rel, bytes] : before) {
+    if (depth.empty() && rel.find("000002_depth.png") != std::string::npos) depth = rel;
+    if (rgb.empty() && rel.find("000004_rgb.png") != std::string::npos) rgb = rel;
+  }
+  ASSERT_FALSE(depth.empty());
+  ASSERT_FALSE(rgb.empty());
+  fs::remove(o.out + "/" + depth);
+  {
+    std::fstream f(o.out + "/" + rgb, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(60);
+    f.put('\x5a');
+  }
+  EXPECT_FALSE(VerifyDataset(o.out).ok());
+  const GenerateResult r = GenerateDataset(o);
+  EXPECT_EQ(r.repaired, 2);
+  EXPECT_EQ(r.done_now, 2);
+  EXPECT_TRUE(VerifyDataset(o.out).ok());
+  EXPECT_TRUE(Tree(o.out) == before);
+  // An intact dataset is left as it is.
+  EXPECT_EQ(GenerateDataset(o).repaired, 0);
+}
+
+// `--vis N`: colour previews of the first N captures' label images, listed in the manifest.
+TEST(Generate, PreviewsOfTheFirstCapturesLabelImages) {
+  GenerateOptions o = Small(TempDir("vis"), 4);
+  o.spec.vis = 2;
+  GenerateDataset(o);
+  int previews = 0;
+  for (const auto& [rel, bytes] : Tree(o.out)) {
+    if (rel.find("_vis.png") == std::string::npos) continue;
+    ++previews;
+    EXPECT_TRUE(rel.find("000000_") != std::string::npos ||
+                rel.find("000001_") != std::string::npos)
+        << rel;
+    if (rel.find("_instance_vis.png") != std::string::npos) {
+      const cv::Mat im = cv::imread(o.out + "/" + rel, cv::IMREAD_UNCHANGED);
+      ASSERT_EQ(im.type(), CV_8UC3) << rel;
+      cv::Mat gray;
+      cv::cvtColor(im, gray, cv::COLOR_BGR2GRAY);
+      EXPECT_GT(cv::countNonZero(gray > 40), 100) << rel << ": a preview one can see";
+    }
+  }
+  EXPECT_EQ(previews, 2 * 4);  // depth, instance, class, affordance of two captures
+  EXPECT_TRUE(VerifyDataset(o.out).ok());
+}
+
 }  // namespace
 }  // namespace simip::sim

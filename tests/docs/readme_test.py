@@ -19,10 +19,12 @@ Exit status and the files each command says it writes are checked.
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 
 simip, src, work = sys.argv[1], sys.argv[2], sys.argv[3]
+shutil.rmtree(work, ignore_errors=True)  # a dataset of an earlier run would be refused
 os.makedirs(work, exist_ok=True)
 readme = open(os.path.join(src, "README.md"), encoding="utf-8").read()
 
@@ -63,6 +65,7 @@ def scaled(cmd):
             cmd += " --scenes 2"
     if sub == "generate":
         cmd = re.sub(r"--scenes \d+", "--scenes 2", cmd)
+        cmd = re.sub(r"--captures \d+", "--captures 2", cmd)
         if "--captures-per-scene" not in cmd:
             cmd += " --captures-per-scene 1"
     cmd = cmd.replace("--seed S", "--seed 1")
