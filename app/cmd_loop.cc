@@ -188,16 +188,20 @@ int RunRun(const RunArgs& args) {
     for (const char* f : {"step_00.png", "final.png"}) {
       if (std::filesystem::exists(out + "/" + f)) images.push_back(out + "/" + f);
     }
-    auto compare = [&out](size_t k) {
-      char file[48];
-      std::snprintf(file, sizeof file, "/compare_step_%02d.png", static_cast<int>(k));
-      return out + file;
-    };
-    size_t last = 0;
-    for (size_t k = 1; k <= run.steps.size(); ++k) {
-      if (std::filesystem::exists(compare(k))) last = k;
+    // The per-step images written (compare_step_k: imagined | actual; actual_step_k: a plan
+    // from elsewhere, nothing imagined), first … last of each kind.
+    for (const char* kind : {"compare_step_", "actual_step_"}) {
+      auto file = [&out, kind](size_t k) {
+        char rel[48];
+        std::snprintf(rel, sizeof rel, "/%s%02d.png", kind, static_cast<int>(k));
+        return out + rel;
+      };
+      size_t last = 0;
+      for (size_t k = 1; k <= run.steps.size(); ++k) {
+        if (std::filesystem::exists(file(k))) last = k;
+      }
+      if (last > 0) images.push_back(last == 1 ? file(1) : file(1) + " … " + file(last));
     }
-    if (last > 0) images.push_back(last == 1 ? compare(1) : compare(1) + " … " + compare(last));
     std::string list;
     for (const auto& i : images) list += (list.empty() ? "" : ", ") + i;
     std::printf("images: %s; report: %s/report.html\n", list.empty() ? "none" : list.c_str(),

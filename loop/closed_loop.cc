@@ -338,6 +338,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   }
 
   run.final_rgb = cap.views[0].rgb;
+  run.top_camera = cap.views[0].camera;
   const sim::SceneVerdict final_verdict = sim::JudgeScene(states, catalogue, expected_vertical);
   run.final_state = Records(states, final_verdict);
   for (const auto& o : final_verdict.objects) {
@@ -560,13 +561,38 @@ Rejudged RejudgeRun(const Json& run, const sim::AssetCatalogue& catalogue,
   return out;
 }
 
-cv::Mat CompareImage(const StepRecord& step) {
+cv::Mat WithStepMarkers(const cv::Mat& image, const Camera& camera, const planner::PlanStep& step) {
+  cv::Mat out = image.clone();
+  if (out.empty() || camera.width != out.cols || camera.height != out.rows) return out;
+  const auto px = [&](const Eigen::Vector3d& p) -> std::optional<cv::Point> {
+    if (p.isZero()) return std::nullopt;  // not stated by the plan
+    const auto q = camera.Project(p);
+    if (!q) return std::nullopt;
+    return cv::Point(static_cast<int>(std::lround(q->x())), static_cast<int>(std::lround(q->y())));
+  };
+  const auto grasp = px(step.grasp_world), place = px(step.place_gripper_world);
+  const int r = std::max(6, out.cols / 90), t = std::max(2, out.cols / 400);
+  if (grasp && place) cv::line(out, *grasp, *place, cv::Scalar(255, 255, 255), t, cv::LINE_AA);
+  if (grasp) {
+    cv::circle(out, *grasp, r + t, cv::Scalar(0, 0, 0), t + 2, cv::LINE_AA);
+    cv::circle(out, *grasp, r, cv::Scalar(0, 220, 0), t, cv::LINE_AA);
+  }
+  if (place) {
+    cv::drawMarker(out, *place, cv::Scalar(0, 0, 0), cv::MARKER_CROSS, 2 * r + 4, t + 2);
+    cv::drawMarker(out, *place, cv::Scalar(0, 0, 255), cv::MARKER_CROSS, 2 * r, t);
+  }
+  return out;
+}
+
+cv::Mat CompareImage(const StepRecord& step, const Camera& camera) {
   if (step.imagined_rgb.empty() || step.actual_rgb.empty()) return {};
   cv::Mat diff;
   cv::absdiff(step.imagined_rgb, step.actual_rgb, diff);
   diff *= 3;
   cv::Mat row;
-  cv::hconcat(std::vector<cv::Mat>{step.imagined_rgb, step.actual_rgb, diff}, row);
+  cv::hconcat(std::vector<cv::Mat>{WithStepMarkers(step.imagined_rgb, camera, step.planned),
+                                   WithStepMarkers(step.actual_rgb, camera, step.planned), diff},
+              row);
   cv::Mat small;
   cv::resize(row, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
   const int w = step.imagined_rgb.cols / 2;
@@ -591,12 +617,18 @@ cv::Mat CompareImage(const StepRecord& step) {
 void WriteRunOutputs(const std::string& dir, const RunResult& run) {
   planner::WritePlanOutputs(dir, run.plan, run.initial_rgb);
   RemoveOwnedFiles(dir, "compare_step_", ".png");
+  RemoveOwnedFiles(dir, "actual_step_", ".png");
   for (size_t i = 0; i < run.steps.size(); ++i) {
-    const cv::Mat img = CompareImage(run.steps[i]);
-    if (img.empty()) continue;
+    const StepRecord& s = run.steps[i];
     char name[64];
-    std::snprintf(name, sizeof name, "/compare_step_%02d.png", static_cast<int>(i + 1));
-    WritePngAtomic(dir + name, img);
+    if (const cv::Mat img = CompareImage(s, run.top_camera); !img.empty()) {
+      std::snprintf(name, sizeof name, "/compare_step_%02d.png", static_cast<int>(i + 1));
+      WritePngAtomic(dir + name, img);
+    } else if (!s.actual_rgb.empty()) {
+      // Nothing imagined (a plan from elsewhere): the render after the step, with its markers.
+      std::snprintf(name, sizeof name, "/actual_step_%02d.png", static_cast<int>(i + 1));
+      WritePngAtomic(dir + name, WithStepMarkers(s.actual_rgb, run.top_camera, s.planned));
+    }
   }
   if (!run.final_rgb.empty()) WritePngAtomic(dir + "/final.png", run.final_rgb);
   if (!run.planner_view_rgb.empty())

@@ -135,6 +135,7 @@ struct RunResult {
   double plan_ms = 0, execute_ms = 0, render_ms = 0, total_ms = 0;
   cv::Mat initial_rgb, final_rgb;
   cv::Mat planner_view_rgb;  ///< what the first plan saw when the view is not `top`
+  Camera top_camera;         ///< the camera of initial_rgb and the steps' actual images
 };
 
 /// Plans on the rendered scene, executes the plan in physics step by step, renders after each
@@ -160,7 +161,10 @@ struct Rejudged {
 };
 Rejudged RejudgeRun(const Json& run, const sim::AssetCatalogue& catalogue, const std::string& file);
 /// imagined | actual | difference, side by side, with captions.
-cv::Mat CompareImage(const StepRecord& step);
+cv::Mat CompareImage(const StepRecord& step, const Camera& camera);
+/// The step's grasp (green ring) and where the plan sends that contact point (red cross, joined
+/// by a line) drawn on a copy of `image` seen by `camera`.
+cv::Mat WithStepMarkers(const cv::Mat& image, const Camera& camera, const planner::PlanStep& step);
 /// run.json, compare_step_k.png, and the plan's outputs (plan.json, plan.txt, step_k.png,
 /// tree.png) under `dir`.
 void WriteRunOutputs(const std::string& dir, const RunResult& run);

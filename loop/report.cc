@@ -155,12 +155,14 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
             : std::string())
     << "</div>";
   for (int k = 1; k < 100; ++k) {
-    char step[32], cmp[40];
+    char step[32], cmp[40], actual[40];
     std::snprintf(step, sizeof step, "/step_%02d.png", k);
     std::snprintf(cmp, sizeof cmp, "/compare_step_%02d.png", k);
+    std::snprintf(actual, sizeof actual, "/actual_step_%02d.png", k);
     const bool has_step = std::filesystem::exists(dir + step);
     const bool has_cmp = std::filesystem::exists(dir + cmp);
-    if (!has_step && !has_cmp) break;
+    const bool has_actual = std::filesystem::exists(dir + actual);
+    if (!has_step && !has_cmp && !has_actual) break;
     std::string heading = "Step " + std::to_string(k);
     if (run.contains("steps") && k <= static_cast<int>(run["steps"].size())) {
       const Json& st = run["steps"][k - 1];
@@ -175,11 +177,18 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
         heading += iou;
       }
     }
-    h << "<h3>" << Escape(heading) << "</h3><div class=\"row\">"
-      << Figure(dir + step, 320, "imagined after the step: moved object circled, target marked")
-      << Figure(dir + cmp, 960,
-                "left: imagined · middle: actual (physics, re-rendered) · right: difference × 3")
-      << "</div>";
+    h << "<h3>" << Escape(heading) << "</h3><div class=\"row\">";
+    if (has_actual) {
+      h << Figure(dir + actual, 480,
+                  "after the step (physics, re-rendered): green ring the grasp, red cross where "
+                  "the plan sends that point");
+    } else {
+      h << Figure(dir + step, 320, "imagined after the step: moved object circled, target marked")
+        << Figure(dir + cmp, 960,
+                  "left: imagined · middle: actual (physics, re-rendered) · right: difference × "
+                  "3; green ring the grasp, red cross where the plan sends that point");
+    }
+    h << "</div>";
   }
   h << "<div class=\"row\">"
     << Figure(dir + "/tree.png", 960,
@@ -574,8 +583,27 @@ std::string RunReportHtml(const Json& run, const std::string& dir) {
       << (fid ? Num(s["centroid_err_mm"].get<double>(), "%.1f") : "–") << "</td><td>"
       << (fid ? Num(s["psnr_db"].get<double>(), "%.1f") : "–") << "</td></tr>";
   }
-  h << "</table>" << SampleHtml(dir, "Plan (imagined) and execution (physics)")
-    << "</body></html>\n";
+  h << "</table>";
+  // The judge's verdict on every object at the end (what `simip judge` prints).
+  if (run.contains("final_state")) {
+    h << "<h2>Objects at the end (strict judge)</h2><table><tr><th>object</th><th>asset</th>"
+         "<th>verdict</th><th>where</th><th>pose</th><th>tilt (°)</th></tr>";
+    for (const Json& o : run["final_state"]) {
+      const bool packed = o.value("packed", false);
+      const std::string kind = o.value("kind", std::string());
+      const std::string where = o.value("container", std::string());
+      h << "<tr><td>" << Escape(o.value("name", std::string())) << "</td><td>"
+        << Escape(o.value("asset", std::string())) << "</td><td>"
+        << (packed ? std::string("packed")
+                   : std::string("not packed: ").append(Escape(o.value("why", std::string()))))
+        << "</td><td>" << Escape(where.empty() ? kind : kind + " " + where) << "</td><td>"
+        << Escape(o.value("lying", std::string())) << " (planned "
+        << Escape(o.value("expected_lying", std::string())) << ")</td><td>"
+        << Num(o.value("tilt_deg", 0.0), "%.1f") << "</td></tr>";
+    }
+    h << "</table>";
+  }
+  h << SampleHtml(dir, "Plan (imagined) and execution (physics)") << "</body></html>\n";
   return h.str();
 }
 

@@ -22,6 +22,15 @@ same = a[\"executed_success\"] == b[\"executed_success\"] and [(s[\"executed_ok\
 near = all(max(abs(x[\"X_WO\"][i][3] - y[\"X_WO\"][i][3]) for i in range(3)) < 0.002 for x, y in zip(a[\"final_state\"], b[\"final_state\"]))
 sys.exit(0 if same and near and a[\"steps\"] else 1)' '$work/run/run.json' '$work/exec/run.json'"
 check "execute names its method" "[ \"\$(json '$work/exec/run.json' 'd[\"method\"]')\" = execute ]"
+# A plan from elsewhere imagines nothing: every executed step still gets its render (with the
+# grasp and place markers), and the report gives each object's verdict.
+n_steps=$(json "$work/exec/run.json" 'len(d["steps"])')
+check "execute: one actual_step image per executed step" \
+  "[ \$(ls '$work/exec'/actual_step_*.png | wc -l) -eq $n_steps ] && [ ! -e '$work/exec/compare_step_01.png' ]"
+check "run: compare images, no actual_step images" \
+  "[ -e '$work/run/compare_step_01.png' ] && [ -z \"\$(ls '$work/run' | grep actual_step_)\" ]"
+check "report.html: every object's verdict" \
+  "grep -q 'Objects at the end (strict judge)' '$work/exec/report.html' && [ \$(grep -o '<td>packed</td>\\|not packed: ' '$work/exec/report.html' | wc -l) -eq 3 ]"
 # A hand-written plan: a grasp point where nothing is is a physical outcome, not an error.
 cat > "$work/miss.json" <<'J'
 {"steps": [{"grasp_world": [0.45, 0.35, 0.0], "place_gripper_world": [0.0, 0.0, 0.005],
