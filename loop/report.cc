@@ -345,15 +345,17 @@ std::string ResultsMarkdown(const Json& r) {
         "PSNR frame median (dB) | PSNR moved median / p10 (dB) | agreement | IoU–success r |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, m] : r["methods"].items()) {
-    md << "| " << name << " | " << m.value("fidelity_steps", 0) << " | "
-       << Num(m["mask_iou_median"].get<double>()) << " | " << Num(m.value("mask_iou_p10", 0.0))
-       << " | " << Num(m["centroid_err_mm_median"].get<double>(), "%.1f") << " / "
-       << Num(m.value("centroid_err_mm_p90", 0.0), "%.1f") << " | "
-       << Num(m["psnr_db_median"].get<double>(), "%.1f") << " | "
-       << Num(m.value("psnr_moved_db_median", 0.0), "%.1f") << " / "
-       << Num(m.value("psnr_moved_db_p10", 0.0), "%.1f") << " | "
-       << Percent(m.value("imagination_physics_agreement", 0.0)) << " | "
-       << Num(m.value("iou_step_success_correlation", 0.0), "%.2f") << " |\n";
+    // A method that imagines nothing (random, a planner from elsewhere) has no figure here.
+    const bool measured = m.value("fidelity_steps", 0) > 0;
+    const auto fig = [&](const char* key, const char* fmt = "%.3f") {
+      return measured ? Num(m.value(key, 0.0), fmt) : std::string("n/a");
+    };
+    md << "| " << name << " | " << m.value("fidelity_steps", 0) << " | " << fig("mask_iou_median")
+       << " | " << fig("mask_iou_p10") << " | " << fig("centroid_err_mm_median", "%.1f") << " / "
+       << fig("centroid_err_mm_p90", "%.1f") << " | " << fig("psnr_db_median", "%.1f") << " | "
+       << fig("psnr_moved_db_median", "%.1f") << " / " << fig("psnr_moved_db_p10", "%.1f") << " | "
+       << (measured ? Percent(m.value("imagination_physics_agreement", 0.0)) : std::string("n/a"))
+       << " | " << fig("iou_step_success_correlation", "%.2f") << " |\n";
   }
   md << "\n## Why executed plans failed\n\n";
   md << "Classes: `planning` — the planner found no complete plan (its imagined result was not "

@@ -70,6 +70,7 @@ runs = [json.load(open(f)) for f in glob.glob(sys.argv[1] + \"/runs/*_opc.json\"
 ok = len(runs) == 6 and all(r[\"failure_class\"] != \"planner_error\" and r[\"method\"] == \"opc\" for r in runs)
 sys.exit(0 if ok and sum(r[\"executed_success\"] for r in runs) >= 1 else 1)' '$work/bench'"
 check "results.md has both methods" "grep -q '^| opc |' '$work/bench/results.md' && grep -q '^| simip |' '$work/bench/results.md'"
+check "a planner that imagines nothing: n/a, not 0.000" "grep -q '^| opc | 0 | n/a | n/a | n/a / n/a | n/a |' '$work/bench/results.md'"
 check "no scratch files left" "[ -z \"\$(ls -A '$work/bench/.planner' 2>/dev/null)\" ]"
 "$simip" run "$scene" --planner-cmd "$planner" --out "$work/ext" --quiet --no-timing
 check "run --planner-cmd keeps the observation" \
