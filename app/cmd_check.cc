@@ -74,6 +74,7 @@ Json RunOne(const Scenario& s, const CheckArgs& args, const sim::AssetCatalogue&
   lo.view = args.view;
   lo.box_layout = args.box_layout == "on";
   lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
+  lo.scale = args.scale;
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   const std::string method_name = MethodName(args);
   // An external planner's files: kept beside the run with --out, else in a scratch folder.
@@ -124,7 +125,7 @@ int RunCheck(const CheckArgs& args) {
   planner::CheckCompletion(args.completion);
   ParseNoise("--exec-noise", args.exec_noise);
   loop::PlannerView(args.view, args.planner_cmd.empty() ? args.perception : "external",
-                    args.models.empty() ? DefaultModelsDir() : args.models, 1.0);
+                    args.models.empty() ? DefaultModelsDir() : args.models, args.scale);
   const auto& catalogue = Catalogue(args.common);
   std::vector<Scenario> all;
   for (const std::string& f : ScenarioFiles(args.paths)) {

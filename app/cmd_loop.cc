@@ -157,6 +157,7 @@ int RunRun(const RunArgs& args) {
   lo.view = args.view;
   lo.box_layout = args.box_layout == "on";
   lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
+  lo.scale = args.scale;
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
   if (!args.plan_file.empty()) {
     lo.external = loop::FixedPlanner(planner::LoadPlanFile(args.plan_file));

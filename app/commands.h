@@ -80,6 +80,7 @@ struct RunArgs {
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
+  double scale = 1.0;       ///< resolution scale of the cameras
   std::string models;       ///< learned weights folder (default DefaultModelsDir())
   std::string exec_noise;   ///< "POS_MM,YAW_DEG"
   std::string planner_cmd;  ///< plan with this external command instead (docs/protocol.md)
@@ -98,6 +99,7 @@ struct CheckArgs {
   std::string box_layout = "on";
   std::string exec_noise;  ///< "POS_MM,YAW_DEG"
   std::string models;      ///< learned weights folder (default DefaultModelsDir())
+  double scale = 1.0;      ///< resolution scale of the cameras
   std::string posedict;
   int jobs = 1;
   std::string junit;

@@ -75,6 +75,12 @@ void AddExecNoiseOption(CLI::App& cmd, std::string& value) {
                  "none)");
 }
 
+void AddScaleOption(CLI::App& cmd, double& value) {
+  cmd.add_option("--scale", value, "resolution scale of the cameras (1 = 1024x768)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.125, 2.0));
+}
+
 void AddModelsOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--models", value, "learned weights folder (default models/learned)");
 }
@@ -104,8 +110,7 @@ int main(int argc, char** argv) {
   c_render->add_flag("--top-only", render.top_only, "render the top camera only");
   c_render->add_flag("--randomize-appearance", render.randomize_appearance,
                      "table colour and light drawn from --seed");
-  c_render->add_option("--scale", render.scale, "resolution scale (1 = 1024x768)")
-      ->check(CLI::Range(0.125, 2.0));
+  AddScaleOption(*c_render, render.scale);
 
   simip::app::SelfcheckArgs selfcheck;
   auto* c_self = app.add_subcommand("selfcheck", "headless rendering self-test");
@@ -150,6 +155,7 @@ int main(int argc, char** argv) {
   AddViewOption(*c_run, run.view);
   AddBoxLayoutOption(*c_run, run.box_layout);
   AddModelsOption(*c_run, run.models);
+  AddScaleOption(*c_run, run.scale);
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
   c_run->add_flag("--no-timing", run.no_timing, "write 0 for timings (byte-identical output)");
   c_run->add_flag("--check-expect", run.check_expect,
@@ -188,6 +194,7 @@ int main(int argc, char** argv) {
   AddBoxLayoutOption(*c_check, check.box_layout);
   AddModelsOption(*c_check, check.models);
   AddExecNoiseOption(*c_check, check.exec_noise);
+  AddScaleOption(*c_check, check.scale);
   c_check->add_option("--posedict", check.posedict, "pose dictionary directory");
   c_check->add_option("--jobs", check.jobs, "worker processes")->check(CLI::Range(1, 64));
   c_check->add_option("--junit", check.junit, "write JUnit XML here");
@@ -223,7 +230,7 @@ int main(int argc, char** argv) {
       ->add_option("--num-shards", bench.num_shards,
                    "number of shards (default $SLURM_ARRAY_TASK_COUNT)")
       ->check(CLI::Range(1, 100000));
-  c_bench->add_option("--scale", bench.scale, "resolution scale")->check(CLI::Range(0.125, 2.0));
+  AddScaleOption(*c_bench, bench.scale);
   c_bench
       ->add_option("--perception", bench.perception,
                    "oracle | learned | learned-rgbd | learned-flat")
@@ -290,8 +297,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(2, 100))
       ->excludes(o_split);
   c_generate->add_option("--randomize", generate.randomize, "lighting,table,camera,noise (or all)");
-  c_generate->add_option("--scale", generate.scale, "resolution scale (1 = 1024x768)")
-      ->check(CLI::Range(0.125, 2.0));
+  AddScaleOption(*c_generate, generate.scale);
   c_generate
       ->add_option("--captures-per-scene,--episode-length", generate.episode_length,
                    "captures per scene: the settled scene, then one after each random action")

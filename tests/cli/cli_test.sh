@@ -42,6 +42,12 @@ for i in 1 2; do
 done
 check "run outputs identical" "diff -r '$work/run1' '$work/run2' >/dev/null"
 check "run.json has the keys" "grep -q '\"executed_success\"' '$work/run1/run.json' && grep -q '\"mask_iou\"' '$work/run1/run.json'"
+# --scale on run and check, as on render, bench and generate.
+"$simip" run "$src/scenes/two_objects.json" --scale 0.5 --out "$work/run_half" --quiet --no-timing
+check "run --scale 0.5: half-size renders" "python3 -c '
+import struct, sys; b = open(sys.argv[1], \"rb\").read(); sys.exit(0 if struct.unpack(\">II\", b[16:24]) == (512, 384) else 1)' '$work/run_half/final.png'"
+"$simip" check "$src/scenes/two_objects.json" --scale 0.5 > /dev/null
+check "check --scale 0.5 exit 0" "[ $? -eq 0 ]"
 "$simip" plan "$src/scenes/three_objects.json" --seed 3 --out "$work/plan1" --quiet --no-timing
 "$simip" plan "$src/scenes/three_objects.json" --seed 3 --out "$work/plan2" --quiet --no-timing
 check "plan outputs identical" "diff -r '$work/plan1' '$work/plan2' >/dev/null"
