@@ -370,16 +370,19 @@ int RunJudge(const JudgeArgs& args) {
 int RunMerge(const MergeArgs& args) {
   if (args.dirs.empty()) throw InputError("DIR", 0, "", "at least one bench directory is required");
   if (sim::IsDatasetDir(args.dirs[0])) {
+    // A dataset has no conventional home: where it goes is the user's to say.
+    if (args.common.out.empty())
+      throw InputError("--out", 0, "", "merging dataset shards needs --out DIR (the dataset)");
     sim::MergeDataset(args.dirs, args.common.out, args.common.quiet);
     if (!args.common.quiet)
       std::printf("merged %zu dirs into %s/annotations.json\n", args.dirs.size(),
                   args.common.out.c_str());
     return 0;
   }
-  loop::MergeBench(args.dirs, args.common.out);
+  const std::string out = args.common.out.empty() ? "out/bench" : args.common.out;
+  loop::MergeBench(args.dirs, out);
   if (!args.common.quiet)
-    std::printf("merged %zu dirs into %s/results.json\n", args.dirs.size(),
-                args.common.out.c_str());
+    std::printf("merged %zu dirs into %s/results.json\n", args.dirs.size(), out.c_str());
   return 0;
 }
 

@@ -264,8 +264,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 86400.0));
 
   simip::app::MergeArgs merge;
-  auto* c_merge = app.add_subcommand("merge", "join bench or dataset shards");
-  AddCommon(c_merge, merge.common, "out/bench", kOut | kQuiet);
+  auto* c_merge = app.add_subcommand(
+      "merge", "join bench shards (--out default out/bench) or dataset shards (--out required)");
+  AddCommon(c_merge, merge.common, "", kOut | kQuiet);
   c_merge->add_option("DIR", merge.dirs, "shard output directories")->required();
 
   simip::app::GenerateArgs generate;

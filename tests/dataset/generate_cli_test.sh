@@ -52,6 +52,7 @@ check "merged = single" "diff -r '$work/ds' '$work/merged' >/dev/null"
 JOB_COMPLETION_INDEX=1 "$simip" generate --out "$work/k1" --num-shards 2 --scenes 2 --seed 2 "${small[@]}"
 check "JOB_COMPLETION_INDEX picks shard 1" "diff -r '$work/s1' '$work/k1' >/dev/null"
 bad "merge with a shard missing" "captures missing" merge "$work/s0" --out "$work/m0"
+bad "merge of dataset shards without --out" "--out" merge "$work/s0" "$work/s1"
 
 # verify: a flipped byte is exit 1 and names the file.
 f=$(ls "$work/ds"/images/*/000001_rgb.png | head -1)
