@@ -40,8 +40,9 @@ void WriteVessel(const fs::path& obj, int segments) {
   }
 }
 
-// A UV sphere of radius 40 mm standing on z = 0 with `rows` × `cols` quads and texture
-// coordinates, textured with the crate's label.
+// A UV sphere of radius 40 mm standing on z = 0 with `rows` × `cols` faces and texture
+// coordinates, textured with the crate's label. Closed, as an exporter writes it: the seam's
+// two columns and each pole's vertices are at exactly the same positions.
 void WriteTexturedBall(const fs::path& dir, int rows, int cols) {
   fs::copy_file(std::string(SIMIP_SOURCE_DIR) + "/assets/examples/crate.png", dir / "label.png",
                 fs::copy_options::overwrite_existing);
@@ -50,9 +51,10 @@ void WriteTexturedBall(const fs::path& dir, int rows, int cols) {
   f << "mtllib ball.mtl\n";
   for (int i = 0; i <= rows; ++i) {
     for (int j = 0; j <= cols; ++j) {
-      const double phi = M_PI * i / rows, th = 2 * M_PI * j / cols;
-      f << "v " << 40 * std::sin(phi) * std::cos(th) << " " << 40 * std::sin(phi) * std::sin(th)
-        << " " << 40 + 40 * std::cos(phi) << "\n";
+      const double phi = M_PI * i / rows, th = 2 * M_PI * (j % cols) / cols;
+      const double r = (i == 0 || i == rows) ? 0.0 : 40 * std::sin(phi);
+      const double z = i == 0 ? 80.0 : i == rows ? 0.0 : 40 + 40 * std::cos(phi);
+      f << "v " << r * std::cos(th) << " " << r * std::sin(th) << " " << z << "\n";
       f << "vt " << static_cast<double>(j) / cols * 4 << " " << static_cast<double>(i) / rows * 2
         << "\n";
     }
@@ -62,8 +64,13 @@ void WriteTexturedBall(const fs::path& dir, int rows, int cols) {
   for (int i = 0; i < rows; ++i) {
     for (int j = 0; j < cols; ++j) {
       const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
-      f << "f " << a << "/" << a << " " << b << "/" << b << " " << c << "/" << c << "\n";
-      f << "f " << a << "/" << a << " " << c << "/" << c << " " << d << "/" << d << "\n";
+      // A pole's row is one triangle per column (the quad's other half has no area).
+      if (i != rows - 1) {
+        f << "f " << a << "/" << a << " " << b << "/" << b << " " << c << "/" << c << "\n";
+      }
+      if (i != 0) {
+        f << "f " << a << "/" << a << " " << c << "/" << c << " " << d << "/" << d << "\n";
+      }
     }
   }
 }

@@ -1,5 +1,6 @@
 #include "sim/assets/mesh_file.h"
 
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -18,15 +19,57 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "core/errors.h"
+#include "core/io.h"
 #include "core/sha256.h"
 
 namespace simip::sim {
 namespace {
 
 constexpr size_t kMaxTriangles = 2'000'000;
+// Bumped whenever what ReadMeshFile makes of a file, or the cache layout, changes.
+constexpr char kMeshCacheMagic[] = "simip-mesh/2\n";
+
+// Every file a reading looked at besides the mesh file itself (an OBJ's MTL, a glTF's
+// buffers, textures), made absolute, in order and once each: a cached reading holds while
+// each of them is as it was.
+void AddSource(const std::string& path, std::vector<std::string>& sources) {
+  std::error_code ec;
+  std::string p = std::filesystem::absolute(path, ec).lexically_normal().string();
+  if (ec) p = path;
+  for (const auto& s : sources) {
+    if (s == p) return;
+  }
+  sources.push_back(p);
+}
+
+// Assimp's file access with every path it checks or opens recorded.
+class RecordingIOSystem : public Assimp::DefaultIOSystem {
+ public:
+  RecordingIOSystem(std::string main, std::vector<std::string>& sources)
+      : main_(std::move(main)), sources_(sources) {}
+  bool Exists(const char* file) const override {
+    Record(file);
+    return DefaultIOSystem::Exists(file);
+  }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    Record(file);
+    return DefaultIOSystem::Open(file, mode);
+  }
+
+ private:
+  void Record(const char* file) const {
+    if (!file) return;
+    std::error_code ec;
+    if (std::filesystem::equivalent(file, main_, ec)) return;
+    AddSource(file, sources_);
+  }
+  std::string main_;
+  std::vector<std::string>& sources_;
+};
 
 Eigen::Vector3f Linear(const aiColor4D& c) { return Eigen::Vector3f(c.r, c.g, c.b); }
 
@@ -54,7 +97,8 @@ std::shared_ptr<const TextureImage> ImageOf(const cv::Mat& bgr, const std::strin
 std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMaterial& mat,
                                               const std::filesystem::path& dir,
                                               const std::string& mesh_path,
-                                              std::vector<std::string>& warnings) {
+                                              std::vector<std::string>& warnings,
+                                              std::vector<std::string>& sources) {
   aiString name;
   bool found = false;
   for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
@@ -82,6 +126,7 @@ std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMate
   }
   std::filesystem::path p(ref);
   if (p.is_relative()) p = dir / p;
+  AddSource(p.string(), sources);
   std::error_code ec;
   if (!std::filesystem::is_regular_file(p, ec)) {
     warnings.push_back("texture " + p.string() + " is missing; the material's colour is used");
@@ -97,7 +142,7 @@ std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMate
 
 MeshMaterial MaterialOf(const aiScene& scene, const aiMaterial& mat,
                         const std::filesystem::path& dir, const std::string& mesh_path,
-                        std::vector<std::string>& warnings) {
+                        std::vector<std::string>& warnings, std::vector<std::string>& sources) {
   MeshMaterial out;
   // Assimp gives files without materials (STL, most PLY) one named "DefaultMaterial".
   const bool is_default = mat.GetName() == aiString(AI_DEFAULT_MATERIAL_NAME);
@@ -110,14 +155,15 @@ MeshMaterial MaterialOf(const aiScene& scene, const aiMaterial& mat,
     out.color_from_file = true;
   }
   out.color = out.color.cwiseMax(0.0f).cwiseMin(1.0f);
-  out.texture = TextureOf(scene, mat, dir, mesh_path, warnings);
+  out.texture = TextureOf(scene, mat, dir, mesh_path, warnings, sources);
   return out;
 }
 
 // Normals for a group the file gives none: at each triangle corner the area-weighted mean of
 // the faces around that vertex within 60° of the triangle (so a rim's edge stays sharp and a
-// bottle's side smooth); corners become vertices of their own. (Assimp's GenSmoothNormals does
-// the same but takes 0.3 s on a 10k-triangle mesh as Debian builds it.)
+// bottle's side smooth); the corners of a vertex that get the same normal stay one vertex, the
+// others become vertices of their own. (Assimp's GenSmoothNormals does the same but takes 0.3 s
+// on a 10k-triangle mesh as Debian builds it.)
 void SmoothNormals(MeshGroup& g) {
   const size_t nv = g.positions.size(), nt = g.triangles.size();
   std::vector<Eigen::Vector3d> area(nt), unit(nt);
@@ -134,10 +180,13 @@ void SmoothNormals(MeshGroup& g) {
   // A vertex's corners whose faces look the same way get the same normal (a disc's centre has
   // hundreds of them): computed once per distinct face normal.
   std::vector<std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>> memo(nv);
+  // The output vertices made of each input vertex, by their normal.
+  std::vector<std::vector<std::pair<Eigen::Vector3f, int>>> made(nv);
   MeshGroup out;
   out.name = g.name;
   out.material = g.material;
   for (size_t t = 0; t < nt; ++t) {
+    Eigen::Vector3i corners;
     for (int k = 0; k < 3; ++k) {
       const int v = g.triangles[t][k];
       Eigen::Vector3d n = Eigen::Vector3d::Zero();
@@ -157,13 +206,25 @@ void SmoothNormals(MeshGroup& g) {
         n = len > 0 ? Eigen::Vector3d(n / len) : unit[t];
         if (memo[v].size() < 16) memo[v].emplace_back(unit[t], n);
       }
-      out.positions.push_back(g.positions[v]);
-      out.normals.push_back(n.cast<float>());
-      if (!g.uvs.empty()) out.uvs.push_back(g.uvs[v]);
-      if (!g.colors.empty()) out.colors.push_back(g.colors[v]);
+      const Eigen::Vector3f nf = n.cast<float>();
+      int index = -1;
+      for (const auto& [normal, i] : made[v]) {
+        if (normal == nf) {
+          index = i;
+          break;
+        }
+      }
+      if (index < 0) {
+        index = static_cast<int>(out.positions.size());
+        made[v].emplace_back(nf, index);
+        out.positions.push_back(g.positions[v]);
+        out.normals.push_back(nf);
+        if (!g.uvs.empty()) out.uvs.push_back(g.uvs[v]);
+        if (!g.colors.empty()) out.colors.push_back(g.colors[v]);
+      }
+      corners[k] = index;
     }
-    const int base = static_cast<int>(3 * t);
-    out.triangles.emplace_back(base, base + 1, base + 2);
+    out.triangles.push_back(corners);
   }
   g = std::move(out);
 }
@@ -231,6 +292,7 @@ MeshFile ReadMeshFile(const std::string& path, double scale) {
   out.sha256 = Sha256File(path);
 
   Assimp::Importer importer;
+  importer.SetIOHandler(new RecordingIOSystem(path, out.sources));  // the importer owns it
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   // Identical vertices are joined so that the mesh is one connected surface (open-edge counts
@@ -245,7 +307,8 @@ MeshFile ReadMeshFile(const std::string& path, double scale) {
   }
   const fs::path dir = fs::path(path).parent_path();
   for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
-    out.materials.push_back(MaterialOf(*scene, *scene->mMaterials[i], dir, path, out.warnings));
+    out.materials.push_back(
+        MaterialOf(*scene, *scene->mMaterials[i], dir, path, out.warnings, out.sources));
   }
   if (out.materials.empty()) out.materials.emplace_back();
   AddNode(*scene, *scene->mRootNode, aiMatrix4x4(), scale, out);
@@ -322,6 +385,8 @@ class Reader {
     return v;
   }
 
+  bool AtEnd() const { return at_ == b_.size(); }
+
  private:
   const std::string& b_;
   size_t at_ = 0;
@@ -332,6 +397,8 @@ void Encode(const MeshFile& m, Writer& w) {
   w.Str(m.sha256);
   w.Pod<uint64_t>(m.warnings.size());
   for (const auto& s : m.warnings) w.Str(s);
+  w.Pod<uint64_t>(m.sources.size());
+  for (const auto& s : m.sources) w.Str(s);
   w.Pod<uint64_t>(m.materials.size());
   for (const auto& mat : m.materials) {
     w.Pod(mat.color);
@@ -361,6 +428,7 @@ MeshFile Decode(Reader& r) {
   m.path = r.Str();
   m.sha256 = r.Str();
   for (auto n = r.Pod<uint64_t>(); n > 0; --n) m.warnings.push_back(r.Str());
+  for (auto n = r.Pod<uint64_t>(); n > 0; --n) m.sources.push_back(r.Str());
   for (auto n = r.Pod<uint64_t>(); n > 0; --n) {
     MeshMaterial mat;
     mat.color = r.Pod<Eigen::Vector3f>();
@@ -391,14 +459,12 @@ MeshFile Decode(Reader& r) {
 
 }  // namespace
 
+namespace {
+
 // Assimp (as Debian builds it) stops the process on its internal checks (ai_assert) when a
 // file is malformed in some ways, and image decoders may fail as badly: the file is read in a
 // child process, so bad bytes are an error, never a crash of simip.
-MeshFile LoadMeshFile(const std::string& path, double scale) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw InputError(path, 0, "mesh", "no such mesh file");
-  }
+MeshFile ReadInChild(const std::string& path, double scale) {
   int fds[2];
   if (pipe(fds) != 0) return ReadMeshFile(path, scale);
   const pid_t pid = fork();
@@ -501,6 +567,95 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
                      "malformed: the mesh reader stopped on an internal check (Assimp's "
                      "ai_assert) or crashed on it");
   }
+}
+
+// What a cached reading's source is now: its SHA-256, "missing" or "other" (not a file).
+std::string SourceState(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) {
+    try {
+      return Sha256File(path);
+    } catch (...) {
+      return "unreadable";
+    }
+  }
+  return std::filesystem::exists(path, ec) ? "other" : "missing";
+}
+
+// The cache entry of a reading of `path` at `scale` whose bytes hash to `sha256`.
+std::string MeshCachePath(const std::string& path, double scale, const std::string& sha256) {
+  std::error_code ec;
+  std::string key = std::filesystem::absolute(path, ec).lexically_normal().string();
+  key += '|';
+  key += kMeshCacheMagic;
+  key += '|';
+  key += sha256;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "|%a", scale);
+  key += buf;
+  return CacheDir("mesh") + "/" + Sha256Hex(key) + ".mesh";
+}
+
+// A cache entry: the magic, the encoded MeshFile, then the state of each of its sources when it
+// was read. It holds when the file's hash and every source's state are unchanged; anything
+// unexpected means "not cached".
+std::optional<MeshFile> ReadMeshCache(const std::string& cache, const std::string& sha256) {
+  std::string bytes;
+  try {
+    bytes = ReadFile(cache);
+  } catch (...) {
+    return std::nullopt;
+  }
+  const std::string_view magic = kMeshCacheMagic;
+  if (bytes.compare(0, magic.size(), magic) != 0) return std::nullopt;
+  bytes.erase(0, magic.size());
+  try {
+    Reader r(bytes);
+    MeshFile m = Decode(r);
+    if (m.sha256 != sha256 || r.Pod<uint64_t>() != m.sources.size()) return std::nullopt;
+    for (const auto& source : m.sources) {
+      if (r.Str() != SourceState(source)) return std::nullopt;
+    }
+    if (!r.AtEnd()) return std::nullopt;
+    return m;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+void WriteMeshCache(const std::string& cache, const MeshFile& m) {
+  Writer w;
+  w.Raw(kMeshCacheMagic, std::strlen(kMeshCacheMagic));
+  Encode(m, w);
+  w.Pod<uint64_t>(m.sources.size());
+  for (const auto& source : m.sources) w.Str(SourceState(source));
+  try {
+    WriteFileAtomic(cache, w.b);
+  } catch (...) {
+    // A cache that cannot be written costs time, not results.
+  }
+}
+
+}  // namespace
+
+// A reading is cached by the file's path, bytes and scale, and checked against every file it
+// looked at: a cached load skips Assimp and the child process.
+MeshFile LoadMeshFile(const std::string& path, double scale) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path, 0, "mesh", "no such mesh file");
+  }
+  std::string sha256;
+  try {
+    sha256 = Sha256File(path);
+  } catch (...) {
+    return ReadInChild(path, scale);  // its error names the problem
+  }
+  const std::string cache = MeshCachePath(path, scale, sha256);
+  if (auto m = ReadMeshCache(cache, sha256)) return std::move(*m);
+  MeshFile m = ReadInChild(path, scale);
+  if (m.sha256 == sha256) WriteMeshCache(cache, m);
+  return m;
 }
 
 }  // namespace simip::sim

@@ -41,6 +41,9 @@ struct MeshFile {
   std::vector<MeshMaterial> materials;
   std::vector<std::string> warnings;  ///< e.g. a texture file that is missing
   std::string sha256;                 ///< of the file's bytes (the cache key of its parts)
+  /// Every other file the reading looked at (an MTL, a glTF's buffers, textures, found or not),
+  /// absolute: the cached reading (LoadMeshFile) is checked against them.
+  std::vector<std::string> sources;
 
   size_t triangles() const;
   size_t vertices() const;
@@ -49,7 +52,9 @@ struct MeshFile {
 /// Reads a mesh file with Assimp (OBJ+MTL, PLY, STL, glTF/GLB and what else Assimp reads) and
 /// scales its positions by `scale`. Throws InputError (`file:0: mesh: what`) when the file is
 /// missing or unreadable, has no triangles, or has a vertex that is not finite. A texture that
-/// cannot be read becomes a warning and the material keeps its colour.
+/// cannot be read becomes a warning and the material keeps its colour. A reading is cached in
+/// CacheDir("mesh") by the file's path, bytes and scale, and used while the file and every
+/// one of its `sources` are unchanged.
 MeshFile LoadMeshFile(const std::string& path, double scale);
 
 }  // namespace simip::sim

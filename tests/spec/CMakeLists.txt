@@ -1,6 +1,7 @@
 add_executable(spec_test
   asset_test.cc
   json_doc_test.cc
+  mesh_cache_test.cc
   mesh_input_test.cc
   packability_test.cc
   random_scene_test.cc
