@@ -65,7 +65,7 @@ Json LabelsToJson(const SceneLabels& labels) {
   j["cameras"] = cams;
   // What the ids of class.png mean (COCO's categories follow the same ids).
   Json classes = Json::object();
-  for (int c = 1; c < kNumClasses; ++c)
+  for (int c = 1; c < ClassIdEnd(); ++c)
     classes[std::to_string(c)] = ClassName(static_cast<ObjectClass>(c));
   j["classes"] = classes;
   Json objs = Json::array();
@@ -103,7 +103,9 @@ SceneLabels LabelsFromJson(const Json& j, const std::string& file) {
       o.id = jo.at("id").get<int>();
       o.name = jo.at("name").get<std::string>();
       if (jo.contains("asset")) o.asset = jo.at("asset").get<std::string>();
-      o.cls = ClassFromName(jo.at("class").get<std::string>());
+      const std::string cls = jo.at("class").get<std::string>();
+      o.cls = ClassFromName(cls);
+      if (o.cls == ObjectClass::kNone) o.cls = RegisterClass(cls);  // a user's class
       o.vertical = jo.at("lying").get<std::string>() == "vertical";
       for (int i = 0; i < 4; ++i) o.bbox[i] = jo.at("bbox").at(i).get<int>();
       o.visible_px = jo.at("visible_px").get<int>();
@@ -119,6 +121,8 @@ SceneLabels LabelsFromJson(const Json& j, const std::string& file) {
     }
   } catch (const Json::exception& e) {
     throw InputError(file, 0, "labels", e.what());
+  } catch (const InputError& e) {
+    throw InputError(file, 0, "labels", e.problems().front().what);
   }
   return labels;
 }

@@ -1,35 +1,89 @@
 #include "core/view.h"
 
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+
 namespace simip {
+namespace {
+
+const char* const kBuiltIn[kNumClasses] = {"none", "can",   "cup",    "plate",
+                                           "bowl", "apple", "cuboid", "box"};
+
+// The user classes, id kNumClasses + index. Names are never removed, so the pointers that
+// ClassName hands out stay valid.
+struct Registry {
+  std::mutex mu;
+  std::vector<std::unique_ptr<std::string>> names;
+};
+Registry& Classes() {
+  static Registry* r = new Registry;  // never destroyed: ClassName may run at exit
+  return *r;
+}
+
+bool ValidName(const std::string& n) {
+  if (n.empty() || n.size() > 32 || n[0] < 'a' || n[0] > 'z') return false;
+  for (char c : n) {
+    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 const char* ClassName(ObjectClass c) {
-  switch (c) {
-    case ObjectClass::kNone:
-      return "none";
-    case ObjectClass::kCan:
-      return "can";
-    case ObjectClass::kCup:
-      return "cup";
-    case ObjectClass::kPlate:
-      return "plate";
-    case ObjectClass::kBowl:
-      return "bowl";
-    case ObjectClass::kApple:
-      return "apple";
-    case ObjectClass::kCuboid:
-      return "cuboid";
-    case ObjectClass::kBox:
-      return "box";
-  }
-  return "none";
+  const int id = static_cast<int>(c);
+  if (id < kNumClasses) return kBuiltIn[id];
+  if (c == ObjectClass::kUnknown) return "unknown";
+  Registry& r = Classes();
+  std::lock_guard<std::mutex> lock(r.mu);
+  const size_t i = static_cast<size_t>(id - kNumClasses);
+  return i < r.names.size() ? r.names[i]->c_str() : "none";
 }
 
 ObjectClass ClassFromName(const std::string& name) {
   for (int i = 1; i < kNumClasses; ++i) {
-    auto c = static_cast<ObjectClass>(i);
-    if (name == ClassName(c)) return c;
+    if (name == kBuiltIn[i]) return static_cast<ObjectClass>(i);
+  }
+  if (name == "unknown") return ObjectClass::kUnknown;
+  Registry& r = Classes();
+  std::lock_guard<std::mutex> lock(r.mu);
+  for (size_t i = 0; i < r.names.size(); ++i) {
+    if (*r.names[i] == name) return static_cast<ObjectClass>(kNumClasses + i);
   }
   return ObjectClass::kNone;
+}
+
+ObjectClass RegisterClass(const std::string& name) {
+  if (name == "none" || name == "unknown" || !ValidName(name)) {
+    throw InputError("", 0, "class",
+                     "\"" + name +
+                         "\" is not a class name (lower-case letters, digits and '_', 1 to 32, "
+                         "starting with a letter; not \"none\" or \"unknown\")");
+  }
+  for (int i = 1; i < kNumClasses; ++i) {
+    if (name == kBuiltIn[i]) return static_cast<ObjectClass>(i);
+  }
+  Registry& r = Classes();
+  std::lock_guard<std::mutex> lock(r.mu);
+  for (size_t i = 0; i < r.names.size(); ++i) {
+    if (*r.names[i] == name) return static_cast<ObjectClass>(kNumClasses + i);
+  }
+  if (kNumClasses + static_cast<int>(r.names.size()) > kMaxClassId) {
+    throw InputError("", 0, "class",
+                     "more than " + std::to_string(kMaxClassId) + " classes (\"" + name + "\")");
+  }
+  r.names.push_back(std::make_unique<std::string>(name));
+  return static_cast<ObjectClass>(kNumClasses + r.names.size() - 1);
+}
+
+int ClassIdEnd() {
+  Registry& r = Classes();
+  std::lock_guard<std::mutex> lock(r.mu);
+  return kNumClasses + static_cast<int>(r.names.size());
 }
 
 }  // namespace simip

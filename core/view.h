@@ -17,7 +17,11 @@ enum AffordanceBit : uint8_t {
   kHole = 8,
 };
 
-/// Object classes; 0 is background. Values are written into class.png.
+/// Object classes; 0 is background. Values are written into class.png. Ids 1…7 are the
+/// built-in classes; a user's asset may name any other class, which gets the next free id
+/// (8, 9, …) in the order it is first named in the process (RegisterClass), so the same
+/// inputs give the same ids. labels.json's `classes` and the COCO categories say what each id
+/// means; readers go by the names.
 enum class ObjectClass : uint8_t {
   kNone = 0,
   kCan = 1,
@@ -27,11 +31,27 @@ enum class ObjectClass : uint8_t {
   kApple = 5,
   kCuboid = 6,
   kBox = 7,
+  /// What learned perception reports for an object whose class its weights cannot tell.
+  kUnknown = 255,
 };
+/// The built-in ids are 1 … kNumClasses - 1.
 constexpr int kNumClasses = 8;
+/// At most this many classes in all (ids 1…254).
+constexpr int kMaxClassId = 254;
+/// "can", …, a registered class's name, "unknown" (kUnknown), "none" for an unused id.
 const char* ClassName(ObjectClass c);
-/// Parses a class name ("can", …); returns kNone if unknown.
+/// Parses a class name ("can", …, or a registered one); returns kNone if unknown.
 ObjectClass ClassFromName(const std::string& name);
+/// A class name's id: a built-in or registered one, else the next free id. Throws InputError
+/// (field "class") for a name that is not lower-case letters, digits and '_' (1 to 32, starting
+/// with a letter), for "none" and "unknown", and beyond kMaxClassId classes.
+ObjectClass RegisterClass(const std::string& name);
+/// One past the largest id in use (kNumClasses when no user class is registered).
+int ClassIdEnd();
+/// Whether `c` is one of the built-in classes (1…7).
+inline bool IsBuiltInClass(ObjectClass c) {
+  return c != ObjectClass::kNone && static_cast<int>(c) < kNumClasses;
+}
 
 /// One rendered camera view with exact ground truth. All images are `camera.height` rows by
 /// `camera.width` columns, row 0 at the top.

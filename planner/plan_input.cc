@@ -113,7 +113,16 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
       }
       if (auto object = s.String("object", false)) st.object = *object;
       if (auto target = s.String("target", false)) st.target = *target;
-      if (auto cls = s.String("class", false)) st.cls = ClassFromName(*cls);
+      if (auto cls = s.String("class", false)) {
+        st.cls = ClassFromName(*cls);
+        if (st.cls == ObjectClass::kNone) {
+          try {
+            st.cls = RegisterClass(*cls);  // a user's class
+          } catch (const InputError&) {
+            // Informational: a step's class is never checked against anything.
+          }
+        }
+      }
       Ignore(s, n,
              {"grasp_bbox", "place_bbox", "place_px", "placed_bbox", "conflict_px", "conflict_rule",
               "threshold_px", "verdict", "image", "target_class", "valid"});

@@ -131,8 +131,11 @@ PoseDictionary PoseDictionary::Load(const std::string& dir) {
         }
       }
       if (cls) {
-        e.cls = ClassFromName(*cls);
-        if (e.cls == ObjectClass::kNone) r.Problem("class", "unknown class \"" + *cls + "\"");
+        try {
+          e.cls = RegisterClass(*cls);  // a built-in class or a user's
+        } catch (const InputError& err) {
+          r.Problem("class", err.problems().front().what);
+        }
       }
       if (pose && *pose != "horizontal" && *pose != "vertical") {
         r.Problem("pose", "expected \"horizontal\" or \"vertical\", got \"" + *pose + "\"");

@@ -74,11 +74,11 @@ std::string Relative(const fs::path& file, const fs::path& dir) {
 // A class from the options or, failing that, from a name that is one ("mug_1" → cup).
 std::string ClassFor(const ImportOptions& o, const std::string& name, const std::string& file) {
   if (!o.cls.empty()) {
-    if (ClassFromName(o.cls) == ObjectClass::kNone || o.cls == "box") {
-      throw InputError("--class", 0, "",
-                       "unknown class \"" + o.cls +
-                           "\" (expected can, cup, plate, bowl, apple or "
-                           "cuboid)");
+    if (o.cls == "box") throw InputError("--class", 0, "", "\"box\" is the compartment box's");
+    try {
+      RegisterClass(o.cls);  // any class of the user's own, if its name is one
+    } catch (const InputError& e) {
+      throw InputError("--class", 0, "", e.problems().front().what);
     }
     return o.cls;
   }
@@ -86,7 +86,8 @@ std::string ClassFor(const ImportOptions& o, const std::string& name, const std:
     if (name.find(c) != std::string::npos) return c;
   }
   if (name.find("mug") != std::string::npos) return "cup";
-  throw InputError(file, 0, "", "give --class: can, cup, plate, bowl, apple or cuboid");
+  throw InputError(file, 0, "",
+                   "give --class: can, cup, plate, bowl, apple, cuboid or a class of your own");
 }
 
 struct Draft {

@@ -192,12 +192,13 @@ std::map<std::pair<int, int>, Rle> AffordanceRles(const cv::Mat& instance,
   return out;
 }
 
-Json CocoCategories() {
+Json CocoCategories(const std::vector<std::string>& classes) {
   Json cats = Json::array();
-  for (int c = 1; c < kNumClasses; ++c) {
+  const int n = classes.empty() ? kNumClasses - 1 : static_cast<int>(classes.size());
+  for (int c = 1; c <= n; ++c) {
     Json j;
     j["id"] = c;
-    j["name"] = ClassName(static_cast<ObjectClass>(c));
+    j["name"] = classes.empty() ? ClassName(static_cast<ObjectClass>(c)) : classes[c - 1];
     j["supercategory"] = c == static_cast<int>(ObjectClass::kBox) ? "container" : "object";
     cats.push_back(j);
   }

@@ -3,11 +3,10 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/io.h"
 
@@ -55,9 +54,11 @@ std::map<uint32_t, Rle> RlesByValue(const cv::Mat& labels);
 
 /// Per object id and affordance bit (1, 2, 4, 8): the pixels of that object whose affordance
 /// mask has the bit. `instance` CV_16UC1, `affordance` CV_8UC1.
-std::map<std::pair<int, int>, Rle> AffordanceRles(const cv::Mat& instance, const cv::Mat& affordance);
+std::map<std::pair<int, int>, Rle> AffordanceRles(const cv::Mat& instance,
+                                                  const cv::Mat& affordance);
 
-/// The seven COCO categories (id = ObjectClass value, 1…7).
-Json CocoCategories();
+/// The COCO categories (id = ObjectClass value): the seven built-in classes, or `classes`, the
+/// names of ids 1…n, when a dataset's assets name classes of their own.
+Json CocoCategories(const std::vector<std::string>& classes = {});
 
 }  // namespace simip::sim

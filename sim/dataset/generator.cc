@@ -739,6 +739,7 @@ Json DatasetSpec::ToJson() const {
   if (occluder_free) j["occluder_free"] = true;
   if (!objects.empty()) j["objects"] = objects;
   j["vis"] = vis;
+  if (!classes.empty()) j["classes"] = classes;
   return j;
 }
 
@@ -765,6 +766,10 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
     s.occluder_free = j.value("occluder_free", false);
     s.vis = j.value("vis", 0);  // (datasets from before `--vis` have no previews)
     if (j.contains("objects")) s.objects = j.at("objects").get<std::vector<std::string>>();
+    if (j.contains("classes")) {
+      s.classes = j.at("classes").get<std::vector<std::string>>();
+      for (const auto& c : s.classes) RegisterClass(c);  // (InputError for a bad name)
+    }
     return s;
   } catch (const Json::exception& e) {
     throw InputError(file, 0, "", std::string("malformed dataset spec: ") + e.what());
@@ -873,8 +878,24 @@ bool IsDatasetDir(const std::string& dir) {
   return fs::is_directory(dir + "/fragments", ec) || fs::exists(dir + "/generate.json", ec);
 }
 
-GenerateResult GenerateDataset(const GenerateOptions& o) {
+// The class names of ids 1…n when the catalogue has classes of its own, else empty.
+std::vector<std::string> CatalogueClasses(const AssetCatalogue& catalogue) {
+  int end = kNumClasses;
+  for (const auto& [name, a] : catalogue.all()) {
+    if (a.cls != ObjectClass::kUnknown) end = std::max(end, static_cast<int>(a.cls) + 1);
+  }
+  std::vector<std::string> names;
+  if (end == kNumClasses) return names;
+  for (int c = 1; c < end; ++c) names.push_back(ClassName(static_cast<ObjectClass>(c)));
+  return names;
+}
+
+GenerateResult GenerateDataset(const GenerateOptions& given) {
   const auto t0 = std::chrono::steady_clock::now();
+  GenerateOptions o = given;
+  if (o.spec.classes.empty()) {
+    o.spec.classes = CatalogueClasses(AssetCatalogue::WithUserDirs(o.assets_dir));
+  }
   const DatasetSpec& spec = o.spec;
   if (spec.captures < 1 || spec.episode_length < 1 || spec.splits.empty()) {
     throw InputError("--scenes", 0, "", "nothing to generate");
@@ -1079,7 +1100,7 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   info["version"] = kDatasetFormat;
   info["command"] = spec->CommandLine();
   ann.Write("{\n\"info\": " + info.dump() + ",\n\"licenses\": [],\n\"categories\": " +
-            CocoCategories().dump() + ",\n\"images\": [\n");
+            CocoCategories(spec->classes).dump() + ",\n\"images\": [\n");
   int64_t n_images = 0, n_annotations = 0;
   std::map<std::string, int64_t> split_images;
   // One COCO file per split besides the combined one (detectron2, mmdet): images and
@@ -1155,10 +1176,11 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   const uint64_t ann_bytes = ann.bytes();
   files.push_back({"annotations.json", {ann.Commit(), ann_bytes}});
   for (const auto& [split, sc] : per_split) {
-    const std::string text = "{\n\"info\": " + info.dump() +
-                             ",\n\"licenses\": [],\n\"categories\": " + CocoCategories().dump() +
-                             ",\n\"images\": [\n" + sc.images + "\n],\n\"annotations\": [\n" +
-                             sc.annotations + "\n]\n}\n";
+    const std::string text =
+        "{\n\"info\": " + info.dump() +
+        ",\n\"licenses\": [],\n\"categories\": " + CocoCategories(spec->classes).dump() +
+        ",\n\"images\": [\n" + sc.images + "\n],\n\"annotations\": [\n" + sc.annotations +
+        "\n]\n}\n";
     const std::string rel = "annotations/" + split + ".json";
     WriteFileAtomic(out + "/" + rel, text);
     Sha256 h;

@@ -48,6 +48,9 @@ struct DatasetSpec {
   /// `--vis N`: colour previews (`<id>_{depth,instance,class,affordance}_vis.png`) of the label
   /// images of captures 0…N−1, which look black in a viewer.
   int vis = 8;
+  /// The class names of ids 1…n (class.png, COCO categories) when the assets name classes of
+  /// their own; empty: the built-in classes. GenerateDataset fills it from the catalogue.
+  std::vector<std::string> classes;
 
   Json ToJson() const;
   static DatasetSpec FromJson(const Json& j, const std::string& file);

@@ -542,10 +542,11 @@ AssetDef AssetFromJson(const JsonNode& root, const std::string& file) {
   }
   auto cls_name = r.String("class", true);
   if (cls_name) {
-    def.cls = ClassFromName(*cls_name);
-    if (def.cls == ObjectClass::kNone) {
-      r.Problem("class", "unknown class \"" + *cls_name +
-                             "\" (expected can, cup, plate, bowl, apple, cuboid or box)");
+    // A built-in class, or a class of the user's own ("mug"): classes are data.
+    try {
+      def.cls = RegisterClass(*cls_name);
+    } catch (const InputError& e) {
+      r.Problem("class", e.problems().front().what);
     }
   }
   bool shape_ok = false;

@@ -1,6 +1,7 @@
 #include "sim/dataset/coco.h"
 
 #include <gtest/gtest.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include "core/rng.h"
@@ -77,10 +78,11 @@ TEST(Rle, ByValueMatchesPerValueMasks) {
   Rng rng(3);
   cv::Mat labels(40, 50, CV_16UC1, cv::Scalar(0));
   for (int i = 0; i < 12; ++i) {
-    cv::rectangle(labels,
-                  cv::Rect(static_cast<int>(rng.Below(45)), static_cast<int>(rng.Below(35)),
-                           1 + static_cast<int>(rng.Below(20)), 1 + static_cast<int>(rng.Below(20))),
-                  cv::Scalar(static_cast<double>(1 + rng.Below(5))), -1);
+    cv::rectangle(
+        labels,
+        cv::Rect(static_cast<int>(rng.Below(45)), static_cast<int>(rng.Below(35)),
+                 1 + static_cast<int>(rng.Below(20)), 1 + static_cast<int>(rng.Below(20))),
+        cv::Scalar(static_cast<double>(1 + rng.Below(5))), -1);
   }
   const auto rles = RlesByValue(labels);
   for (uint16_t v = 1; v <= 5; ++v) {
@@ -129,8 +131,27 @@ TEST(Sha256, KnownVectors) {
   EXPECT_EQ(b.HexDigest(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   Sha256 c;
   const std::string million(1000000, 'a');
-  for (size_t i = 0; i < million.size(); i += 777) c.Update(std::string_view(million).substr(i, 777));
+  for (size_t i = 0; i < million.size(); i += 777)
+    c.Update(std::string_view(million).substr(i, 777));
   EXPECT_EQ(c.HexDigest(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+}  // namespace
+}  // namespace simip::sim
+
+namespace simip::sim {
+namespace {
+
+TEST(CocoCategories, BuiltInOrTheDatasetsOwnClasses) {
+  const Json builtin = CocoCategories();
+  ASSERT_EQ(builtin.size(), 7u);
+  EXPECT_EQ(builtin.at(1).at("name"), "cup");
+  EXPECT_EQ(builtin.at(6).at("supercategory"), "container");
+  const Json own = CocoCategories({"can", "cup", "plate", "bowl", "apple", "cuboid", "box", "mug"});
+  ASSERT_EQ(own.size(), 8u);
+  EXPECT_EQ(own.at(7).at("id"), 8);
+  EXPECT_EQ(own.at(7).at("name"), "mug");
+  EXPECT_EQ(own.at(7).at("supercategory"), "object");
 }
 
 }  // namespace

@@ -174,10 +174,11 @@ TEST(PoseDictionary, BadIndexGivesFileLineErrors) {
   EXPECT_NE(wrong_format.find("posedict.json:2: format"), std::string::npos) << wrong_format;
   const std::string bad_entry = ExpectLoadError(
       "{\n  \"format\": \"simip-posedict/1\",\n  \"entries\": [\n    {\"name\": \"a\", "
-      "\"class\": \"spoon\", \"pose\": \"lying\", \"width\": 3, \"height\": 3,\n     \"rgb\": "
+      "\"class\": \"Spoon!\", \"pose\": \"lying\", \"width\": 3, \"height\": 3,\n     \"rgb\": "
       "\"a.png\", \"mask\": \"m.png\", \"affordance\": \"f.png\", \"depth\": \"d.png\", "
       "\"extra\": 1}\n  ]\n}\n");
-  EXPECT_NE(bad_entry.find("posedict.json:4: entries[0].class: unknown class"), std::string::npos)
+  EXPECT_NE(bad_entry.find("posedict.json:4: entries[0].class: \"Spoon!\" is not a class name"),
+            std::string::npos)
       << bad_entry;
   EXPECT_NE(bad_entry.find("entries[0].pose"), std::string::npos) << bad_entry;
   EXPECT_NE(bad_entry.find("posedict.json:5: entries[0].extra: unknown key"), std::string::npos)

@@ -6,6 +6,8 @@
 #include <string>
 
 #include "core/errors.h"
+#include "core/labels.h"
+#include "core/view.h"
 
 namespace simip::sim {
 namespace {
@@ -123,7 +125,7 @@ const BadCase kBadCases[] = {
     {"unknown_shape_key", "unknown_shape_key.json:5: shape.height_mm: unknown key"},
     {"missing_mass", "missing_mass.json:1: mass_kg: missing"},
     {"bad_format", "bad_format.json:2: format: expected \"simip-asset/1\", got \"simip-asset/0\""},
-    {"bad_class", "bad_class.json:4: class: unknown class \"mug\""},
+    {"bad_class", "bad_class.json:4: class: \"Mug cup\" is not a class name"},
     {"name_mismatch", "name_mismatch.json:3: name: \"yellow_cup\" must equal the file name \"name_mismatch\""},
     {"bad_shape_type", "bad_shape_type.json:5: shape.type: unknown shape \"cone\""},
     {"wall_too_thick", "wall_too_thick.json:5: shape.wall_mm: wall 40.0 mm must be thinner than the radius 40.0 mm"},
@@ -185,14 +187,14 @@ TEST(AssetLoad, ReportsEveryProblemOfAFile) {
   // The one file has one layout problem; a file with several lists them all.
   EXPECT_NE(msg.find("box_widths_wrong.json:7:"), std::string::npos) << msg;
   try {
-    ParseAsset(R"({"format": "simip-asset/1", "name": "x", "class": "mug",
+    ParseAsset(R"({"format": "simip-asset/1", "name": "x", "class": "none",
                    "shape": {"type": "sphere", "radius_mm": 0},
                    "color": [2, 0, 0], "mass_kg": 0.1, "friction": 1, "affordances": {"top": [], "side": []}})",
                "x.json");
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_EQ(e.problems().size(), 3u) << e.what();
-    EXPECT_NE(std::string(e.what()).find("x.json:1: class: unknown class \"mug\""),
+    EXPECT_NE(std::string(e.what()).find("x.json:1: class: \"none\" is not a class name"),
               std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("x.json:2: shape.radius_mm: 0 is outside [1, 1000]"),
@@ -213,7 +215,7 @@ TEST(AssetCatalogue, LoadDirCollectsProblemsOfAllFiles) {
     EXPECT_NE(msg.find("dir_with_bad/b_cup.json:7: mass_kg: 0 is outside [0.001, 50]"),
               std::string::npos)
         << msg;
-    EXPECT_NE(msg.find("dir_with_bad/c_cup.json:4: class: unknown class \"mug\""),
+    EXPECT_NE(msg.find("dir_with_bad/c_cup.json:4: class: \"Mug cup\" is not a class name"),
               std::string::npos)
         << msg;
     // Sorted by file name.
@@ -248,6 +250,45 @@ TEST(AssetCatalogue, BoxesAreSizedAsDesigned) {
       area += (c.max_m - c.min_m).prod();
     }
     EXPECT_LT(area, (box.size.x() - 2 * box.wall) * (box.size.y() - 2 * box.wall));
+  }
+}
+
+}  // namespace
+}  // namespace simip::sim
+
+namespace simip::sim {
+namespace {
+
+// Classes are data: an asset may name a class of its own, which gets an id past the built-in
+// ones; labels.json says what the id means and reading it back gives the same class.
+TEST(Classes, AnAssetMayNameAClassOfItsOwn) {
+  const AssetDef a = ParseAsset(R"({"format": "simip-asset/1", "name": "pot", "class": "teapot",
+      "shape": {"type": "cylinder", "radius_mm": 40, "height_mm": 90},
+      "color": [0.5, 0.5, 0.5], "mass_kg": 0.2, "friction": 0.7,
+      "affordances": {"top": ["grasp", "obstruct"], "side": ["grasp", "obstruct"]}})",
+                                "pot.json");
+  EXPECT_STREQ(ClassName(a.cls), "teapot");
+  EXPECT_GE(static_cast<int>(a.cls), kNumClasses);
+  EXPECT_FALSE(IsBuiltInClass(a.cls));
+  EXPECT_EQ(RegisterClass("teapot"), a.cls);
+  EXPECT_EQ(ClassFromName("teapot"), a.cls);
+  EXPECT_EQ(RegisterClass("cup"), ObjectClass::kCup);
+  EXPECT_GE(ClassIdEnd(), static_cast<int>(a.cls) + 1);
+
+  SceneLabels labels;
+  ObjectLabel o;
+  o.id = 1;
+  o.name = "pot";
+  o.cls = a.cls;
+  labels.objects.push_back(o);
+  const Json j = LabelsToJson(labels);
+  EXPECT_EQ(j.at("classes").at(std::to_string(static_cast<int>(a.cls))), "teapot");
+  EXPECT_EQ(j.at("classes").at("2"), "cup");
+  EXPECT_EQ(j.at("objects").at(0).at("class"), "teapot");
+  EXPECT_EQ(LabelsFromJson(j, "labels.json").objects.at(0).cls, a.cls);
+
+  for (const char* bad : {"Teapot", "none", "unknown", "", "2pot", "tea pot"}) {
+    EXPECT_THROW(RegisterClass(bad), InputError) << bad;
   }
 }
 
