@@ -21,6 +21,9 @@ struct CommonOptions {
   std::string AssetDirs() const;
 };
 
+/// "a,b,c" → {"a", "b", "c"} (empty items kept).
+std::vector<std::string> SplitList(const std::string& s);
+
 /// The .json files of `paths`: files as given, folders searched recursively (sorted). Throws
 /// InputError for a path that does not exist.
 std::vector<std::string> ScenarioFiles(const std::vector<std::string>& paths);

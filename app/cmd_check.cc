@@ -73,6 +73,7 @@ Json RunOne(const Scenario& s, const CheckArgs& args, const sim::AssetCatalogue&
   lo.completion = args.completion;
   lo.view = args.view;
   lo.box_layout = args.box_layout == "on";
+  lo.unknown_objects = args.unknown_objects == "on";
   lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   lo.scale = args.scale;
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);

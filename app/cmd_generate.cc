@@ -10,14 +10,6 @@
 namespace simip::app {
 namespace {
 
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(item);
-  return out;
-}
-
 /// `train,val,test` (weights 0.8/0.1/0.1), or `name:weight,…`, or names with equal weights.
 std::vector<sim::SplitDef> ParseSplits(const std::string& arg) {
   std::vector<sim::SplitDef> out;

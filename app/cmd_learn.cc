@@ -121,6 +121,11 @@ int RunTrain(const TrainArgs& args) {
         "seed %llu; weights in %s\n",
         args.network.c_str(), r.epochs, r.start_epoch, static_cast<long long>(r.samples), r.seconds,
         args.threads, static_cast<unsigned long long>(args.common.seed), args.common.out.c_str());
+    if (!r.classes.empty()) {
+      std::string list;
+      for (const auto& c : r.classes) list += (list.empty() ? "" : ", ") + c;
+      std::printf("classes (in the weights): %s\n", list.c_str());
+    }
   }
   return 0;
 #else
@@ -142,8 +147,9 @@ int RunEval(const EvalArgs& args) {
     throw InputError("--view", 0, "", "IPM views have no depth: evaluate them with learned");
   const std::string models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   const auto images = L::LoadDataset(args.data, args.split);
-  const auto models = std::make_shared<const L::LearnedModels>(
-      planner::PerceptionModelsDir(models_dir, args.view), args.threads);
+  const auto models =
+      std::make_shared<const L::LearnedModels>(planner::PerceptionModelsDir(models_dir, args.view),
+                                               args.threads, args.unknown_objects == "on");
   std::unique_ptr<const L::IpmCorrector> corrector;
   if (args.view == "ipm-corrected")
     corrector =
@@ -160,7 +166,7 @@ int RunEval(const EvalArgs& args) {
   const char* kAffNames[4] = {"grasp", "place_on", "obstruct", "hole"};
   double aff_inter[4] = {}, aff_union[4] = {};
   double iou_sum = 0;
-  int objects = 0, found = 0, pose_ok = 0, pose_n = 0, cub_ok = 0, cub_n = 0;
+  int objects = 0, found = 0, pose_ok = 0, pose_n = 0, cub_ok = 0, cub_n = 0, unknown_kept = 0;
   std::vector<double> net_ms, parse_ms;
   RateProgress progress("eval", args.common.quiet);
   int done = 0;
@@ -251,6 +257,7 @@ int RunEval(const EvalArgs& args) {
       aff_inter[a] += cv::countNonZero(p & g);
       aff_union[a] += cv::countNonZero(p | g);
     }
+    for (ObjectClass c : out.kept_cls) unknown_kept += c == ObjectClass::kUnknown;
     progress.Update(++done, static_cast<int64_t>(images.size()), "");
   }
   const L::CocoEval coco = L::EvaluateDetections(gt_boxes, dt_boxes, 100);
@@ -281,6 +288,24 @@ int RunEval(const EvalArgs& args) {
   }
   det["per_category"] = per;
   m["detection"] = det;
+  // Objects of classes the weights were not trained with: never counted as another class
+  // (their detections are misses or false positives of the classes the weights know).
+  {
+    const auto& known = models->classes();
+    Json unknown = Json::object();
+    for (const auto& im : images) {
+      for (const auto& o : im.objects) {
+        if (std::find(known.begin(), known.end(), o.cls) != known.end()) continue;
+        const std::string name = ClassName(o.cls);
+        unknown[name] = unknown.value(name, 0) + 1;
+      }
+    }
+    Json names = Json::array();
+    for (ObjectClass c : known) names.push_back(ClassName(c));
+    m["weights_classes"] = names;
+    m["objects_of_classes_unknown_to_the_weights"] = unknown;
+    m["objects_reported_unknown"] = unknown_kept;
+  }
   m["pose_accuracy"] = pose_n ? static_cast<double>(pose_ok) / pose_n : 0.0;
   m["pose_matched"] = pose_n;
   m["pose_accuracy_cuboid"] = cub_n ? static_cast<double>(cub_ok) / cub_n : 0.0;

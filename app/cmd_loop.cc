@@ -63,6 +63,7 @@ int RunPlan(const PlanArgs& args) {
   planner::PerceptionOptions popt;
   popt.dictionary = &dict;
   popt.box_layout = args.box_layout == "on";
+  popt.unknown_objects = args.unknown_objects == "on";
   const auto perception = planner::MakePerception(
       args.perception, popt, args.models.empty() ? DefaultModelsDir() : args.models,
       args.completion, args.view);
@@ -156,6 +157,7 @@ int RunRun(const RunArgs& args) {
   lo.completion = args.completion;
   lo.view = args.view;
   lo.box_layout = args.box_layout == "on";
+  lo.unknown_objects = args.unknown_objects == "on";
   lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   lo.scale = args.scale;
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
@@ -273,7 +275,8 @@ int RunBenchCommand(const BenchArgs& args) {
   o.completion = args.completion;
   o.view = args.view;
   o.box_layout = args.box_layout == "on";
-  o.models_dir = DefaultModelsDir();
+  o.unknown_objects = args.unknown_objects == "on";
+  o.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   loop::PlannerView(o.view, o.planner_cmd.empty() ? o.perception : "external", o.models_dir,
                     o.scale);  // fail early, not in every worker
   o.folds = args.folds;

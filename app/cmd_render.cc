@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "app/commands.h"
+#include "core/errors.h"
 #include "core/io.h"
 #include "loop/bench.h"
 #include "sim/physics/world.h"
@@ -17,8 +18,30 @@ int RunRender(const RenderArgs& args) {
   const auto states = world.State();
   sim::Renderer renderer(catalogue);
   const CameraRig rig = CameraRig::Default(args.scale);
-  const sim::Appearance appearance =
-      args.randomize_appearance ? sim::Appearance::Random(args.common.seed) : sim::Appearance{};
+  // --randomize: the kinds generate draws per capture that apply to one render.
+  bool lighting = args.randomize_appearance, table = args.randomize_appearance;
+  for (const std::string& item : SplitList(args.randomize)) {
+    if (item == "lighting" || item == "all") lighting = true;
+    if (item == "table" || item == "all") table = true;
+    if (item == "camera" || item == "noise") {
+      throw InputError("--randomize", 0, "",
+                       "'" + item +
+                           "' is generate's (it records the draw per capture); render draws "
+                           "lighting and table");
+    }
+    if (item != "lighting" && item != "table" && item != "all" && item != "camera" &&
+        item != "noise" && !item.empty()) {
+      throw InputError("--randomize", 0, "", "unknown '" + item + "' (lighting, table, all)");
+    }
+  }
+  const sim::Appearance drawn = sim::Appearance::Random(args.common.seed);
+  sim::Appearance appearance;
+  if (lighting) {
+    appearance.light_dir_W = drawn.light_dir_W;
+    appearance.ambient = drawn.ambient;
+    appearance.diffuse = drawn.diffuse;
+  }
+  if (table) appearance.table_color = drawn.table_color;
   const sim::Capture capture =
       sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance);
   sim::WriteCapture(args.common.out, capture);

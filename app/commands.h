@@ -13,7 +13,8 @@ struct RenderArgs {
   std::string scene;
   bool random_scene = false;
   bool top_only = false;
-  bool randomize_appearance = false;
+  bool randomize_appearance = false;  ///< the same as randomize = "lighting,table"
+  std::string randomize;              ///< generate's kinds: lighting, table (camera, noise: no)
   double scale = 1.0;
 };
 /// `simip render`: settle, render every camera, write images and labels.json. Returns the
@@ -57,8 +58,9 @@ struct PlanArgs {
   std::string search = "dfs";
   std::string completion = "on";  ///< learned | oracle | off | on (perception_factory.h)
   std::string perception = "oracle";
-  std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
-  std::string box_layout = "on";  ///< on | off (PerceptionOptions::box_layout)
+  std::string view = "top";             ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string box_layout = "on";        ///< on | off (PerceptionOptions::box_layout)
+  std::string unknown_objects = "off";  ///< on | off (PerceptionOptions::unknown_objects)
   std::string posedict;
   bool no_timing = false;
   std::string models;  ///< learned weights folder (default DefaultModelsDir())
@@ -75,8 +77,9 @@ struct RunArgs {
   bool replan = false;
   std::string completion = "on";
   std::string perception = "oracle";
-  std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
-  std::string box_layout = "on";  ///< on | off (PerceptionOptions::box_layout)
+  std::string view = "top";             ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string box_layout = "on";        ///< on | off (PerceptionOptions::box_layout)
+  std::string unknown_objects = "off";  ///< on | off (PerceptionOptions::unknown_objects)
   std::string posedict;
   bool no_timing = false;
   bool check_expect = false;
@@ -97,6 +100,7 @@ struct CheckArgs {
   std::string completion = "on";  ///< as `run`'s
   std::string view = "top";
   std::string box_layout = "on";
+  std::string unknown_objects = "off";
   std::string exec_noise;  ///< "POS_MM,YAW_DEG"
   std::string models;      ///< learned weights folder (default DefaultModelsDir())
   double scale = 1.0;      ///< resolution scale of the cameras
@@ -131,9 +135,10 @@ struct BenchArgs {
   std::string posedict;
   bool no_timing = false;
   std::string perception = "oracle";
-  std::string view = "top";       ///< top | ipm | ipm-corrected (loop/planner_view.h)
-  std::string box_layout = "on";  ///< on | off (PerceptionOptions::box_layout)
-  std::string completion = "on";  ///< learned | oracle | on (simip-nocompletion: off)
+  std::string view = "top";             ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  std::string box_layout = "on";        ///< on | off (PerceptionOptions::box_layout)
+  std::string unknown_objects = "off";  ///< on | off (PerceptionOptions::unknown_objects)
+  std::string completion = "on";        ///< learned | oracle | on (simip-nocompletion: off)
   std::string scene_set = "random";
   int folds = 1;
   int random_repeats = -1;  ///< -1: 4 with --folds > 1 (the paper's protocol), else 1
@@ -143,6 +148,7 @@ struct BenchArgs {
   std::string planner_name = "external";
   double planner_timeout = 60;
   bool methods_given = false;  ///< --methods was on the command line
+  std::string models;          ///< learned weights folder (default DefaultModelsDir())
 };
 int RunBenchCommand(const BenchArgs& args);
 
@@ -225,7 +231,8 @@ struct EvalArgs {
   std::string models;
   std::string split = "test";
   std::string perception = "learned";
-  std::string view = "top";  ///< perception: top | ipm | ipm-corrected
+  std::string view = "top";             ///< perception: top | ipm | ipm-corrected
+  std::string unknown_objects = "off";  ///< on | off (PerceptionOptions::unknown_objects)
   int threads = 1;
 };
 /// `simip eval`: the paper's Table II metrics (metrics.json) and COCO results (detections.json).

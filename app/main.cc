@@ -85,6 +85,15 @@ void AddModelsOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--models", value, "learned weights folder (default models/learned)");
 }
 
+void AddUnknownObjectsOption(CLI::App& cmd, std::string& value) {
+  cmd.add_option("--unknown-objects", value,
+                 "learned perception: report an object of a class the weights do not know as "
+                 "\"unknown\" where the detector's weak evidence is split between classes (on), "
+                 "or leave it undetected (off)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+}
+
 void AddBoxLayoutOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--box-layout", value,
                  "learned perception: compartments from the box's fitted layout (on) or the "
@@ -108,8 +117,11 @@ int main(int argc, char** argv) {
   c_render->add_flag("--random-scene", render.random_scene, "draw a random scene from --seed");
   AddObjectsOption(*c_render, render.common);
   c_render->add_flag("--top-only", render.top_only, "render the top camera only");
+  c_render->add_option("--randomize", render.randomize,
+                       "lighting,table (or all): drawn from --seed as generate draws them per "
+                       "capture (camera and noise are generate's: it records them per capture)");
   c_render->add_flag("--randomize-appearance", render.randomize_appearance,
-                     "table colour and light drawn from --seed");
+                     "the same as --randomize lighting,table");
   AddScaleOption(*c_render, render.scale);
 
   simip::app::SelfcheckArgs selfcheck;
@@ -131,6 +143,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   AddViewOption(*c_plan, plan.view);
   AddBoxLayoutOption(*c_plan, plan.box_layout);
+  AddUnknownObjectsOption(*c_plan, plan.unknown_objects);
   AddModelsOption(*c_plan, plan.models);
   c_plan->add_option("--rgb", plan.rgb, "plan from this top-view picture alone (no scene)");
   c_plan->add_option("--camera", plan.camera, "camera JSON for --rgb (K, X_WC, width, height)");
@@ -154,6 +167,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   AddViewOption(*c_run, run.view);
   AddBoxLayoutOption(*c_run, run.box_layout);
+  AddUnknownObjectsOption(*c_run, run.unknown_objects);
   AddModelsOption(*c_run, run.models);
   AddScaleOption(*c_run, run.scale);
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
@@ -192,6 +206,7 @@ int main(int argc, char** argv) {
   AddCompletionOption(*c_check, check.completion);
   AddViewOption(*c_check, check.view);
   AddBoxLayoutOption(*c_check, check.box_layout);
+  AddUnknownObjectsOption(*c_check, check.unknown_objects);
   AddModelsOption(*c_check, check.models);
   AddExecNoiseOption(*c_check, check.exec_noise);
   AddScaleOption(*c_check, check.scale);
@@ -216,7 +231,6 @@ int main(int argc, char** argv) {
 
   simip::app::BenchArgs bench;
   auto* c_bench = app.add_subcommand("bench", "many seeded random scenes x methods, closed loop");
-  bench.common.seed = 1;  // before AddCommon: its help shows the real default
   AddCommon(c_bench, bench.common, "out/bench");
   c_bench->add_option("--scenes", bench.scenes, "number of random scenes")
       ->check(CLI::Range(1, 1000000));
@@ -238,6 +252,8 @@ int main(int argc, char** argv) {
   AddCompletionOption(*c_bench, bench.completion, "; simip-nocompletion is always off");
   AddViewOption(*c_bench, bench.view);
   AddBoxLayoutOption(*c_bench, bench.box_layout);
+  AddUnknownObjectsOption(*c_bench, bench.unknown_objects);
+  AddModelsOption(*c_bench, bench.models);
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");
   AddObjectsOption(*c_bench, bench.common);
@@ -426,6 +442,7 @@ int main(int argc, char** argv) {
   c_eval->add_option("--split", eval.split, "split")->capture_default_str();
   c_eval->add_option("--perception", eval.perception, "learned | learned-rgbd")
       ->capture_default_str();
+  AddUnknownObjectsOption(*c_eval, eval.unknown_objects);
   c_eval->add_option("--threads", eval.threads, "torch threads")->check(CLI::Range(1, 64));
   c_eval
       ->add_option("--view", eval.view,

@@ -79,6 +79,7 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     lo.completion = o.completion;
     lo.view = o.view;
     lo.box_layout = o.box_layout;
+    lo.unknown_objects = o.unknown_objects;
     lo.models_dir = o.models_dir;
     lo.noise_yaw_deg = o.noise_yaw_deg;
     // An external planner's files live in a scratch folder for the run only.

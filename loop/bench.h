@@ -13,7 +13,7 @@ namespace simip::loop {
 struct BenchOptions {
   std::string out;
   int scenes = 240;
-  uint64_t seed = 1;
+  uint64_t seed = 0;
   std::vector<Method> methods;
   int jobs = 1;
   int shard_index = 0;
@@ -32,6 +32,7 @@ struct BenchOptions {
   std::string completion = "on";      ///< learned | oracle | on (LoopOptions::completion)
   std::string view = "top";           ///< top | ipm | ipm-corrected
   bool box_layout = true;             ///< PerceptionOptions::box_layout
+  bool unknown_objects = false;       ///< PerceptionOptions::unknown_objects
   std::string models_dir;             ///< learned weights
   double noise_pos_mm = 0;            ///< --exec-noise
   double noise_yaw_deg = 0;

@@ -206,6 +206,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   popt.completion = opt.method.completion;
   popt.dictionary = dictionary;
   popt.box_layout = opt.box_layout;
+  popt.unknown_objects = opt.unknown_objects;
   const std::unique_ptr<planner::Perception> perception_ptr =
       opt.external
           ? nullptr

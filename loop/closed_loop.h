@@ -63,10 +63,11 @@ struct LoopOptions {
   /// learned | oracle | off | on (planner/perception_factory.h); a method without completion
   /// (simip-nocompletion) is off whatever this says.
   std::string completion = "on";
-  std::string view = "top";  ///< top | ipm | ipm-corrected (loop/planner_view.h)
-  bool box_layout = true;    ///< PerceptionOptions::box_layout
-  double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
-  double noise_yaw_deg = 0;  ///< σ on the wrist's turn
+  std::string view = "top";      ///< top | ipm | ipm-corrected (loop/planner_view.h)
+  bool box_layout = true;        ///< PerceptionOptions::box_layout
+  bool unknown_objects = false;  ///< PerceptionOptions::unknown_objects
+  double noise_pos_mm = 0;       ///< --exec-noise: σ on grasp and place points (seeded per step)
+  double noise_yaw_deg = 0;      ///< σ on the wrist's turn
   std::shared_ptr<const ExternalPlanner> external;  ///< set: plans come from outside
 };
 

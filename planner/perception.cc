@@ -426,17 +426,14 @@ ParsedScene BuildParsedScene(const cv::Mat& rgb, const Camera& camera, const Lab
     Layer l;
     l.id = id;
     {
-      // Majority class of the visible pixels.
-      int votes[kNumClasses] = {};
+      // Majority class of the visible pixels (any id: a user's classes and kUnknown too).
+      int votes[256] = {};
       for (int y = vis_box.y; y < vis_box.y + vis_box.height; ++y) {
         for (int x = vis_box.x; x < vis_box.x + vis_box.width; ++x) {
-          if (maps.instance.at<uint16_t>(y, x) == id) {
-            const int c = maps.class_id.at<uchar>(y, x);
-            if (c < kNumClasses) ++votes[c];
-          }
+          if (maps.instance.at<uint16_t>(y, x) == id) ++votes[maps.class_id.at<uchar>(y, x)];
         }
       }
-      l.cls = static_cast<ObjectClass>(std::max_element(votes, votes + kNumClasses) - votes);
+      l.cls = static_cast<ObjectClass>(std::max_element(votes, votes + 256) - votes);
       const auto named = identity.objects.find(id);
       l.name = named != identity.objects.end()
                    ? named->second

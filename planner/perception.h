@@ -31,6 +31,10 @@ class Completer {
 };
 
 struct PerceptionOptions {
+  /// Learned perception: report an object of a class the weights do not know as kUnknown
+  /// where the detector's weak evidence is split between classes (LearnedModels::Run); off:
+  /// such an object stays undetected. Never named as one of the known classes either way.
+  bool unknown_objects = false;
   /// Complete occluded objects from their amodal extent, taking the hidden pixels' appearance
   /// from the pose dictionary (`on`); `off` keeps only visible pixels (the paper's
   /// `simip-nocompletion` ablation).

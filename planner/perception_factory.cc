@@ -47,7 +47,7 @@ std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOp
                            "box-segmenter --view " +
                            view + "`; models/README.md)");
     }
-    models = std::make_shared<const learned::LearnedModels>(dir);
+    models = std::make_shared<const learned::LearnedModels>(dir, 1, options.unknown_objects);
   }
   if (learned_completion)
     options.completer = std::make_shared<learned::LearnedCompleter>(models_dir);

@@ -23,6 +23,19 @@ std::vector<DatasetImage> LoadDataset(const std::string& dir, const std::string&
   }
   std::vector<DatasetImage> out;
   try {
+    // The dataset's category ids as this process numbers their classes (a user's classes may
+    // have other ids here than where the dataset was made).
+    std::map<int, ObjectClass> category;
+    if (j.contains("categories")) {
+      for (const auto& jc : j.at("categories")) {
+        const std::string name = jc.at("name").get<std::string>();
+        try {
+          category[jc.at("id").get<int>()] = RegisterClass(name);
+        } catch (const InputError& e) {
+          throw InputError(file, 0, "categories", e.problems().front().what);
+        }
+      }
+    }
     std::map<int, size_t> index;
     for (const auto& ji : j.at("images")) {
       const std::string s = ji.value("split", "");
@@ -52,7 +65,16 @@ std::vector<DatasetImage> LoadDataset(const std::string& dir, const std::string&
       if (it == index.end()) continue;
       DatasetObject o;
       o.object_id = ja.at("object_id").get<int>();
-      o.cls = static_cast<ObjectClass>(ja.at("category_id").get<int>());
+      const int cat = ja.at("category_id").get<int>();
+      const auto c = category.find(cat);
+      if (!j.contains("categories") && cat >= 1 && cat < kNumClasses) {
+        o.cls = static_cast<ObjectClass>(cat);  // the built-in ids
+      } else if (c == category.end()) {
+        throw InputError(file, 0, "annotations",
+                         "category_id " + std::to_string(cat) + " is not among the categories");
+      } else {
+        o.cls = c->second;
+      }
       const auto& b = ja.at("bbox");
       o.bbox =
           cv::Rect(b.at(0).get<int>(), b.at(1).get<int>(), b.at(2).get<int>(), b.at(3).get<int>());

@@ -36,6 +36,9 @@ class Detector {
   /// heatmap with score ≥ `min_score`, at most `max_dets`.
   std::vector<Detection> Detect(const cv::Mat& bgr, float min_score = 0.05f,
                                 int max_dets = 100) const;
+  /// The classes the weights know, in the order of their heatmaps (the class list `simip
+  /// train` wrote into them; the seven built-in classes for files from before).
+  const std::vector<ObjectClass>& classes() const;
 
  private:
   struct Impl;

@@ -11,6 +11,9 @@
 #include "planner/model_depth.h"
 
 namespace simip::planner::learned {
+
+// The weakest detection that counts as evidence of an object of an unknown class.
+constexpr float kUnknownFloor = 0.05f;
 namespace {
 
 float BoxIou(const cv::Rect2f& a, const cv::Rect2f& b) {
@@ -56,7 +59,8 @@ int LabelCompartments(const cv::Mat& instance, const cv::Mat& affordance, int bo
 
 }  // namespace
 
-LearnedModels::LearnedModels(const std::string& dir, int threads) {
+LearnedModels::LearnedModels(const std::string& dir, int threads, bool unknown_objects)
+    : unknown_objects_(unknown_objects) {
   SetTorchThreads(threads);
   if (!std::filesystem::is_directory(dir)) {
     throw InputError(dir, 0, "",
@@ -68,9 +72,45 @@ LearnedModels::LearnedModels(const std::string& dir, int threads) {
   box_segmenter_ = std::make_shared<const Segmenter>(dir + "/box_segmenter.pt", true);
 }
 
+const std::vector<ObjectClass>& LearnedModels::classes() const { return detector_->classes(); }
+
 LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep_score) const {
   LearnedOutput o;
-  o.detections = detector_->Detect(bgr, min_score, 100);
+  const float floor = unknown_objects_ ? std::min(min_score, kUnknownFloor) : min_score;
+  std::vector<Detection> all = detector_->Detect(bgr, floor, 100);
+  for (const Detection& d : all) {
+    if (d.score >= min_score) o.detections.push_back(d);
+  }
+  // Objects of classes the weights do not know (see the header): split, weak evidence.
+  std::vector<size_t> unknown;  // indices into o.detections
+  {
+    std::vector<bool> used(all.size(), false);
+    for (size_t i = 0; i < all.size() && unknown_objects_; ++i) {
+      const Detection& d = all[i];
+      if (used[i] || d.score >= keep_score || d.cls == ObjectClass::kBox) continue;
+      bool near_known = false;
+      for (const Detection& k : all) {
+        near_known = near_known || (k.score >= keep_score && BoxIou(k.bbox, d.bbox) > 0.3f);
+      }
+      if (near_known) continue;
+      std::map<ObjectClass, float> per_class;
+      for (size_t j = i; j < all.size(); ++j) {
+        if (used[j] || all[j].cls == ObjectClass::kBox || BoxIou(all[j].bbox, d.bbox) <= 0.5f)
+          continue;
+        used[j] = true;
+        per_class[all[j].cls] = std::max(per_class[all[j].cls], all[j].score);
+      }
+      float evidence = 0;
+      for (const auto& [c, score] : per_class) evidence += score;
+      if (per_class.size() < 2 || evidence < keep_score) continue;
+      size_t at = o.detections.size();
+      for (size_t k = 0; k < o.detections.size(); ++k) {
+        if (o.detections[k].bbox == d.bbox && o.detections[k].score == d.score) at = k;
+      }
+      if (at == o.detections.size()) o.detections.push_back(d);
+      unknown.push_back(at);
+    }
+  }
   // Objects through the object segmenter, the box through the box segmenter (its walls are too
   // thin for a 96 px crop).
   std::vector<Detection> objects, boxes;
@@ -87,6 +127,22 @@ LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep
     auto box_seg = box_segmenter_->Segment(bgr, boxes);
     for (size_t k = 0; k < box_seg.size(); ++k) crops[box_at[k]] = std::move(box_seg[k]);
   }
+  // The objects of unknown classes segmented without a class plane (a class the segmenter
+  // knows would make it look for that class's shape); their detections keep their own masks.
+  std::map<size_t, CropMasks> unknown_crops;
+  if (!unknown.empty()) {
+    std::vector<Detection> u;
+    for (size_t i : unknown) {
+      u.push_back(o.detections[i]);
+      u.back().cls = ObjectClass::kUnknown;
+    }
+    auto seg = segmenter_->Segment(bgr, u);
+    for (size_t k = 0; k < seg.size(); ++k) unknown_crops[unknown[k]] = std::move(seg[k]);
+  }
+  auto mask_of = [&](const CropMasks& c) {
+    const cv::Rect r = c.crop & cv::Rect(0, 0, bgr.cols, bgr.rows);
+    return r.area() == 0 ? cv::Mat() : cv::Mat(c.object(r - c.crop.tl()) > 0.5f);
+  };
   const cv::Rect full(0, 0, bgr.cols, bgr.rows);
   o.masks.resize(o.detections.size());
   o.mask_rects.resize(o.detections.size());
@@ -99,19 +155,24 @@ LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep
     const cv::Rect tight = cv::boundingRect(o.masks[i]);
     if (tight.area() > 0) o.detections[i].bbox = cv::Rect2f(tight + r.tl());
   }
-  // Which detections become objects.
+  // Which detections become objects: the known ones, then those of unknown classes.
   bool have_box = false;
-  for (size_t i = 0; i < o.detections.size(); ++i) {
+  auto keep = [&](size_t i, ObjectClass as) {
     const Detection& d = o.detections[i];
-    if (d.score < keep_score || cv::countNonZero(o.masks[i]) < 30) continue;
-    if (d.cls == ObjectClass::kBox && have_box) continue;
-    bool dup = false;
-    for (int k : o.kept)
-      dup = dup || BoxIou(o.detections[static_cast<size_t>(k)].bbox, d.bbox) > 0.7f;
-    if (dup) continue;
+    const cv::Mat mask = as == ObjectClass::kUnknown ? mask_of(unknown_crops.at(i)) : o.masks[i];
+    if (mask.empty() || cv::countNonZero(mask) < 30) return;
+    if (d.cls == ObjectClass::kBox && have_box) return;
+    for (int k : o.kept) {
+      if (BoxIou(o.detections[static_cast<size_t>(k)].bbox, d.bbox) > 0.7f) return;
+    }
     if (d.cls == ObjectClass::kBox) have_box = true;
     o.kept.push_back(static_cast<int>(i));
+    o.kept_cls.push_back(as);
+  };
+  for (size_t i = 0; i < o.detections.size(); ++i) {
+    if (o.detections[i].score >= keep_score) keep(i, o.detections[i].cls);
   }
+  for (size_t i : unknown) keep(i, ObjectClass::kUnknown);
   // Paste: each pixel goes to the kept mask with the highest probability above 0.5.
   cv::Mat best(bgr.size(), CV_32FC1, cv::Scalar(0.5f));
   o.instance = cv::Mat::zeros(bgr.size(), CV_16UC1);
@@ -119,13 +180,13 @@ LearnedOutput LearnedModels::Run(const cv::Mat& bgr, float min_score, float keep
   o.affordance = cv::Mat::zeros(bgr.size(), CV_8UC1);
   for (size_t k = 0; k < o.kept.size(); ++k) {
     const size_t i = static_cast<size_t>(o.kept[k]);
-    const CropMasks& c = crops[i];
+    const CropMasks& c = o.kept_cls[k] == ObjectClass::kUnknown ? unknown_crops.at(i) : crops[i];
     const cv::Rect r = c.crop & full;
     if (r.area() == 0) continue;
     const cv::Point off = r.tl() - c.crop.tl();
     const uint16_t id = static_cast<uint16_t>(k + 1);
-    const uchar cls = static_cast<uchar>(o.detections[i].cls);
-    if (o.detections[i].cls == ObjectClass::kBox) o.box_instance = id;
+    const uchar cls = static_cast<uchar>(o.kept_cls[k]);
+    if (o.kept_cls[k] == ObjectClass::kBox) o.box_instance = id;
     for (int y = 0; y < r.height; ++y) {
       const float* p = c.object.ptr<float>(y + off.y) + off.x;
       float* b = best.ptr<float>(y + r.y) + r.x;
@@ -183,14 +244,15 @@ LabelMaps LearnedPerception::Labels(const cv::Mat& bgr, const cv::Mat& depth,
   std::sort(by_confidence.begin(), by_confidence.end());
   for (const auto& [neg_score, k] : by_confidence) {
     const Detection& d = o.detections[static_cast<size_t>(o.kept[static_cast<size_t>(k)])];
+    const ObjectClass cls = o.kept_cls[static_cast<size_t>(k)];
     const int id = k + 1;
     if (!use_depth_ || depth.empty()) maps.vertical[id] = d.vertical();
-    if (d.cls == ObjectClass::kBox) continue;
-    std::string name = std::string(ClassName(d.cls)) + "_" + std::to_string(id);
-    if (options_.dictionary) {
+    if (cls == ObjectClass::kBox) continue;
+    std::string name = std::string(ClassName(cls)) + "_" + std::to_string(id);
+    if (options_.dictionary && cls != ObjectClass::kUnknown) {
       std::map<std::string, cv::Scalar> candidates;
       for (const PoseEntry* e : options_.dictionary->Entries()) {
-        if (e->cls != d.cls || candidates.count(e->name)) continue;
+        if (e->cls != cls || candidates.count(e->name)) continue;
         candidates[e->name] = cv::mean(e->appearance.rgb, e->appearance.mask);
       }
       const cv::Mat mine = o.instance == id;

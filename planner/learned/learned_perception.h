@@ -19,6 +19,9 @@ struct LearnedOutput {
   std::vector<cv::Mat> masks;        ///< per detection: CV_8UC1 (255 = object), rect-sized
   /// Indices of the detections that became instances (instance id = position + 1).
   std::vector<int> kept;
+  /// Per kept detection: the class it is reported as, its detection's class or kUnknown for an
+  /// object of a class the weights do not know (LearnedModels::Run).
+  std::vector<ObjectClass> kept_cls;
   cv::Mat instance;    ///< CV_16UC1
   cv::Mat class_id;    ///< CV_8UC1
   cv::Mat affordance;  ///< CV_8UC1 AffordanceBit
@@ -35,16 +38,24 @@ class LearnedModels {
   /// threads to `threads`: one by default, which is fastest when the other core is busy (the
   /// bench runs one process per core; two threads on a loaded machine took 0.7–1.8 s instead
   /// of 0.12 s per scene).
-  explicit LearnedModels(const std::string& dir, int threads = 1);
+  explicit LearnedModels(const std::string& dir, int threads = 1, bool unknown_objects = false);
   /// Runs both networks: detections ≥ `min_score` are segmented; those ≥ `keep_score` (after
   /// class-agnostic suppression of boxes overlapping a better one by IoU > 0.7, and one box
   /// only) are pasted into the label maps, pixel by pixel to the most confident mask.
+  /// An object of a class the weights do not know: where no detection reaches `keep_score` and
+  /// none that does overlaps (IoU > 0.3), but detections of two or more classes at one place
+  /// (IoU > 0.5 with the best of them, each ≥ 0.05) sum to `keep_score`, the best of them is
+  /// kept as an object of class kUnknown when `unknown_objects` (the constructor's): never
+  /// given one of the known classes.
   LearnedOutput Run(const cv::Mat& bgr, float min_score = 0.3f, float keep_score = 0.3f) const;
+  /// The classes the detector's weights know (Detector::classes).
+  const std::vector<ObjectClass>& classes() const;
 
  private:
   std::shared_ptr<const Detector> detector_;
   std::shared_ptr<const Segmenter> segmenter_;
   std::shared_ptr<const Segmenter> box_segmenter_;
+  bool unknown_objects_ = false;
 };
 
 /// The paper's perception: RGB only (channels() = 0), or RGB and depth (`learned-rgbd`). The

@@ -39,7 +39,7 @@ torch::Tensor Up2(const torch::Tensor& x) {
 
 }  // namespace
 
-DetectorNetImpl::DetectorNetImpl(int w) : width(w) {
+DetectorNetImpl::DetectorNetImpl(int w, int classes) : width(w), heads{classes} {
   e1 = register_module("e1", Stage(3, w, 2));          // /2
   e2 = register_module("e2", Stage(w, 2 * w, 2));      // /4
   e3 = register_module("e3", Stage(2 * w, 4 * w, 2));  // /8
@@ -50,13 +50,13 @@ DetectorNetImpl::DetectorNetImpl(int w) : width(w) {
       "hm_head",
       torch::nn::Sequential(torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, 4 * w, 3).padding(1)),
                             torch::nn::ReLU(),
-                            torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, kDetClasses, 1))));
+                            torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, classes, 1))));
   reg_head = register_module(
       "reg_head",
       torch::nn::Sequential(
           torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, 4 * w, 3).padding(1)),
           torch::nn::ReLU(),
-          torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, kDetOut - kDetClasses, 1))));
+          torch::nn::Conv2d(torch::nn::Conv2dOptions(4 * w, heads.out() - classes, 1))));
   // Focal-loss prior: start with P(object) ≈ 0.1 everywhere.
   torch::NoGradGuard g;
   hm_head[2]->as<torch::nn::Conv2d>()->bias.fill_(-2.19f);
@@ -199,8 +199,14 @@ int LoadCheckpoint(const std::string& path, const torch::Tensor& config, torch::
   return static_cast<int>(done.item<int64_t>());
 }
 
+std::vector<std::string> BuiltInClassNames() {
+  std::vector<std::string> names;
+  for (int c = 1; c <= kDetClasses; ++c) names.push_back(ClassName(static_cast<ObjectClass>(c)));
+  return names;
+}
+
 void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
-                 int crop) {
+                 int crop, const std::vector<std::string>& classes) {
   torch::serialize::OutputArchive ar;
   ar.write("meta", torch::tensor({kWeightsMagic, kWeightsVersion, static_cast<int64_t>(kind),
                                   static_cast<int64_t>(width)},
@@ -209,6 +215,13 @@ void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::
   module.save(m);
   ar.write("model", m);
   if (crop > 0) ar.write("crop", torch::tensor({static_cast<int64_t>(crop)}, torch::kInt64));
+  if (!classes.empty()) {
+    // The names, one per line, as bytes.
+    std::string text;
+    for (const auto& c : classes) text += c + "\n";
+    std::vector<uint8_t> bytes(text.begin(), text.end());
+    ar.write("classes", torch::tensor(bytes, torch::kUInt8));
+  }
   const std::string tmp = path + ".tmp";
   ar.save_to(tmp);
   std::filesystem::rename(tmp, path);
@@ -306,6 +319,34 @@ int ReadWeightsCrop(const std::string& path, NetKind kind, int fallback) {
   return static_cast<int>(c);
 }
 
+std::vector<std::string> ReadWeightsClasses(const std::string& path, NetKind kind) {
+  auto ar = OpenArchive(path);
+  CheckMeta(ar, path, kind);
+  torch::Tensor t;
+  if (!ar.try_read("classes", t)) return BuiltInClassNames();
+  if (t.dim() != 1 || t.scalar_type() != torch::kUInt8 || t.numel() == 0 || t.numel() > 8192)
+    throw InputError(path, 0, "", "bad class list in header");
+  const auto c = t.contiguous();
+  const std::string text(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()),
+                         static_cast<size_t>(c.numel()));
+  std::vector<std::string> names;
+  size_t at = 0;
+  while (at < text.size()) {
+    const size_t nl = text.find('\n', at);
+    if (nl == std::string::npos) throw InputError(path, 0, "", "bad class list in header");
+    names.push_back(text.substr(at, nl - at));
+    at = nl + 1;
+  }
+  for (const auto& n : names) {
+    try {
+      RegisterClass(n);
+    } catch (const InputError& e) {
+      throw InputError(path, 0, "", "bad class list in header: " + e.problems().front().what);
+    }
+  }
+  return names;
+}
+
 NetKind ReadWeightsKind(const std::string& path) {
   auto ar = OpenArchive(path);
   return static_cast<NetKind>(ReadMeta(ar, path)[2].item<int64_t>());
@@ -383,7 +424,7 @@ cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation, int siz
   return out;
 }
 
-torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls) {
+torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, int class_index, int classes) {
   CV_Assert(crop_bgr.type() == CV_8UC3 && crop_bgr.rows == crop_bgr.cols &&
             crop_bgr.isContinuous());
   const int64_t S = crop_bgr.rows;
@@ -392,9 +433,8 @@ torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls) {
                  .to(torch::kFloat32)
                  .div_(255.0)
                  .sub_(0.5);
-  auto planes = torch::zeros({kDetClasses, S, S});
-  const int c = static_cast<int>(cls) - 1;
-  if (c >= 0 && c < kDetClasses) planes[c].fill_(1.0f);
+  auto planes = torch::zeros({classes, S, S});
+  if (class_index >= 0 && class_index < classes) planes[class_index].fill_(1.0f);
   return torch::cat({rgb, planes}, 0);
 }
 
@@ -442,24 +482,40 @@ cv::Rect CropAround(const cv::Rect2f& b) {
   return cv::Rect(x0, y0, std::max(8, x1 - x0), std::max(8, y1 - y0));
 }
 
+namespace {
+
+// The classes of a weights file's class list, as this process numbers them.
+std::vector<ObjectClass> ClassesOf(const std::string& path, NetKind kind) {
+  std::vector<ObjectClass> out;
+  for (const auto& n : ReadWeightsClasses(path, kind)) out.push_back(RegisterClass(n));
+  return out;
+}
+
+}  // namespace
+
 struct Detector::Impl {
   DetectorNet net{nullptr};
+  std::vector<ObjectClass> classes;
 };
 
 Detector::Detector(const std::string& path) : impl_(std::make_unique<Impl>()) {
   const int w = ReadWeightsWidth(path, NetKind::kDetector);
-  impl_->net = DetectorNet(w);
+  impl_->classes = ClassesOf(path, NetKind::kDetector);
+  impl_->net = DetectorNet(w, static_cast<int>(impl_->classes.size()));
   LoadWeights(*impl_->net, NetKind::kDetector, path);
   impl_->net->eval();
 }
 
 Detector::~Detector() = default;
 
+const std::vector<ObjectClass>& Detector::classes() const { return impl_->classes; }
+
 std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int max_dets) const {
   CV_Assert(bgr.type() == CV_8UC3);
   torch::NoGradGuard ng;
   const auto out = impl_->net->forward(DetectorInput(bgr).unsqueeze(0))[0];
-  const auto heat = torch::sigmoid(out.slice(0, kDetHm, kDetHm + kDetClasses));
+  const DetHeads& hd = impl_->net->heads;
+  const auto heat = torch::sigmoid(out.slice(0, hd.hm(), hd.hm() + hd.classes));
   const auto peak = torch::max_pool2d(heat.unsqueeze(0), {3, 3}, {1, 1}, {1, 1})[0];
   const auto kept = heat * (heat == peak).to(torch::kFloat32);
   const auto flat = kept.reshape({-1});
@@ -480,15 +536,15 @@ std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int
     const int cell = static_cast<int>(ix[i] % plane);
     const int y = cell / kDetOutW, x = cell % kDetOutW;
     auto at = [&](int ch) { return r[ch * plane + cell]; };
-    const float cx = (x + at(kDetOff + 2 * c)) * kDetStride * sx;
-    const float cy = (y + at(kDetOff + 2 * c + 1)) * kDetStride * sy;
-    const float w = std::max(1.0f, at(kDetWh + 2 * c) * kDetStride * sx);
-    const float h = std::max(1.0f, at(kDetWh + 2 * c + 1) * kDetStride * sy);
+    const float cx = (x + at(hd.off() + 2 * c)) * kDetStride * sx;
+    const float cy = (y + at(hd.off() + 2 * c + 1)) * kDetStride * sy;
+    const float w = std::max(1.0f, at(hd.wh() + 2 * c) * kDetStride * sx);
+    const float h = std::max(1.0f, at(hd.wh() + 2 * c + 1) * kDetStride * sy);
     Detection d;
-    d.cls = static_cast<ObjectClass>(c + 1);
+    d.cls = impl_->classes[static_cast<size_t>(c)];
     d.bbox = cv::Rect2f(cx - w / 2, cy - h / 2, w, h);
     d.score = s[i];
-    d.vertical_prob = 1.0f / (1.0f + std::exp(-at(kDetPose + c)));
+    d.vertical_prob = 1.0f / (1.0f + std::exp(-at(hd.pose() + c)));
     dets.push_back(d);
   }
   return dets;
@@ -496,6 +552,7 @@ std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int
 
 struct Segmenter::Impl {
   SegmenterNet net{nullptr};
+  std::vector<ObjectClass> classes;
   int size = kSegSize;
   bool box = false;     // the box segmenter (192x192 crops)
   bool coords = false;  // reads the crop's image position too
@@ -506,7 +563,9 @@ Segmenter::Segmenter(const std::string& path, bool box) : impl_(std::make_unique
   impl_->coords = ReadWeightsKind(path) == xy;
   const NetKind kind = impl_->coords ? xy : (box ? NetKind::kBoxSegmenter : NetKind::kSegmenter);
   const int w = ReadWeightsWidth(path, kind);
-  impl_->net = SegmenterNet(w, kSegIn + (impl_->coords ? kSegCoords : 0));
+  impl_->classes = ClassesOf(path, kind);
+  impl_->net = SegmenterNet(
+      w, SegInputs(static_cast<int>(impl_->classes.size())) + (impl_->coords ? kSegCoords : 0));
   impl_->size = box ? kBoxSegSize : kSegSize;
   impl_->box = box;
   LoadWeights(*impl_->net, kind, path);
@@ -524,8 +583,12 @@ std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
   std::vector<torch::Tensor> inputs;
   for (size_t i = 0; i < dets.size(); ++i) {
     out[i].crop = CropAround(dets[i].bbox);
-    inputs.push_back(
-        SegmenterInput(CropResize(bgr, out[i].crop, cv::INTER_AREA, impl_->size), dets[i].cls));
+    // The detection's class plane; none for a class the segmenter was not trained with.
+    const auto& cl = impl_->classes;
+    const auto it = std::find(cl.begin(), cl.end(), dets[i].cls);
+    const int index = it == cl.end() ? -1 : static_cast<int>(it - cl.begin());
+    inputs.push_back(SegmenterInput(CropResize(bgr, out[i].crop, cv::INTER_AREA, impl_->size),
+                                    index, static_cast<int>(cl.size())));
     if (impl_->coords) {
       inputs.back() =
           torch::cat({inputs.back(), CoordPlanes(out[i].crop, bgr.size(), impl_->size)}, 0);

@@ -14,14 +14,24 @@ namespace simip::planner::learned {
 
 constexpr int kDetW = 256, kDetH = 192, kDetStride = 4;
 constexpr int kDetOutW = kDetW / kDetStride, kDetOutH = kDetH / kDetStride;
-constexpr int kDetClasses = 7;  // ObjectClass 1…7
-// Output channels: heatmap 7, size 2×7, offset 2×7, pose 7.
-constexpr int kDetHm = 0, kDetWh = 7, kDetOff = 21, kDetPose = 35, kDetOut = 42;
+/// The built-in classes (ObjectClass 1…7): the class list of weights that record none.
+constexpr int kDetClasses = 7;
+/// The detector's output channels for C classes: heatmap C, size 2C, offset 2C, pose C.
+struct DetHeads {
+  int classes = kDetClasses;
+  int hm() const { return 0; }
+  int wh() const { return classes; }
+  int off() const { return 3 * classes; }
+  int pose() const { return 5 * classes; }
+  int out() const { return 6 * classes; }
+};
 constexpr int kSegSize = 96;
 /// The box segmenter's crop: the box is ≈460 px wide at 1024×768 and its walls ≈10 px, which
 /// a 96 px crop shrinks to 2 px; at 192 they keep 4.
 constexpr int kBoxSegSize = 192;
-constexpr int kSegIn = 3 + kDetClasses;
+/// A segmenter's input planes for C classes: RGB and a one-hot class plane each.
+constexpr int SegInputs(int classes) { return 3 + classes; }
+constexpr int kSegIn = SegInputs(kDetClasses);
 constexpr int kSegOut = 5;  // object, grasp, place-on, obstruct, hole
 
 /// IPM correction input: four warped side views and their blend, BGR each.
@@ -54,9 +64,10 @@ TORCH_MODULE(ConvBnRelu);
 
 /// Encoder 16-32-64-128 (strides 2…16), decoder with skips back to stride 4, then heads.
 struct DetectorNetImpl : torch::nn::Module {
-  explicit DetectorNetImpl(int width = 16);
-  torch::Tensor forward(const torch::Tensor& x);  // [B,3,192,256] → [B,42,48,64]
+  explicit DetectorNetImpl(int width = 16, int classes = kDetClasses);
+  torch::Tensor forward(const torch::Tensor& x);  // [B,3,192,256] → [B,6C,48,64]
   int width;
+  DetHeads heads;
   torch::nn::Sequential e1{nullptr}, e2{nullptr}, e3{nullptr}, e4{nullptr};
   ConvBnRelu u3{nullptr}, u2{nullptr};
   torch::nn::Sequential hm_head{nullptr}, reg_head{nullptr};
@@ -111,7 +122,13 @@ std::vector<size_t> ShuffledOrder(size_t n, std::mt19937_64& rng);
 /// Writes `module` with a header (magic, version, kind, width) to `path` atomically, and the
 /// square input side it was trained at when `crop` > 0 (ReadWeightsCrop).
 void SaveWeights(torch::nn::Module& module, NetKind kind, int width, const std::string& path,
-                 int crop = 0);
+                 int crop = 0, const std::vector<std::string>& classes = {});
+/// The class list a detector's or segmenter's weights were trained with (their output and
+/// input class planes, in order); the seven built-in classes for files that record none.
+/// Throws InputError as ReadWeightsWidth for a bad file or list.
+std::vector<std::string> ReadWeightsClasses(const std::string& path, NetKind kind);
+/// "can", "cup", … "box": the built-in classes in id order.
+std::vector<std::string> BuiltInClassNames();
 /// Reads the header of a weights file; throws InputError for a missing, empty, truncated or
 /// foreign file or another kind.
 int ReadWeightsWidth(const std::string& path, NetKind kind);
@@ -133,8 +150,9 @@ void InitWeights(torch::nn::Module& net, NetKind kind, int width, int in_channel
 torch::Tensor DetectorInput(const cv::Mat& bgr);
 /// Segmenter RGB crop: `crop` of the BGR image (zero outside), resized to size×size.
 cv::Mat CropResize(const cv::Mat& img, cv::Rect crop, int interpolation, int size = kSegSize);
-/// Segmenter input planes of one square crop: [10,S,S] float.
-torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, ObjectClass cls);
+/// Segmenter input planes of one square crop: [3 + classes,S,S] float, the class plane
+/// `class_index` (0…classes−1) set; none for −1 (a class the segmenter does not know).
+torch::Tensor SegmenterInput(const cv::Mat& crop_bgr, int class_index, int classes = kDetClasses);
 /// The kSegCoords planes [2,S,S] of `crop` in an image of `image` size (kSegmenterXY).
 torch::Tensor CoordPlanes(cv::Rect crop, cv::Size image, int size);
 

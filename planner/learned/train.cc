@@ -24,7 +24,7 @@ using Clock = std::chrono::steady_clock;
 struct DetSample {
   torch::Tensor image;  // [3,192,256] uint8
   struct Obj {
-    int cls;             // 0…6
+    int cls;             // index in the class list
     float cx, cy, w, h;  // output-grid units
     bool vertical;
   };
@@ -34,7 +34,7 @@ struct DetSample {
 struct SegSample {
   cv::Mat rgb;     // S×S CV_8UC3
   cv::Mat target;  // S×S CV_8UC1: bit 0 object, bits 1…4 grasp, place-on, obstruct, hole
-  int cls;         // ObjectClass
+  int cls;         // index in the class list
   cv::Rect crop;   // in the image
   cv::Size image;
 };
@@ -80,8 +80,59 @@ class InputImages {
   std::unique_ptr<IpmCorrector> corrector_;
 };
 
+// The networks' class list and each class's place in it.
+struct ClassList {
+  std::vector<ObjectClass> classes;
+  int Index(ObjectClass c) const {
+    const auto it = std::find(classes.begin(), classes.end(), c);
+    return it == classes.end() ? -1 : static_cast<int>(it - classes.begin());
+  }
+  int size() const { return static_cast<int>(classes.size()); }
+  std::vector<std::string> Names() const {
+    std::vector<std::string> n;
+    for (ObjectClass c : classes) n.push_back(ClassName(c));
+    return n;
+  }
+};
+
+// The class list to train: that of the initial weights, or the seven built-in classes followed
+// by the dataset's own (by id). An object of a class the list lacks is an error, never dropped
+// or given another class.
+ClassList TrainClasses(const std::vector<DatasetImage>& images, const TrainOptions& o) {
+  ClassList list;
+  if (!o.init.empty()) {
+    for (const auto& n : ReadWeightsClasses(o.init, ReadWeightsKind(o.init))) {
+      list.classes.push_back(RegisterClass(n));
+    }
+  } else {
+    for (int c = 1; c <= kDetClasses; ++c) list.classes.push_back(static_cast<ObjectClass>(c));
+    std::vector<ObjectClass> own;
+    for (const auto& im : images) {
+      for (const auto& ob : im.objects) {
+        if (!IsBuiltInClass(ob.cls) && ob.cls != ObjectClass::kNone &&
+            std::find(own.begin(), own.end(), ob.cls) == own.end()) {
+          own.push_back(ob.cls);
+        }
+      }
+    }
+    std::sort(own.begin(), own.end());
+    list.classes.insert(list.classes.end(), own.begin(), own.end());
+  }
+  for (const auto& im : images) {
+    for (const auto& ob : im.objects) {
+      if (list.Index(ob.cls) < 0) {
+        throw InputError("--data", 0, "",
+                         "the dataset has objects of class \"" + std::string(ClassName(ob.cls)) +
+                             "\", which the initial weights (--init " + o.init +
+                             ") do not know; train without --init to learn it");
+      }
+    }
+  }
+  return list;
+}
+
 std::vector<DetSample> LoadDetSamples(const std::vector<DatasetImage>& images,
-                                      const InputImages& input) {
+                                      const InputImages& input, const ClassList& classes) {
   std::vector<DetSample> out;
   out.reserve(images.size());
   for (const auto& im : images) {
@@ -91,8 +142,8 @@ std::vector<DetSample> LoadDetSamples(const std::vector<DatasetImage>& images,
     const float sx = static_cast<float>(kDetW) / bgr.cols / kDetStride;
     const float sy = static_cast<float>(kDetH) / bgr.rows / kDetStride;
     for (const auto& ob : im.objects) {
-      const int c = static_cast<int>(ob.cls) - 1;
-      if (c < 0 || c >= kDetClasses) continue;
+      const int c = classes.Index(ob.cls);
+      if (c < 0) continue;  // (TrainClasses refused these)
       s.objs.push_back({c, (ob.bbox.x + ob.bbox.width / 2.0f) * sx,
                         (ob.bbox.y + ob.bbox.height / 2.0f) * sy, ob.bbox.width * sx,
                         ob.bbox.height * sy, ob.vertical});
@@ -108,7 +159,8 @@ cv::Mat BinaryCrop(const cv::Mat& mask255, cv::Rect crop, int size) {
 
 // Crops of every object (the object segmenter) or of the box only (`box`, at kBoxSegSize).
 std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images,
-                                      const InputImages& input, uint64_t seed, bool box) {
+                                      const InputImages& input, uint64_t seed, bool box,
+                                      const ClassList& classes) {
   const int size = box ? kBoxSegSize : kSegSize;
   std::vector<SegSample> out;
   for (size_t n = 0; n < images.size(); ++n) {
@@ -125,7 +177,7 @@ std::vector<SegSample> LoadSegSamples(const std::vector<DatasetImage>& images,
       const float cy = ob.bbox.y + ob.bbox.height / 2.0f + shift(rng) * ob.bbox.height;
       const cv::Rect crop = CropAround(cv::Rect2f(cx - w / 2, cy - h / 2, w, h));
       SegSample s;
-      s.cls = static_cast<int>(ob.cls);
+      s.cls = classes.Index(ob.cls);
       s.crop = crop;
       s.image = bgr.size();
       s.rgb = CropResize(bgr, crop, cv::INTER_AREA, size);
@@ -199,16 +251,18 @@ TrainResult Train(const TrainOptions& o) {
   const NetKind kind = det   ? NetKind::kDetector
                        : box ? (o.coords ? NetKind::kBoxSegmenterXY : NetKind::kBoxSegmenter)
                              : (o.coords ? NetKind::kSegmenterXY : NetKind::kSegmenter);
-  const int in_channels = kSegIn + (o.coords ? kSegCoords : 0);
   at::set_num_threads(std::max(1, o.threads));
   cv::setNumThreads(1);
+  const auto images = LoadAll(o);
+  const ClassList classes = TrainClasses(images, o);
+  const int in_channels = SegInputs(classes.size()) + (o.coords ? kSegCoords : 0);
   torch::manual_seed(o.seed);
   const int width = det ? 16 : 12;
   DetectorNet dnet{nullptr};
   SegmenterNet snet{nullptr};
   std::shared_ptr<torch::nn::Module> net;
   if (det) {
-    dnet = DetectorNet(width);
+    dnet = DetectorNet(width, classes.size());
     net = dnet.ptr();
   } else {
     snet = SegmenterNet(width, in_channels);
@@ -223,6 +277,15 @@ TrainResult Train(const TrainOptions& o) {
   if (o.view != "top" || o.coords) cfg.push_back(o.view == "top" ? 0 : o.view == "ipm" ? 1 : 2);
   if (o.coords) cfg.push_back(1);  // older checkpoints: top view, no coordinates
   if (o.lr > 0) cfg.push_back(LrKey(o.lr));
+  if (classes.size() != kDetClasses) {
+    // A dataset's own classes: their names (FNV-1a), so a checkpoint of another list is refused.
+    uint64_t h = 1469598103934665603ull;
+    for (const auto& n : classes.Names()) {
+      for (char ch : n + "\n") h = (h ^ static_cast<uint8_t>(ch)) * 1099511628211ull;
+    }
+    cfg.push_back(classes.size());
+    cfg.push_back(static_cast<int64_t>(h >> 1));
+  }
   const auto config = torch::tensor(cfg, torch::kInt64);
   const InputImages input(o);
   TrainResult result;
@@ -236,13 +299,12 @@ TrainResult Train(const TrainOptions& o) {
     if (o.log) o.log("starting from " + o.init);
   }
 
-  const auto images = LoadAll(o);
   std::vector<DetSample> dsamples;
   std::vector<SegSample> ssamples;
   if (det) {
-    dsamples = LoadDetSamples(images, input);
+    dsamples = LoadDetSamples(images, input, classes);
   } else {
-    ssamples = LoadSegSamples(images, input, o.seed, box);
+    ssamples = LoadSegSamples(images, input, o.seed, box, classes);
   }
   const size_t n = det ? dsamples.size() : ssamples.size();
   result.samples = static_cast<int64_t>(n);
@@ -270,7 +332,8 @@ TrainResult Train(const TrainOptions& o) {
       if (det) {
         torch::Tensor x;
         const int64_t Bn = static_cast<int64_t>(batch.size());
-        auto gt = torch::zeros({Bn, kDetClasses, kDetOutH, kDetOutW});
+        const DetHeads hd{classes.size()};
+        auto gt = torch::zeros({Bn, hd.classes, kDetOutH, kDetOutW});
         std::vector<int64_t> bi, ci, yi, xi;
         std::vector<float> tw, th, tox, toy, tv;
         std::vector<torch::Tensor> ims;
@@ -302,7 +365,7 @@ TrainResult Train(const TrainOptions& o) {
         }
         x = torch::stack(ims).to(torch::kFloat32).div_(255.0).sub_(0.5);
         const auto out = dnet->forward(x);
-        const auto pred = torch::sigmoid(out.slice(1, 0, kDetClasses)).clamp(1e-4, 1 - 1e-4);
+        const auto pred = torch::sigmoid(out.slice(1, 0, hd.classes)).clamp(1e-4, 1 - 1e-4);
         const auto pos = gt.eq(1.0f).to(torch::kFloat32);
         const auto neg = 1.0f - pos;
         const auto pos_loss = (torch::log(pred) * (1 - pred).pow(2) * pos).sum();
@@ -315,19 +378,19 @@ TrainResult Train(const TrainOptions& o) {
           auto g = [&](int64_t base, int mult, int off) {
             return out.index({tb, tc * mult + (base + off), ty, tx});
           };
-          const auto wl = torch::l1_loss(g(kDetWh, 2, 0), torch::tensor(tw)) +
-                          torch::l1_loss(g(kDetWh, 2, 1), torch::tensor(th));
-          const auto ol = torch::l1_loss(g(kDetOff, 2, 0), torch::tensor(tox)) +
-                          torch::l1_loss(g(kDetOff, 2, 1), torch::tensor(toy));
+          const auto wl = torch::l1_loss(g(hd.wh(), 2, 0), torch::tensor(tw)) +
+                          torch::l1_loss(g(hd.wh(), 2, 1), torch::tensor(th));
+          const auto ol = torch::l1_loss(g(hd.off(), 2, 0), torch::tensor(tox)) +
+                          torch::l1_loss(g(hd.off(), 2, 1), torch::tensor(toy));
           const auto pl =
-              torch::binary_cross_entropy_with_logits(g(kDetPose, 1, 0), torch::tensor(tv));
+              torch::binary_cross_entropy_with_logits(g(hd.pose(), 1, 0), torch::tensor(tv));
           loss = loss + 0.1 * wl + ol + pl;
         }
       } else {
         std::vector<torch::Tensor> xs, ys;
         for (size_t b = 0; b < batch.size(); ++b) {
           const SegSample& s = ssamples[batch[b]];
-          auto xin = SegmenterInput(s.rgb, static_cast<ObjectClass>(s.cls));
+          auto xin = SegmenterInput(s.rgb, s.cls, classes.size());
           if (o.coords) xin = torch::cat({xin, CoordPlanes(s.crop, s.image, s.rgb.rows)}, 0);
           auto t = torch::from_blob(s.target.data, {s.target.rows, s.target.cols}, torch::kUInt8)
                        .to(torch::kInt32);
@@ -370,7 +433,8 @@ TrainResult Train(const TrainOptions& o) {
     }
   }
   net->eval();
-  SaveWeights(*net, kind, width, o.out);
+  SaveWeights(*net, kind, width, o.out, 0, classes.Names());
+  result.classes = classes.Names();
   result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return result;
 }

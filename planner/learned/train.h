@@ -51,6 +51,7 @@ struct TrainResult {
   int64_t samples = 0;  ///< training samples per epoch (images or crops)
   double seconds = 0;   ///< this process's time (load + train)
   double final_loss = 0;
+  std::vector<std::string> classes;  ///< the class list written into the weights
 };
 
 /// Trains a network, checkpointing every epoch to `out.ckpt` (atomically) and resuming from it

@@ -53,8 +53,8 @@ void main() {
   if (dot(n, u_cam - pw.xyz) < 0.0) n = -n;
   float d = max(dot(n, u_light), 0.0);
   v_rgb = sqrt(clamp(a_col * u_tint * (u_ambient + u_diffuse * d), 0.0, 1.0));
-  v_label = u_instance | (u_class << 16) | ((a_label & 15u) << 20) |
-            (((a_label >> 8) & 255u) << 24);
+  v_label = u_instance | (u_class << 16) | ((a_label & 15u) << 24) |
+            (((a_label >> 8) & 15u) << 28);
   v_depth = pc.z;
   gl_Position = u_P * pc;
 }
@@ -96,8 +96,8 @@ void main() {
   float d = max(dot(n, u_light), 0.0);
   v_lit = a_col * u_tint * (u_ambient + u_diffuse * d);
   v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
-  v_label = u_instance | (u_class << 16) | ((a_label & 15u) << 20) |
-            (((a_label >> 8) & 255u) << 24);
+  v_label = u_instance | (u_class << 16) | ((a_label & 15u) << 24) |
+            (((a_label >> 8) & 15u) << 28);
   v_depth = pc.z;
   gl_Position = u_P * pc;
 }
@@ -570,10 +570,11 @@ View Renderer::Render(const Camera& camera, const RenderFlags& flags) {
     if (table_fills_view) FillTableDepth(camera, view.depth);
     for (size_t i = 0; i < n; ++i) {
       const uint32_t v = src[i];
+      // Instance 16 bits, class 8, affordance 4, compartment 4 (a box has at most 6).
       inst[i] = static_cast<uint16_t>(v & 0xFFFF);
-      cls[i] = static_cast<uint8_t>((v >> 16) & 0xF);
-      aff[i] = static_cast<uint8_t>((v >> 20) & 0xF);
-      part[i] = static_cast<uint8_t>(v >> 24);
+      cls[i] = static_cast<uint8_t>((v >> 16) & 0xFF);
+      aff[i] = static_cast<uint8_t>((v >> 24) & 0xF);
+      part[i] = static_cast<uint8_t>(v >> 28);
     }
   };
   auto unpack_amodal = [&] {

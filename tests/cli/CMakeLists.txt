@@ -11,3 +11,7 @@ add_test(NAME cli.planner
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planner_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/planner)
 set_tests_properties(cli.planner PROPERTIES LABELS render TIMEOUT 600)
+add_test(NAME cli.classes_recipe
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/classes_recipe_test.sh $<TARGET_FILE:simip>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/classes_recipe)
+set_tests_properties(cli.classes_recipe PROPERTIES LABELS render TIMEOUT 300)

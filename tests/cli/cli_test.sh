@@ -160,4 +160,25 @@ check "assets check of a missing file exits 2" "[ $? -eq 2 ] && grep -q '^error:
 "$simip" check "$src/scenes/examples/apple_in_mug.json" --out "$work/mesh_check" >/dev/null
 check "a scene brings its asset folder" "[ $? -eq 0 ]"
 
+# One vocabulary: render's --randomize takes generate's kind names; the old flag is its alias.
+"$simip" render "$src/scenes/one_object.json" --top-only --seed 5 --randomize lighting,table \
+  --out "$work/rand_a" --quiet
+"$simip" render "$src/scenes/one_object.json" --top-only --seed 5 --randomize-appearance \
+  --out "$work/rand_b" --quiet
+"$simip" render "$src/scenes/one_object.json" --top-only --seed 5 --out "$work/rand_c" --quiet
+check "render --randomize lighting,table is --randomize-appearance" \
+  "cmp -s '$work/rand_a/top/rgb.png' '$work/rand_b/top/rgb.png'"
+check "render --randomize changes the look" \
+  "! cmp -s '$work/rand_a/top/rgb.png' '$work/rand_c/top/rgb.png'"
+"$simip" render "$src/scenes/one_object.json" --randomize camera --out "$work/rand_d" 2>"$work/err" >/dev/null
+check "render --randomize camera: exit 2, says it is generate's" \
+  "[ $? -eq 2 ] && grep -q \"^error: --randomize: 'camera' is generate's\" '$work/err'"
+for c in render plan run check bench generate; do
+  check "$c: --seed defaults to 0" "\"$simip\" $c --help | grep -q -- '--seed UINT=0 '"
+done
+for c in plan run check bench; do
+  check "$c takes --models and --unknown-objects" \
+    "\"$simip\" $c --help | grep -q -- '--models' && \"$simip\" $c --help | grep -q -- '--unknown-objects'"
+done
+
 finish
