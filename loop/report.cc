@@ -121,6 +121,19 @@ std::string Figure(const std::string& file, int width_px, const std::string& cap
          "</figcaption></figure>";
 }
 
+// A figure at its own size, as PNG (small text stays sharp), scrolling sideways when wider than
+// the page: the planning tree.
+std::string FullSizeFigure(const std::string& file, const std::string& caption) {
+  if (!std::filesystem::exists(file)) return "";
+  const cv::Mat img = cv::imread(file);
+  if (img.empty()) return "";
+  std::vector<uchar> buf;
+  cv::imencode(".png", img, buf);
+  return "<figure style=\"max-width:100%;overflow-x:auto\"><img style=\"width:" +
+         std::to_string(img.cols) + "px;max-width:none\" src=\"data:image/png;base64," +
+         Base64(buf) + "\"><figcaption>" + Escape(caption) + "</figcaption></figure>";
+}
+
 /// One run folder as a person reads it: the plan's text, the start, then one row per step
 /// (heading with what happened; imagined after the step | imagined, actual and their
 /// difference), the planning tree and the final state. Step headings come from run.json when
@@ -190,11 +203,12 @@ std::string SampleHtml(const std::string& dir, std::string title = "") {
     }
     h << "</div>";
   }
-  h << "<div class=\"row\">"
-    << Figure(dir + "/tree.png", 960,
-              "the planning tree: one column per step, tried branches, failed ones crossed, the "
-              "chosen path dashed")
-    << Figure(dir + "/final.png", 384, "the final state (physics)") << "</div>";
+  h << "<div class=\"row\">" << Figure(dir + "/final.png", 384, "the final state (physics)")
+    << "</div>"
+    << FullSizeFigure(dir + "/tree.png",
+                      "the planning tree at its own size (scroll sideways): one column per step, "
+                      "tried branches, refused ones crossed with their conflict in pixels, the "
+                      "chosen path dashed");
   return h.str();
 }
 

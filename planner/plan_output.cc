@@ -292,6 +292,11 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
       std::string text = b->object;
       if (b->action.rotate_deg) text += " r" + std::to_string(b->action.rotate_deg);
       if (b->action.flip) text += " flip";
+      if (!b->valid) {
+        text += " conflict ";  // (not `" …" + std::to_string`: GCC 12 -Wrestrict)
+        text += std::to_string(b->conflict_px);
+        text += " px";
+      }
       const cv::Rect r = put(small, c, row++, text);
       if (const auto from = drawn.find(b->before.get()); from != drawn.end()) {
         const cv::Rect& f = from->second;
@@ -324,8 +329,8 @@ cv::Mat RenderTree(const Plan& plan, int thumb_width, int max_branches_per_step)
   x += 130;
   cv::line(canvas, cv::Point(x, ly - 8), cv::Point(x + 22, ly + 6), cv::Scalar(0, 0, 255), 2);
   cv::line(canvas, cv::Point(x + 22, ly - 8), cv::Point(x, ly + 6), cv::Scalar(0, 0, 255), 2);
-  text("invalid (conflict >= threshold)", x + 28, ly + 3);
-  x += 260;
+  text("refused (conflict >= threshold px)", x + 28, ly + 3);
+  x += 300;
   cv::line(canvas, cv::Point(x, ly), cv::Point(x + 22, ly), edge, 1, cv::LINE_AA);
   text("tried from that scene", x + 28, ly + 3);
   x += 190;
@@ -348,7 +353,7 @@ void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& i
   RemoveOwnedFiles(dir, "step_", ".png");  // a reused --out keeps no step of an earlier plan
   RemoveOwnedFiles(dir, "tree", ".png");
   RemoveOwnedFiles(dir, "parse", ".png");
-  WriteJsonAtomic(dir + "/plan.json", PlanToJson(plan, json_extras));
+  WriteJsonAtomic(dir + "/plan.json", PlanToJson(plan, json_extras));  // (extras: nodes, checks)
   WriteFileAtomic(dir + "/plan.txt", PlanToText(plan));
   if (!initial_rgb.empty()) {
     WritePngAtomic(dir + "/step_00.png", initial_rgb);

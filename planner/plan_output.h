@@ -27,7 +27,7 @@ cv::Mat RenderStepImage(const Plan& plan, size_t k);
 
 /// The planning tree: one column per step, tried branches as thumbnails, failed ones crossed
 /// in red, the chosen path in red dashed boxes (the paper's Fig. 5).
-cv::Mat RenderTree(const Plan& plan, int thumb_width = 192, int max_branches_per_step = 8);
+cv::Mat RenderTree(const Plan& plan, int thumb_width = 256, int max_branches_per_step = 8);
 
 /// What perception made of the first view: the parsed scene, faded, each compartment tinted
 /// and numbered as the plan's targets name them, each object outlined and named ("(v)":
@@ -38,6 +38,6 @@ cv::Mat RenderParse(const ParsedScene& scene);
 /// when empty), step_01.png…, tree.png and parse.png into `dir`, each atomically. Throws
 /// std::runtime_error when a file cannot be written.
 void WritePlanOutputs(const std::string& dir, const Plan& plan, const cv::Mat& initial_rgb = {},
-                      bool json_extras = false);
+                      bool json_extras = true);
 
 }  // namespace simip::planner

@@ -105,4 +105,17 @@ import sys, xml.etree.ElementTree as ET
 f = ET.parse(sys.argv[1]).getroot().find(\"testsuite/testcase/failure\")
 sys.exit(0 if f is not None and f.get(\"type\") == \"planner_error\" else 1)' '$work/junit.xml'"
 check "planner_error is a failure class in results.md" "grep -q 'planner_error 2' '$work/b_crash/results.md'"
+
+# Reports to debug from: plan.json says how much the search did; report.html shows the tree at
+# its own size (a PNG, not squeezed to the page).
+"$simip" plan "$src/scenes/three_objects.json" --out "$work/p3" --quiet
+check "plan.json has nodes and checks" "python3 -c \"
+import json; p = json.load(open('$work/p3/plan.json'))
+assert p['nodes'] >= 3 and p['checks'] > p['nodes'] and 'imagined_success' in p, p.keys()\""
+"$simip" run "$src/scenes/three_objects.json" --out "$work/r3" --quiet --no-timing
+check "report.html embeds tree.png at its own width" "python3 -c \"
+import struct
+w = struct.unpack('>I', open('$work/r3/tree.png', 'rb').read()[16:20])[0]
+html = open('$work/r3/report.html').read()
+assert 'width:%dpx;max-width:none' % w in html and 'data:image/png;base64' in html, w\""
 finish
