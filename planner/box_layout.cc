@@ -159,6 +159,48 @@ std::vector<int> Numbers(const BoxLayout& l, const Camera& camera) {
   return number;
 }
 
+/// The cells' numbers in the box asset format's convention (assets/box_*.json): rows from the
+/// box's −y side, each from its −x side. The box's x axis: the axis its dividers within a row
+/// cut (a divider that does not run the whole floor), else the floor's longer side; of its two
+/// directions the one within a quarter turn of world +x (world +y when perpendicular). A
+/// cell's row: the cells with the same extent along the box's y (within 1 cm).
+std::vector<int> ConventionNumbers(const BoxLayout& l) {
+  const double tol = 0.01;
+  bool partial_cuts_u = false, partial_cuts_v = false;
+  for (const BoxLayout::Wall& w : l.walls) {
+    const BoxLayout::Span& full = w.cuts_u ? l.v : l.u;
+    if (w.along.lo > full.lo + tol || w.along.hi < full.hi - tol) {
+      (w.cuts_u ? partial_cuts_u : partial_cuts_v) = true;
+    }
+  }
+  bool x_is_u = (l.u.hi - l.u.lo) >= (l.v.hi - l.v.lo);
+  if (partial_cuts_u != partial_cuts_v) x_is_u = partial_cuts_u;
+  const Eigen::Vector2d u_W(std::cos(l.yaw), std::sin(l.yaw)),
+      v_W(-std::sin(l.yaw), std::cos(l.yaw));
+  Eigen::Vector2d x_W = x_is_u ? u_W : v_W;
+  if (x_W.x() < -1e-9 || (std::abs(x_W.x()) <= 1e-9 && x_W.y() < 0)) x_W = -x_W;
+  const Eigen::Vector2d y_W(-x_W.y(), x_W.x());
+  struct C {
+    size_t i;
+    double x, y_lo, y_hi;
+  };
+  std::vector<C> cs;
+  for (size_t i = 0; i < l.cells.size(); ++i) {
+    const BoxLayout::Cell& c = l.cells[i];
+    const Eigen::Vector2d a = l.ToWorld({c.u.lo, c.v.lo}), b = l.ToWorld({c.u.hi, c.v.hi});
+    const double y0 = a.dot(y_W), y1 = b.dot(y_W);
+    cs.push_back({i, 0.5 * (a + b).dot(x_W), std::min(y0, y1), std::max(y0, y1)});
+  }
+  // Rows by their lower edge, then the cells of a row by x.
+  std::sort(cs.begin(), cs.end(), [&](const C& a, const C& b) {
+    if (std::abs(a.y_lo - b.y_lo) > tol) return a.y_lo < b.y_lo;
+    return a.x < b.x;
+  });
+  std::vector<int> number(l.cells.size(), 0);
+  for (size_t k = 0; k < cs.size(); ++k) number[cs[k].i] = static_cast<int>(k + 1);
+  return number;
+}
+
 /// The filled convex hull of the box's pixels.
 cv::Mat BoxHull(const cv::Mat& instance, int box_id) {
   std::vector<cv::Point> pts;
@@ -373,10 +415,14 @@ int ApplyBoxLayout(const BoxLayout& layout, int box_id, const Camera& camera, bo
       if (with_depth) under->depth.at<float>(y, x) = static_cast<float>(ray.DepthAt(mm * 0.001));
     }
   }
+  // The part numbers stay in image order (the search's order); their names follow the box
+  // format's numbering, so that a target means what physics reports.
   const int n = static_cast<int>(layout.cells.size());
+  const std::vector<int> named = ConventionNumbers(layout);
   maps->identity.compartments.clear();
-  for (int i = 1; i <= n; ++i)
-    maps->identity.compartments[i] = "box/compartment_" + std::to_string(i);
+  for (size_t c = 0; c < layout.cells.size(); ++c) {
+    maps->identity.compartments[number[c]] = "box/compartment_" + std::to_string(named[c]);
+  }
   return n;
 }
 

@@ -102,6 +102,31 @@ TEST(BoxLayout, FindsEveryCompartmentWhereTheAssetPutsIt) {
   }
 }
 
+// Learned compartment names follow the box format's numbering (rows from the box's −y side,
+// each from −x), so that a plan's target means what physics reports: for every compartment, the
+// name of the part seen at its centre is its own.
+TEST(BoxLayout, CompartmentNamesAreTheAssetsOwn) {
+  struct Case {
+    const char* asset;
+    double x, y, yaw;
+  };
+  for (const Case& k : {Case{"box_a", 0.0, 0.0, 0.0}, Case{"box_b", 0.08, -0.04, 87.0},
+                        Case{"box_c", -0.06, 0.05, -23.0}, Case{"box_a", 0.1, 0.08, 38.0},
+                        Case{"box_c", 0.0, 0.0, 0.0}, Case{"box_b", 0.0, 0.0, -60.0}}) {
+    SCOPED_TRACE(std::string(k.asset) + " yaw " + std::to_string(k.yaw));
+    Seen s = Render(k.asset, k.x, k.y, k.yaw);
+    const BoxLayout layout = FitBoxLayout(s.maps, s.box.id, s.view.camera);
+    BoxBackground under;
+    ASSERT_GT(ApplyBoxLayout(layout, s.box.id, s.view.camera, false, &s.maps, &under), 0);
+    for (const sim::Compartment& c : Cat().Get(k.asset).compartments) {
+      const cv::Point px = Pixel(s.view.camera, Centre(s.box, c));
+      const int part = s.maps.part.at<uchar>(px);
+      ASSERT_GT(part, 0) << c.name;
+      EXPECT_EQ(s.maps.identity.compartments.at(part), "box/" + c.name);
+    }
+  }
+}
+
 // An object's mask covering a compartment's whole floor (as a tall can's does in a corrected
 // IPM view): the segmenter's place-on regions lose the compartment; the layout keeps it, and
 // what lies under the mask is that compartment's floor, with the dividers around it obstruct.
