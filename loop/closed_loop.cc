@@ -268,6 +268,25 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
       run.plan_ms += Ms(t0, Clock::now());
       ++run.replans;
       k = 0;
+    } else if (executed > 0 && opt.external && opt.external->next && run.planner_error.empty()) {
+      // A closed-loop planner sees the render after every executed step and says how to go on.
+      t0 = Clock::now();
+      try {
+        const View seen = planner_view.Make(cap.views[0], world.State(), catalogue, renderer);
+        const ObserveFn observe = [&cap, &seen](unsigned channels) {
+          return planner::Observe(seen, channels, IdentityFromLabels(cap.labels));
+        };
+        if (std::optional<planner::Plan> next = opt.external->next(observe, executed)) {
+          current = std::move(*next);
+          k = 0;
+          ++run.replans;
+        }
+      } catch (const ExternalPlannerError& e) {
+        run.planner_error = e.what();
+        run.plan_ms += Ms(t0, Clock::now());
+        break;
+      }
+      run.plan_ms += Ms(t0, Clock::now());
     }
     if (k >= current.steps.size()) break;
     StepRecord rec;

@@ -43,6 +43,11 @@ using ObserveFn = std::function<planner::Observation(unsigned channels)>;
 struct ExternalPlanner {
   std::string name;  ///< method name in run.json ("external", "execute")
   std::function<planner::Plan(const ObserveFn& observe, uint64_t seed)> plan;
+  /// A closed-loop planner (`simip-planner/3`), after each executed step: asked with the new
+  /// observation, it returns the plan to go on with (a new plan, one step, or no step: done),
+  /// or nullopt to go on with the rest of the current plan. Unset, or nullopt always, for an
+  /// open-loop planner. Throws ExternalPlannerError as `plan` does.
+  std::function<std::optional<planner::Plan>(const ObserveFn& observe, int executed)> next;
 };
 class ExternalPlannerError : public std::runtime_error {
  public:

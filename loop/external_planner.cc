@@ -9,8 +9,11 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
+#include <optional>
 
 #include "core/errors.h"
 #include "core/json_doc.h"
@@ -22,7 +25,9 @@ extern char** environ;
 namespace simip::loop {
 namespace {
 
+// Open loop: one observation, one plan. Closed loop: then an observation after every step.
 constexpr const char* kProtocol = "simip-planner/2";
+constexpr const char* kClosedLoopProtocol = "simip-planner/3";
 
 const std::pair<const char*, planner::ObservationChannel> kChannelNames[] = {
     {"depth", planner::kChannelDepth}, {"instance", planner::kChannelInstance},
@@ -236,24 +241,106 @@ std::shared_ptr<const ExternalPlanner> FixedPlanner(planner::Plan plan) {
   return p;
 }
 
+namespace {
+
+// A planner process for one run: kept between requests when it plans in closed loop.
+struct Session {
+  std::unique_ptr<Child> child;
+  bool closed_loop = false;
+  unsigned channels = 0;
+  uint64_t seed = 0;
+};
+
+// The plan of a reply: `{"plan": {...}}`, or `{"step": {...}}` (a plan of that one step).
+planner::Plan PlanOfReply(const std::string& line, const JsonNode& reply, const std::string& name,
+                          uint64_t seed) {
+  const JsonNode* plan = reply.Find("plan");
+  try {
+    planner::Plan out;
+    if (plan) {
+      out = planner::PlanFromJson(*plan, "plan reply");
+    } else {
+      const Json j = Json::parse(line);
+      const Json one = {{"status", "solved"}, {"steps", Json::array({j.at("step")})}};
+      out = planner::PlanFromJson(ParseJson(one.dump(), "step reply"), "step reply");
+    }
+    out.method = name;
+    out.seed = seed;
+    return out;
+  } catch (const InputError& e) {
+    throw ExternalPlannerError(std::string("invalid plan: ") + e.what());
+  }
+}
+
+}  // namespace
+
 std::shared_ptr<const ExternalPlanner> CommandPlanner(std::string cmd, std::string work_dir,
                                                       double timeout_s, std::string name) {
   auto p = std::make_shared<ExternalPlanner>();
   p->name = std::move(name);
-  p->plan = [cmd, work_dir, timeout_s, p_name = p->name](const ObserveFn& observe, uint64_t seed) {
-    MakeDirs(work_dir);
-    const std::string err_path = work_dir + "/stderr.txt";
-    const auto deadline = std::chrono::steady_clock::now() +
-                          std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000.0));
+  auto session = std::make_shared<Session>();
+  const std::string err_path = work_dir + "/stderr.txt";
+  auto deadline_of = [timeout_s] {
+    return std::chrono::steady_clock::now() +
+           std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000.0));
+  };
+  auto with_stderr = [err_path](const ExternalPlannerError& e) {
+    const std::string last = LastLine(err_path);
+    return ExternalPlannerError(std::string(e.what()) +
+                                (last.empty() ? "" : " (its stderr: " + last + ")"));
+  };
+  p->next = [session, work_dir, deadline_of, with_stderr, p_name = p->name](
+                const ObserveFn& observe, int executed) -> std::optional<planner::Plan> {
+    if (!session->closed_loop || !session->child) return std::nullopt;
     try {
-      Child child(cmd, err_path);
+      char sub[32];
+      std::snprintf(sub, sizeof sub, "/observation_%02d", executed);
+      Json request = {{"type", "observe"}, {"executed", executed}, {"seed", session->seed}};
+      request["observation"] = WriteObservationFiles(observe(session->channels), work_dir + sub);
+      session->child->Send(request.dump());
+      const std::string waiting = "its reply after step " + std::to_string(executed);
+      const std::string line = session->child->ReadLine(deadline_of(), waiting.c_str());
+      const JsonNode reply = ParseReply(line, "reply");
+      if (const JsonNode* e = reply.Find("error")) {
+        throw ExternalPlannerError("the planner reported: " +
+                                   (e->type == JsonNode::Type::kString ? e->string : "error"));
+      }
+      if (reply.Find("continue")) return std::nullopt;
+      if (reply.Find("done")) {
+        planner::Plan done;
+        done.method = p_name;
+        done.seed = session->seed;
+        return done;
+      }
+      if (!reply.Find("plan") && !reply.Find("step")) {
+        throw ExternalPlannerError(
+            "the reply has none of \"plan\", \"step\", \"continue\", \"done\", \"error\"");
+      }
+      return PlanOfReply(line, reply, p_name, session->seed);
+    } catch (const ExternalPlannerError& e) {
+      session->child.reset();
+      throw with_stderr(e);
+    }
+  };
+  p->plan = [cmd, work_dir, session, err_path, deadline_of, with_stderr, p_name = p->name](
+                const ObserveFn& observe, uint64_t seed) {
+    MakeDirs(work_dir);
+    const auto deadline = deadline_of();
+    try {
+      session->child = std::make_unique<Child>(cmd, err_path);
+      Child& child = *session->child;
       const JsonNode hello = ParseReply(child.ReadLine(deadline, "its hello line"), "hello line");
       const JsonNode* proto = hello.Find("protocol");
-      if (!proto || proto->type != JsonNode::Type::kString || proto->string != kProtocol) {
+      const bool known = proto && proto->type == JsonNode::Type::kString &&
+                         (proto->string == kProtocol || proto->string == kClosedLoopProtocol);
+      if (!known) {
         throw ExternalPlannerError(std::string("the hello line must say \"protocol\": \"") +
-                                   kProtocol +
-                                   "\" (plans give the gripper's poses; docs/protocol.md)");
+                                   kProtocol + "\" (one plan) or \"" + kClosedLoopProtocol +
+                                   "\" (closed loop); plans give the gripper's poses "
+                                   "(docs/protocol.md)");
       }
+      session->closed_loop = proto->string == kClosedLoopProtocol;
+      session->seed = seed;
       std::vector<std::string> names;
       if (const JsonNode* ch = hello.Find("channels")) {
         for (const JsonNode& n : ch->items) {
@@ -262,32 +349,30 @@ std::shared_ptr<const ExternalPlanner> CommandPlanner(std::string cmd, std::stri
           names.push_back(n.string);
         }
       }
-      const planner::Observation obs = observe(ChannelsFromNames(names));
+      session->channels = ChannelsFromNames(names);
+      const planner::Observation obs = observe(session->channels);
       Json request = {{"type", "plan"}, {"seed", seed}};
       request["observation"] = WriteObservationFiles(obs, work_dir + "/observation");
       // Kept beside the files, so that a planner can be replayed by hand on this request.
       WriteFileAtomic(work_dir + "/request.json", request.dump() + "\n");
       child.Send(request.dump());
-      const JsonNode reply = ParseReply(child.ReadLine(deadline, "its plan"), "plan reply");
-      child.CloseInput();
+      const std::string line = child.ReadLine(deadline, "its plan");
+      const JsonNode reply = ParseReply(line, "plan reply");
+      if (!session->closed_loop) {
+        child.CloseInput();
+        session->child.reset();
+      }
       if (const JsonNode* e = reply.Find("error")) {
         throw ExternalPlannerError("the planner reported: " +
                                    (e->type == JsonNode::Type::kString ? e->string : "error"));
       }
-      const JsonNode* plan = reply.Find("plan");
-      if (!plan) throw ExternalPlannerError("the reply has neither \"plan\" nor \"error\"");
-      try {
-        planner::Plan out = planner::PlanFromJson(*plan, "plan reply");
-        out.method = p_name;
-        out.seed = seed;
-        return out;
-      } catch (const InputError& e) {
-        throw ExternalPlannerError(std::string("invalid plan: ") + e.what());
+      if (!reply.Find("plan") && !(session->closed_loop && reply.Find("step"))) {
+        throw ExternalPlannerError("the reply has neither \"plan\" nor \"error\"");
       }
+      return PlanOfReply(line, reply, p_name, seed);
     } catch (const ExternalPlannerError& e) {
-      const std::string last = LastLine(err_path);
-      throw ExternalPlannerError(std::string(e.what()) +
-                                 (last.empty() ? "" : " (its stderr: " + last + ")"));
+      session->child.reset();
+      throw with_stderr(e);
     }
   };
   return p;

@@ -40,14 +40,23 @@ foreach(scene ${SIMIP_MESH_SCENES})
   set_tests_properties(scenario.examples.${stem} PROPERTIES LABELS scenario TIMEOUT 180)
 endforeach()
 
-# The example planner passes the scenarios it is meant for (examples/planners/, its docstring).
-add_test(NAME scenario.example_planner
-  COMMAND simip check ${PROJECT_SOURCE_DIR}/scenes/two_objects.json
-          ${PROJECT_SOURCE_DIR}/scenes/three_objects.json ${PROJECT_SOURCE_DIR}/scenes/rotation_needed.json
-          ${PROJECT_SOURCE_DIR}/scenes/design_example.json ${PROJECT_SOURCE_DIR}/scenes/box_c_one_per_compartment.json
-          --planner-cmd "python3 ${PROJECT_SOURCE_DIR}/examples/planners/one_per_compartment.py"
-          --out ${PROJECT_BINARY_DIR}/scenario/example_planner --no-timing)
-set_tests_properties(scenario.example_planner PROPERTIES LABELS scenario TIMEOUT 300)
+# The example planner passes the scenarios it is meant for (examples/planners/, its docstring),
+# open loop and closed loop (simip-planner/3: it re-plans from every render).
+set(SIMIP_EXAMPLE_PLANNER_SCENES two_objects three_objects rotation_needed design_example
+    box_c_one_per_compartment)
+list(TRANSFORM SIMIP_EXAMPLE_PLANNER_SCENES PREPEND ${PROJECT_SOURCE_DIR}/scenes/)
+list(TRANSFORM SIMIP_EXAMPLE_PLANNER_SCENES APPEND .json)
+foreach(variant "" "_closed_loop")
+  set(flag "")
+  if(variant)
+    set(flag " --closed-loop")
+  endif()
+  add_test(NAME scenario.example_planner${variant}
+    COMMAND simip check ${SIMIP_EXAMPLE_PLANNER_SCENES}
+            --planner-cmd "python3 ${PROJECT_SOURCE_DIR}/examples/planners/one_per_compartment.py${flag}"
+            --out ${PROJECT_BINARY_DIR}/scenario/example_planner${variant} --no-timing)
+  set_tests_properties(scenario.example_planner${variant} PROPERTIES LABELS scenario TIMEOUT 300)
+endforeach()
 
 add_subdirectory(cli)
 if(SIMIP_WITH_PYTHON)

@@ -12,6 +12,8 @@ it. Of the 17 scenarios in scenes/ (scenes/examples/ aside) it passes 13; it can
 flip_needed, seven_objects (needs a stack), stack_apple_in_cup and stack_cup_in_can.
 
     simip bench --planner-cmd "python3 examples/planners/one_per_compartment.py" --scenes 20
+
+With --closed-loop it re-plans from the render after every executed step (simip-planner/3).
 """
 import json
 import math
@@ -225,11 +227,15 @@ def plan(obs):
 
 
 def main():
-    print(json.dumps({"protocol": "simip-planner/2",
+    # With --closed-loop it speaks simip-planner/3: after every executed step it gets the new
+    # observation and plans again from it (an object that fell where it was not meant to go is
+    # seen, and planned for, again).
+    closed_loop = "--closed-loop" in sys.argv[1:]
+    print(json.dumps({"protocol": "simip-planner/3" if closed_loop else "simip-planner/2",
                       "channels": ["depth", "instance", "part", "names"]}), flush=True)
     for line in sys.stdin:
         request = json.loads(line)
-        if request.get("type") != "plan":
+        if request.get("type") not in ("plan", "observe"):
             continue
         try:
             reply = {"plan": plan(request["observation"])}

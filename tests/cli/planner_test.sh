@@ -106,6 +106,39 @@ f = ET.parse(sys.argv[1]).getroot().find(\"testsuite/testcase/failure\")
 sys.exit(0 if f is not None and f.get(\"type\") == \"planner_error\" else 1)' '$work/junit.xml'"
 check "planner_error is a failure class in results.md" "grep -q 'planner_error 2' '$work/b_crash/results.md'"
 
+# Closed loop (simip-planner/3): after every executed step the planner gets the new render and
+# answers with a plan, one step, "continue" or "done". A scripted planner: its first plan has
+# two steps (the example's for three_objects), then it says continue, then done.
+first="$work/cl_first.json"
+"$simip" plan "$scene" --out "$work/cl_plan" --quiet
+python3 -c "
+import json, sys
+p = json.load(open('$work/cl_plan/plan.json'))
+json.dump({'status': 'solved', 'steps': p['steps'][:2]}, open('$first', 'w'))"
+cat > "$work/scripted.py" <<PY
+import json, sys
+print(json.dumps({"protocol": "simip-planner/3", "channels": []}), flush=True)
+log = open("$work/cl_requests.txt", "w")
+for line in sys.stdin:
+    r = json.loads(line)
+    log.write("%s %s\\n" % (r["type"], r.get("executed", 0))); log.flush()
+    if r["type"] == "plan":
+        print(json.dumps({"plan": json.load(open("$first"))}), flush=True)
+    elif r["executed"] == 1:
+        print(json.dumps({"continue": True}), flush=True)
+    else:
+        print(json.dumps({"done": True}), flush=True)
+PY
+"$simip" run "$scene" --planner-cmd "python3 $work/scripted.py" --out "$work/cl" --quiet --no-timing
+check "closed loop: two steps executed, the planner asked after each" "[ \"\$(json '$work/cl/run.json' \"len(d['steps'])\")\" = 2 ] && [ \"\$(cat '$work/cl_requests.txt' | tr '\\n' ,)\" = 'plan 0,observe 1,observe 2,' ]"
+check "closed loop: each observation kept" "[ -s '$work/cl/planner/observation_01/rgb.ppm' ] && [ -s '$work/cl/planner/observation_02/rgb.ppm' ]"
+sed -i 's/{"done": True}/{"error": "lost track"}/' "$work/scripted.py"
+"$simip" run "$scene" --planner-cmd "python3 $work/scripted.py" --out "$work/cl_err" --quiet --no-timing 2>/dev/null
+check "closed loop: an error after a step is planner_error, exit 1" "[ $? -eq 1 ] && [ \"\$(json '$work/cl_err/run.json' \"d['failure_class']\")\" = planner_error ]"
+printf 'import json\nprint(json.dumps({"protocol": "simip-planner/1"}), flush=True)\n' > "$work/old.py"
+"$simip" run "$scene" --planner-cmd "python3 $work/old.py" --out "$work/cl_old" --quiet --no-timing 2>/dev/null
+check "simip-planner/1 is refused naming /2 and /3" "grep -q 'simip-planner/2.*simip-planner/3' '$work/cl_old/run.json'"
+
 # Reports to debug from: plan.json says how much the search did; report.html shows the tree at
 # its own size (a PNG, not squeezed to the page).
 "$simip" plan "$src/scenes/three_objects.json" --out "$work/p3" --quiet
