@@ -6,3 +6,6 @@ target_link_libraries(simip_python PRIVATE simip::loop)
 target_compile_definitions(simip_python PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SIMIP_VERSION="${PROJECT_VERSION}")
 simip_target_defaults(simip_python)
+# The Gymnasium adapter (pure Python, used when gymnasium is importable) beside the module.
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/simip_gym.py ${CMAKE_CURRENT_BINARY_DIR}/simip_gym.py
+  COPYONLY)
