@@ -3,3 +3,11 @@ add_test(NAME docs.readme
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/readme_test.py $<TARGET_FILE:simip>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/work)
 set_tests_properties(docs.readme PROPERTIES LABELS docs TIMEOUT 900)
+# Every other page's commands the same way (docs/*.md; models/README.md's hour-long training
+# recipes aside).
+file(GLOB SIMIP_DOC_PAGES RELATIVE ${PROJECT_SOURCE_DIR} CONFIGURE_DEPENDS
+     ${PROJECT_SOURCE_DIR}/docs/*.md)
+add_test(NAME docs.pages
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/readme_test.py $<TARGET_FILE:simip>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pages ${SIMIP_DOC_PAGES})
+set_tests_properties(docs.pages PROPERTIES LABELS docs TIMEOUT 900)

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Every command in the README's code blocks runs, scaled down, and does what it says.
+"""Every command in the README's code blocks (or those of other pages) runs, scaled down, and
+does what it says.
 
-Usage: readme_test.py SIMIP SOURCE_DIR WORK_DIR
+Usage: readme_test.py SIMIP SOURCE_DIR WORK_DIR [PAGE.md ...]   (default: README.md)
 
 The commands are read from README.md itself (```sh and ```python blocks), so a command that
 is changed or added there is tested as written, with these substitutions to keep the test
@@ -13,7 +14,11 @@ short and out of the source tree (each printed before it runs):
   `my_plan.json` a plan written by the README's `plan` command, `my_planner.py` the example
   planner, `...` in the shard and merge lines two concrete shards;
 - `posedict --out models/posedict` writes to WORK_DIR instead of the committed dictionary;
-- `make demo` / `make test` are not run (this test runs inside `make test`).
+- `make demo` / `make test` are not run (this test runs inside `make test`);
+- the pages' placeholders: `my_robot_objects/jar.urdf` a URDF of the example bottle written
+  into WORK_DIR, `my_assets`, `ds`, `my_models/` and `my_scene.json` (two jars) in WORK_DIR,
+  with the completion weights copied into `my_models/` as the page's `cp` line does; `train`
+  runs one epoch of batch 2; `check scenes/` without a planner checks two scenarios of it.
 Exit status and the files each command says it writes are checked.
 """
 import os
@@ -24,9 +29,23 @@ import subprocess
 import sys
 
 simip, src, work = sys.argv[1], sys.argv[2], sys.argv[3]
+pages = sys.argv[4:] or ["README.md"]
 shutil.rmtree(work, ignore_errors=True)  # a dataset of an earlier run would be refused
 os.makedirs(work, exist_ok=True)
-readme = open(os.path.join(src, "README.md"), encoding="utf-8").read()
+readme = "\n".join(open(os.path.join(src, p), encoding="utf-8").read() for p in pages)
+
+# The pages' placeholders (docs/assets.md): a URDF object, a scene of two of it.
+os.makedirs(os.path.join(work, "my_robot_objects"), exist_ok=True)
+shutil.copy(os.path.join(src, "assets/examples/bottle.ply"), os.path.join(work, "my_robot_objects"))
+with open(os.path.join(work, "my_robot_objects/jar.urdf"), "w") as f:
+    f.write('<?xml version="1.0"?>\n<robot name="jar"><link name="body"><inertial>'
+            '<mass value="0.25"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" '
+            'izz="1e-4"/></inertial><visual><geometry><mesh filename="bottle.ply" '
+            'scale="0.8 0.8 0.8"/></geometry></visual></link></robot>\n')
+with open(os.path.join(work, "my_scene.json"), "w") as f:
+    f.write('{"format": "simip-scene/1", "box": {"asset": "box_a", "x": -0.25, "y": 0.0},\n'
+            ' "objects": [{"name": "jar_1", "asset": "jar", "x": 0.12, "y": -0.1},\n'
+            '             {"name": "jar_2", "asset": "jar", "x": 0.15, "y": 0.12}]}\n')
 
 blocks = re.findall(r"```(sh|python)\n(.*?)```", readme, re.S)
 commands, python_blocks = [], []
@@ -72,6 +91,16 @@ def scaled(cmd):
     cmd = cmd.replace("my_plan.json", work + "/out/plan/plan.json")
     cmd = cmd.replace("my_planner.py", os.path.join(src, "examples/planners/one_per_compartment.py"))
     cmd = cmd.replace("--out models/posedict", "--out " + work + "/posedict")
+    cmd = cmd.replace("my_robot_objects/", work + "/my_robot_objects/")
+    cmd = re.sub(r"(?<![\w/])my_assets\b", work + "/my_assets", cmd)
+    cmd = re.sub(r"(?<![\w/])my_models/", work + "/my_models/", cmd)
+    cmd = re.sub(r"(?<![\w/])my_models\b", work + "/my_models", cmd)
+    cmd = cmd.replace("my_scene.json", work + "/my_scene.json")
+    cmd = re.sub(r"(--out|--data) ds\b", r"\1 " + work + "/ds", cmd)
+    if sub == "train":
+        cmd = re.sub(r"--epochs \d+", "--epochs 1 --batch 2 --threads 2", cmd)
+    if sub == "check" and " scenes/ " in cmd + " " and "--planner-cmd" not in cmd:
+        cmd = cmd.replace(" scenes/", " scenes/one_object.json scenes/two_objects.json", 1)
     return cmd
 
 
@@ -88,6 +117,12 @@ for line in commands:
         run(shlex.split(cmd), line, [work + "/out/bench/results.md"])
         continue
     argv = shlex.split(cmd)
+    if argv[1] == "train":
+        os.makedirs(os.path.join(work, "my_models"), exist_ok=True)
+    if argv[1] == "plan" and "--models" in argv:
+        # The page's `cp models/learned/completion_*.pt my_models/`.
+        for n in ("completion_mask.pt", "completion_content.pt"):
+            shutil.copy(os.path.join(src, "models/learned", n), argv[argv.index("--models") + 1])
     outs = []
     if "--out" in argv:
         o = argv[argv.index("--out") + 1]
@@ -123,7 +158,15 @@ for line in commands:
     run(argv, line, outs)
 
 env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(simip), "python"))
+try:
+    import gymnasium  # noqa: F401
+    have_gymnasium = True
+except ImportError:
+    have_gymnasium = False
 for body in python_blocks:
+    if "import gymnasium" in body and not have_gymnasium:
+        print("SKIP: a python block that needs gymnasium (not importable here)\n" + body)
+        continue
     print("$ python3 <<README block>>\n" + body, flush=True)
     r = subprocess.run([sys.executable, "-c", body], cwd=src, env=env, stdout=subprocess.PIPE,
                        stderr=subprocess.STDOUT, text=True)
@@ -132,5 +175,6 @@ for body in python_blocks:
         fails += 1
         print("FAIL: the README's python block")
 
-print("%d commands and %d python blocks, %d failed" % (len(commands), len(python_blocks), fails))
+print("%s: %d commands and %d python blocks, %d failed" %
+      (", ".join(pages), len(commands), len(python_blocks), fails))
 sys.exit(1 if fails else 0)
