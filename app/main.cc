@@ -85,6 +85,11 @@ void AddModelsOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--models", value, "learned weights folder (default models/learned)");
 }
 
+// What SCENE may be, wherever a command takes one.
+constexpr const char* kSceneHelp =
+    "a scene file (simip-scene/1, docs/scenes.md) or a bench scene id: paper:SEED:INDEX or "
+    "random:SEED:INDEX, as a bench run's \"scene\" names it";
+
 void AddUnknownObjectsOption(CLI::App& cmd, std::string& value) {
   cmd.add_option("--unknown-objects", value,
                  "learned perception: report an object of a class the weights do not know as "
@@ -113,7 +118,7 @@ int main(int argc, char** argv) {
   simip::app::RenderArgs render;
   auto* c_render = app.add_subcommand("render", "settle a scene and render every camera");
   AddCommon(c_render, render.common, "out/render");
-  c_render->add_option("SCENE", render.scene, "scene file (simip-scene/1)");
+  c_render->add_option("SCENE", render.scene, kSceneHelp);
   c_render->add_flag("--random-scene", render.random_scene, "draw a random scene from --seed");
   AddObjectsOption(*c_render, render.common);
   c_render->add_flag("--top-only", render.top_only, "render the top camera only");
@@ -131,7 +136,7 @@ int main(int argc, char** argv) {
   simip::app::PlanArgs plan;
   auto* c_plan = app.add_subcommand("plan", "perceive, imagine and search: the symbolic plan");
   AddCommon(c_plan, plan.common, "out/plan");
-  c_plan->add_option("SCENE", plan.scene, "scene file");
+  c_plan->add_option("SCENE", plan.scene, kSceneHelp);
   c_plan->add_flag("--random-scene", plan.random_scene, "draw a random scene from --seed");
   AddObjectsOption(*c_plan, plan.common);
   c_plan->add_option("--search", plan.search, "greedy | dfs | best-first | random")
@@ -153,7 +158,7 @@ int main(int argc, char** argv) {
   simip::app::RunArgs run;
   auto* c_run = app.add_subcommand("run", "plan, execute in physics, compare imagined and actual");
   AddCommon(c_run, run.common, "out/run");
-  c_run->add_option("SCENE", run.scene, "scene file");
+  c_run->add_option("SCENE", run.scene, kSceneHelp);
   c_run->add_flag("--random-scene", run.random_scene, "draw a random scene from --seed");
   AddObjectsOption(*c_run, run.common);
   c_run
@@ -185,7 +190,7 @@ int main(int argc, char** argv) {
   auto* c_execute = app.add_subcommand(
       "execute", "execute someone else's plan.json in physics and judge it (as run does)");
   AddCommon(c_execute, execute.common, "out/execute");
-  c_execute->add_option("SCENE", execute.scene, "scene file or bench scene id")->required();
+  c_execute->add_option("SCENE", execute.scene, kSceneHelp)->required();
   c_execute->add_option("--plan", execute.plan_file, "plan.json (docs/outputs.md)")->required();
   c_execute->add_flag("--no-timing", execute.no_timing, "write 0 for timings");
   AddExecNoiseOption(*c_execute, execute.exec_noise);
