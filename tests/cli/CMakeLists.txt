@@ -11,7 +11,10 @@ add_test(NAME cli.planner
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/planner_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/planner)
 set_tests_properties(cli.planner PROPERTIES LABELS render TIMEOUT 600)
-add_test(NAME cli.classes_recipe
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/classes_recipe_test.sh $<TARGET_FILE:simip>
-          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/classes_recipe)
-set_tests_properties(cli.classes_recipe PROPERTIES LABELS render TIMEOUT 300)
+# generate -> train -> eval -> plan with a class of the assets' own (the networks: libtorch).
+if(SIMIP_WITH_TORCH)
+  add_test(NAME cli.classes_recipe
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/classes_recipe_test.sh $<TARGET_FILE:simip>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/classes_recipe)
+  set_tests_properties(cli.classes_recipe PROPERTIES LABELS render TIMEOUT 300)
+endif()
