@@ -32,6 +32,17 @@ bool ValidName(const std::string& n) {
   return true;
 }
 
+// A built-in or registered class's id, kNone if `name` is neither; `r.mu` held.
+ObjectClass FindLocked(const Registry& r, const std::string& name) {
+  for (int i = 1; i < kNumClasses; ++i) {
+    if (name == kBuiltIn[i]) return static_cast<ObjectClass>(i);
+  }
+  for (size_t i = 0; i < r.names.size(); ++i) {
+    if (*r.names[i] == name) return static_cast<ObjectClass>(kNumClasses + i);
+  }
+  return ObjectClass::kNone;
+}
+
 }  // namespace
 
 const char* ClassName(ObjectClass c) {
@@ -45,16 +56,10 @@ const char* ClassName(ObjectClass c) {
 }
 
 ObjectClass ClassFromName(const std::string& name) {
-  for (int i = 1; i < kNumClasses; ++i) {
-    if (name == kBuiltIn[i]) return static_cast<ObjectClass>(i);
-  }
   if (name == "unknown") return ObjectClass::kUnknown;
   Registry& r = Classes();
   std::lock_guard<std::mutex> lock(r.mu);
-  for (size_t i = 0; i < r.names.size(); ++i) {
-    if (*r.names[i] == name) return static_cast<ObjectClass>(kNumClasses + i);
-  }
-  return ObjectClass::kNone;
+  return FindLocked(r, name);
 }
 
 ObjectClass RegisterClass(const std::string& name) {
@@ -64,14 +69,9 @@ ObjectClass RegisterClass(const std::string& name) {
                          "\" is not a class name (lower-case letters, digits and '_', 1 to 32, "
                          "starting with a letter; not \"none\" or \"unknown\")");
   }
-  for (int i = 1; i < kNumClasses; ++i) {
-    if (name == kBuiltIn[i]) return static_cast<ObjectClass>(i);
-  }
   Registry& r = Classes();
   std::lock_guard<std::mutex> lock(r.mu);
-  for (size_t i = 0; i < r.names.size(); ++i) {
-    if (*r.names[i] == name) return static_cast<ObjectClass>(kNumClasses + i);
-  }
+  if (const ObjectClass known = FindLocked(r, name); known != ObjectClass::kNone) return known;
   if (kNumClasses + static_cast<int>(r.names.size()) > kMaxClassId) {
     throw InputError("", 0, "class",
                      "more than " + std::to_string(kMaxClassId) + " classes (\"" + name + "\")");

@@ -285,11 +285,11 @@ size_t MeshFile::vertices() const {
 namespace {
 
 // Reads the file with Assimp in this process (LoadMeshFile runs it in a child).
-MeshFile ReadMeshFile(const std::string& path, double scale) {
+MeshFile ReadMeshFile(const std::string& path, double scale, const std::string& sha256) {
   namespace fs = std::filesystem;
   MeshFile out;
   out.path = path;
-  out.sha256 = Sha256File(path);
+  out.sha256 = sha256;  // (LoadMeshFile hashed the file to find its cached reading)
 
   Assimp::Importer importer;
   importer.SetIOHandler(new RecordingIOSystem(path, out.sources));  // the importer owns it
@@ -464,14 +464,14 @@ namespace {
 // Assimp (as Debian builds it) stops the process on its internal checks (ai_assert) when a
 // file is malformed in some ways, and image decoders may fail as badly: the file is read in a
 // child process, so bad bytes are an error, never a crash of simip.
-MeshFile ReadInChild(const std::string& path, double scale) {
+MeshFile ReadInChild(const std::string& path, double scale, const std::string& sha256) {
   int fds[2];
-  if (pipe(fds) != 0) return ReadMeshFile(path, scale);
+  if (pipe(fds) != 0) return ReadMeshFile(path, scale, sha256);
   const pid_t pid = fork();
   if (pid < 0) {
     close(fds[0]);
     close(fds[1]);
-    return ReadMeshFile(path, scale);
+    return ReadMeshFile(path, scale, sha256);
   }
   if (pid == 0) {
     close(fds[0]);
@@ -480,7 +480,7 @@ MeshFile ReadInChild(const std::string& path, double scale) {
     for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) signal(sig, SIG_DFL);
     Writer w;
     try {
-      const MeshFile m = ReadMeshFile(path, scale);
+      const MeshFile m = ReadMeshFile(path, scale, sha256);
       w.Pod<uint8_t>(0);
       Encode(m, w);
     } catch (const InputError& e) {
@@ -648,13 +648,13 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
   std::string sha256;
   try {
     sha256 = Sha256File(path);
-  } catch (...) {
-    return ReadInChild(path, scale);  // its error names the problem
+  } catch (const InputError&) {
+    throw InputError(path, 0, "mesh", "cannot be read");
   }
   const std::string cache = MeshCachePath(path, scale, sha256);
   if (auto m = ReadMeshCache(cache, sha256)) return std::move(*m);
-  MeshFile m = ReadInChild(path, scale);
-  if (m.sha256 == sha256) WriteMeshCache(cache, m);
+  MeshFile m = ReadInChild(path, scale, sha256);
+  WriteMeshCache(cache, m);
   return m;
 }
 
