@@ -224,6 +224,20 @@ Appearance SurfaceModel::Render(const Eigen::Vector3d& origin_W, double yaw_rad,
     }
     if (extrude && q.z > 0.004f) hull_in.push_back(project(x, y, origin_W.z(), nullptr));
   }
+  // A container's inside is seen through its opening: an inside point (wall or floor) whose
+  // projection falls outside the projected rim is behind the wall nearest the camera, which was
+  // never seen and so has no points to hide it.
+  if (hole_floor >= 0) {
+    std::vector<cv::Point2f> rim_uv, opening;
+    for (size_t i = 0; i < n; ++i) {
+      if (p_O[i].z >= height - 0.003f) rim_uv.push_back(uv[i]);
+    }
+    if (rim_uv.size() >= 3) cv::convexHull(rim_uv, opening);
+    for (size_t i = 0; i < n && opening.size() >= 3; ++i) {
+      if (!(aff[i] & kHole) || p_O[i].z >= height - 0.003f || depth[i] < 0) continue;
+      if (cv::pointPolygonTest(opening, uv[i], true) < -0.5) depth[i] = -1.0f;
+    }
+  }
   std::vector<cv::Point2f> hull;
   cv::convexHull(hull_in, hull);
   cv::Rect box = cv::boundingRect(hull);

@@ -615,6 +615,54 @@ std::string SceneKey(sim::SceneSpec s) {
   return sim::SceneToJson(s).dump();
 }
 
+// A cup seen on one side of the camera and imagined on the other: its inside (the floor it
+// showed) is seen only through its rim there, the wall nearest the camera hides the rest. The
+// imagined hole pixels must be hole pixels of the cup rendered at that place (7% are not, at
+// the rim's edge); without the rim's clip the floor's points spilled over the near wall (a
+// double exposure) and 40% were not.
+TEST(Imagination, AContainersInsideIsSeenOnlyThroughItsRim) {
+  auto scene_with_cup_at = [](double x, double y) {
+    return sim::ParseScene(R"({"format": "simip-scene/1",
+      "box": {"asset": "box_a", "x": -0.25, "y": 0.0, "yaw_deg": 0},
+      "objects": [{"name": "yellow_cup", "asset": "yellow_cup", "x": )" +
+                               std::to_string(x) + R"(, "y": )" + std::to_string(y) +
+                               R"(, "yaw_deg": 0}]})",
+                           "s.json", Cat());
+  };
+  const Eigen::Vector2d from(0.33, 0.12), to(-0.05, -0.28);
+  auto capture = [&](const Eigen::Vector2d& at) {
+    sim::World world(scene_with_cup_at(at.x(), at.y()), Cat());
+    world.Settle();
+    return sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(),
+                             false);
+  };
+  const sim::Capture start = capture(from), truth = capture(to);
+  const planner::ParsedScene parsed = OracleParse(start);
+  const planner::Layer* cup = nullptr;
+  for (const auto& l : parsed.layers) {
+    if (l.cls == ObjectClass::kCup) cup = &l;
+  }
+  ASSERT_NE(cup, nullptr);
+  ASSERT_NE(cup->model, nullptr);
+  cv::Rect box;
+  const Eigen::Vector3d origin = cup->origin_W + Eigen::Vector3d(to.x() - from.x(),
+                                                                 to.y() - from.y(), 0.0);
+  const planner::Appearance a = cup->model->Render(origin, cup->yaw_rad, &box);
+  const cv::Mat& true_aff = truth.views[0].affordance;
+  int hole = 0, outside_opening = 0;
+  for (int y = 0; y < a.mask.rows; ++y) {
+    for (int x = 0; x < a.mask.cols; ++x) {
+      if (!a.mask.at<uchar>(y, x) || !(a.affordance.at<uchar>(y, x) & kHole)) continue;
+      const cv::Point p(box.x + x, box.y + y);
+      if (!cv::Rect(0, 0, true_aff.cols, true_aff.rows).contains(p)) continue;
+      ++hole;
+      if (!(true_aff.at<uchar>(p) & kHole)) ++outside_opening;
+    }
+  }
+  ASSERT_GT(hole, 500);
+  EXPECT_LT(outside_opening, hole / 10) << outside_opening << " of " << hole;
+}
+
 // The bench never runs on a training scene: no bench scene of the random or paper set equals a
 // scene `generate` draws, over the seeds the shipped networks were trained on (11, 12) and
 // others. Without the salt the random set's scene g of seed 11 was often episode g of
