@@ -190,7 +190,11 @@ def asset(name, cls, shape, color, mass, extra=None):
 
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
-    out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "..", "assets", "examples")
+    final = sys.argv[1] if len(sys.argv) > 1 else os.path.join(here, "..", "assets", "examples")
+    os.makedirs(final, exist_ok=True)
+    # Everything is written beside the folder first, then each file replaces its old version at
+    # once: a reader of the folder (a test, a running simip) never sees a half-written mesh.
+    out = os.path.join(final, f".tmp-{os.getpid()}")
     os.makedirs(out, exist_ok=True)
     assets = []
 
@@ -271,7 +275,10 @@ def main():
     for a in assets:
         with open(os.path.join(out, a["name"] + ".json"), "w") as f:
             f.write(json.dumps(a, indent=2) + "\n")
-    print(f"wrote {len(assets)} assets to {os.path.relpath(out)}")
+    for name in sorted(os.listdir(out)):
+        os.replace(os.path.join(out, name), os.path.join(final, name))
+    os.rmdir(out)
+    print(f"wrote {len(assets)} assets to {os.path.relpath(final)}")
 
 
 if __name__ == "__main__":
