@@ -86,4 +86,9 @@ int ClassIdEnd() {
   return kNumClasses + static_cast<int>(r.names.size());
 }
 
+bool IsDistractor(ObjectClass c) {
+  return c != ObjectClass::kNone && c != ObjectClass::kUnknown &&
+         std::string(ClassName(c)) == "distractor";
+}
+
 }  // namespace simip

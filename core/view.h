@@ -48,6 +48,9 @@ ObjectClass ClassFromName(const std::string& name);
 ObjectClass RegisterClass(const std::string& name);
 /// One past the largest id in use (kNumClasses when no user class is registered).
 int ClassIdEnd();
+/// Whether `c` is the class `distractor`: objects that are not part of the task (labelled like
+/// any other, never packed by the planner, never judged).
+bool IsDistractor(ObjectClass c);
 /// Whether `c` is one of the built-in classes (1…7).
 inline bool IsBuiltInClass(ObjectClass c) {
   return c != ObjectClass::kNone && static_cast<int>(c) < kNumClasses;

@@ -564,6 +564,7 @@ void ParsedScene::UpdateInsideBox() {
 }
 
 bool Layer::IsContainer() const {
+  if (IsDistractor(cls)) return false;  // (not the task's: nothing is packed into it)
   if (model && model->hole_floor >= 0) return true;
   return !rendered.affordance.empty() && cv::countNonZero(rendered.affordance & kHole) > 0;
 }
@@ -573,6 +574,8 @@ std::vector<int> ParsedScene::OutsideObjects() const {
   for (const Layer& l : layers) {
     // Top level outside the box, or resting on something that holds nothing (a plate): the
     // task wants every object in a compartment or in a container.
+    // Distractors are not the task's.
+    if (IsDistractor(l.cls)) continue;
     const Layer* p = l.parent ? Find(l.parent) : nullptr;
     if ((!p && !InBox(l.centroid)) || (p && !p->IsContainer())) out.push_back(l.id);
   }

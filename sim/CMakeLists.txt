@@ -19,6 +19,7 @@ add_library(simip_spec
   spec/asset.cc
   spec/box_geometry.cc
   spec/packability.cc
+  spec/distractors.cc
   spec/random_scene.cc
   spec/scene_spec.cc
 )

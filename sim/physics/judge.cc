@@ -103,7 +103,7 @@ SceneVerdict JudgeScene(const std::vector<BodyState>& states, const AssetCatalog
   std::vector<int> container_of(states.size(), -1);
   for (size_t i = 0; i < states.size(); ++i) {
     const BodyState& s = states[i];
-    if (s.is_box) continue;
+    if (s.is_box || IsDistractor(s.cls)) continue;  // (distractors are not the task's)
     const AssetDef& a = catalogue.Get(s.asset);
     ObjectVerdict v;
     v.body = static_cast<int>(i);
@@ -127,7 +127,7 @@ SceneVerdict JudgeScene(const std::vector<BodyState>& states, const AssetCatalog
       // point on or above its floor and below its rim; the innermost container wins.
       double best_r = 1e9;
       for (size_t t = 0; t < states.size(); ++t) {
-        if (t == i || states[t].is_box) continue;
+        if (t == i || states[t].is_box || IsDistractor(states[t].cls)) continue;
         const AssetDef& ta = catalogue.Get(states[t].asset);
         if (!ta.is_container() || ta.inner_radius() >= best_r) continue;
         if (TiltDeg(ta, states[t].X_WO, false) > 25.0) continue;  // tipped: holds nothing

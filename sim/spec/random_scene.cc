@@ -96,7 +96,8 @@ SceneSpec RandomScene(uint64_t seed, const AssetCatalogue& catalogue,
     rng.Shuffle(names);
   } else {
     for (const std::string& n : catalogue.ObjectNames()) {
-      if (!catalogue.Get(n).user) names.push_back(n);
+      const AssetDef& a = catalogue.Get(n);
+      if (!a.user && !IsDistractor(a.cls)) names.push_back(n);  // (the bundled task objects)
     }
     rng.Shuffle(names);
     const int total = static_cast<int>(names.size());

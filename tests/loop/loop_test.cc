@@ -19,6 +19,7 @@
 #include "sim/physics/world.h"
 #include "sim/physics/world_gripper.h"
 #include "sim/render/capture.h"
+#include "sim/spec/distractors.h"
 #include "sim/spec/packability.h"
 
 namespace simip::loop {
@@ -633,8 +634,7 @@ TEST(Imagination, AContainersInsideIsSeenOnlyThroughItsRim) {
   auto capture = [&](const Eigen::Vector2d& at) {
     sim::World world(scene_with_cup_at(at.x(), at.y()), Cat());
     world.Settle();
-    return sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(),
-                             false);
+    return sim::CaptureState(world.State(), Cat(), SharedRenderer(), CameraRig::Default(), false);
   };
   const sim::Capture start = capture(from), truth = capture(to);
   const planner::ParsedScene parsed = OracleParse(start);
@@ -645,8 +645,8 @@ TEST(Imagination, AContainersInsideIsSeenOnlyThroughItsRim) {
   ASSERT_NE(cup, nullptr);
   ASSERT_NE(cup->model, nullptr);
   cv::Rect box;
-  const Eigen::Vector3d origin = cup->origin_W + Eigen::Vector3d(to.x() - from.x(),
-                                                                 to.y() - from.y(), 0.0);
+  const Eigen::Vector3d origin =
+      cup->origin_W + Eigen::Vector3d(to.x() - from.x(), to.y() - from.y(), 0.0);
   const planner::Appearance a = cup->model->Render(origin, cup->yaw_rad, &box);
   const cv::Mat& true_aff = truth.views[0].affordance;
   int hole = 0, outside_opening = 0;
@@ -661,6 +661,52 @@ TEST(Imagination, AContainersInsideIsSeenOnlyThroughItsRim) {
   }
   ASSERT_GT(hole, 500);
   EXPECT_LT(outside_opening, hole / 10) << outside_opening << " of " << hole;
+}
+
+// Distractors are the scene's but not the task's: labelled with class `distractor` (instance,
+// class, amodal), left where they are by the planner, not judged; the design example with
+// three of them between and beside its objects is packed as without them.
+TEST(Distractors, LabelledLeftAloneAndNotJudged) {
+  sim::AssetCatalogue cat = Cat();
+  const std::vector<std::string> pool = sim::DistractorPool(cat);
+  sim::SceneSpec scene =
+      sim::LoadScene(std::string(SIMIP_SOURCE_DIR) + "/scenes/design_example.json", cat);
+  const size_t task_objects = scene.objects.size();
+  Rng rng(5);
+  sim::AddDistractors(scene, cat, pool, 3, rng);
+  ASSERT_EQ(scene.objects.size(), task_objects + 3);
+  sim::Renderer renderer(cat);
+  {
+    sim::World world(scene, cat);
+    world.Settle();
+    const sim::Capture cap =
+        sim::CaptureState(world.State(), cat, renderer, CameraRig::Default(), false);
+    int labelled = 0;
+    for (const ObjectLabel& o : cap.labels.objects) {
+      if (!IsDistractor(o.cls)) continue;
+      ++labelled;
+      EXPECT_EQ(std::string(ClassName(o.cls)), "distractor");
+      EXPECT_GT(cv::countNonZero(cap.views[0].instance == o.id), 50) << o.name;
+      EXPECT_GT(cv::countNonZero(cap.views[0].class_id == static_cast<int>(o.cls)), 50);
+      EXPECT_TRUE(cap.views[0].amodal.count(o.id)) << o.name;
+    }
+    EXPECT_EQ(labelled, 3);
+    // The judge sees the task's objects only.
+    const sim::SceneVerdict v = sim::JudgeScene(world.State(), cat, {}, {});
+    EXPECT_EQ(v.objects.size(), task_objects);
+  }
+  LoopOptions lo;
+  lo.method = *MethodFromName("simip");
+  lo.timing = false;
+  lo.keep_images = false;
+  const RunResult run = RunClosedLoop(scene, cat, &Dict(), renderer, lo);
+  EXPECT_TRUE(run.executed_success) << run.failure_class;
+  for (const StepRecord& s : run.steps) {
+    EXPECT_EQ(s.planned.object.rfind("distractor", 0), std::string::npos) << s.planned.object;
+  }
+  for (const std::string& name : run.outside_before) {
+    EXPECT_EQ(name.rfind("distractor", 0), std::string::npos) << name;
+  }
 }
 
 // The bench never runs on a training scene: no bench scene of the random or paper set equals a
