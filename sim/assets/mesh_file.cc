@@ -27,6 +27,27 @@
 #include "core/sha256.h"
 
 namespace simip::sim {
+
+std::shared_ptr<const TextureImage> TextureFromImage(const cv::Mat& bgr,
+                                                     const std::string& source) {
+  if (bgr.empty()) return nullptr;
+  cv::Mat rgb;
+  if (bgr.channels() == 1) {
+    cv::cvtColor(bgr, rgb, cv::COLOR_GRAY2RGB);
+  } else if (bgr.channels() == 4) {
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGRA2RGB);
+  } else {
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  }
+  if (rgb.depth() != CV_8U) rgb.convertTo(rgb, CV_8U, 1.0 / 257.0);
+  auto t = std::make_shared<TextureImage>();
+  t->width = rgb.cols;
+  t->height = rgb.rows;
+  t->rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
+  t->source = source;
+  return t;
+}
+
 namespace {
 
 constexpr size_t kMaxTriangles = 2'000'000;
@@ -73,25 +94,6 @@ class RecordingIOSystem : public Assimp::DefaultIOSystem {
 
 Eigen::Vector3f Linear(const aiColor4D& c) { return Eigen::Vector3f(c.r, c.g, c.b); }
 
-std::shared_ptr<const TextureImage> ImageOf(const cv::Mat& bgr, const std::string& source) {
-  if (bgr.empty()) return nullptr;
-  cv::Mat rgb;
-  if (bgr.channels() == 1) {
-    cv::cvtColor(bgr, rgb, cv::COLOR_GRAY2RGB);
-  } else if (bgr.channels() == 4) {
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGRA2RGB);
-  } else {
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  }
-  if (rgb.depth() != CV_8U) rgb.convertTo(rgb, CV_8U, 1.0 / 257.0);
-  auto t = std::make_shared<TextureImage>();
-  t->width = rgb.cols;
-  t->height = rgb.rows;
-  t->rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
-  t->source = source;
-  return t;
-}
-
 // The diffuse / base-colour texture of a material: an embedded one ("*N" or by name) or a file
 // relative to the mesh file.
 std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMaterial& mat,
@@ -122,7 +124,7 @@ std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMate
       img = bgra.clone();
     }
     if (img.empty()) warnings.push_back(mesh_path + ": embedded texture " + ref + " is unreadable");
-    return ImageOf(img, mesh_path + "#" + ref);
+    return TextureFromImage(img, mesh_path + "#" + ref);
   }
   std::filesystem::path p(ref);
   if (p.is_relative()) p = dir / p;
@@ -137,7 +139,7 @@ std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMate
     warnings.push_back("texture " + p.string() + " is unreadable; the material's colour is used");
     return nullptr;
   }
-  return ImageOf(img, p.string());
+  return TextureFromImage(img, p.string());
 }
 
 MeshMaterial MaterialOf(const aiScene& scene, const aiMaterial& mat,
@@ -652,7 +654,12 @@ MeshFile LoadMeshFile(const std::string& path, double scale) {
     throw InputError(path, 0, "mesh", "cannot be read");
   }
   const std::string cache = MeshCachePath(path, scale, sha256);
-  if (auto m = ReadMeshCache(cache, sha256)) return std::move(*m);
+  if (auto m = ReadMeshCache(cache, sha256)) {
+    // The key is the absolute path; the reading names the file as this caller does (a cached
+    // reading made through a relative path from another folder named it by that path).
+    m->path = path;
+    return std::move(*m);
+  }
   MeshFile m = ReadInChild(path, scale, sha256);
   WriteMeshCache(cache, m);
   return m;

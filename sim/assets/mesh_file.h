@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,9 @@ struct TextureImage {
   std::vector<uint8_t> rgb;  ///< width × height × 3, sRGB
   std::string source;        ///< the file it came from ("file.glb#0" when embedded)
 };
+
+/// A texture from an OpenCV image (BGR, BGRA or grey; 8 or 16 bit); null for an empty one.
+std::shared_ptr<const TextureImage> TextureFromImage(const cv::Mat& bgr, const std::string& source);
 
 /// One material of a mesh file: its base colour, and its texture if it has one.
 struct MeshMaterial {

@@ -126,5 +126,20 @@ TEST_F(MeshCache, ADamagedEntryIsNotUsed) {
   ExpectSame(fresh, Load());
 }
 
+// A reading cached through a relative path (from the file's folder) and loaded again through
+// the absolute one names the file as the second caller does: a test in another folder once got
+// the relative name, which it could not open.
+TEST_F(MeshCache, ACachedReadingNamesTheFileAsItsCallerDoes) {
+  const fs::path here = fs::current_path();
+  fs::current_path(dir_);
+  const MeshFile relative = LoadMeshFile("sq.obj", 1.0);
+  fs::current_path(here);
+  EXPECT_EQ(relative.path, "sq.obj");
+  EXPECT_EQ(CacheEntries(), 1u);
+  const MeshFile absolute = Load();
+  EXPECT_EQ(CacheEntries(), 1u);  // (the same entry: the key is the absolute path)
+  EXPECT_EQ(absolute.path, (dir_ / "sq.obj").string());
+}
+
 }  // namespace
 }  // namespace simip::sim
