@@ -1,4 +1,5 @@
 // simip generate / verify: synthetic datasets (sim/dataset).
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -6,6 +7,7 @@
 #include "app/commands.h"
 #include "core/errors.h"
 #include "sim/dataset/generator.h"
+#include "sim/render/capture.h"
 
 namespace simip::app {
 namespace {
@@ -46,25 +48,20 @@ std::vector<sim::SplitDef> ParseSplits(const std::string& arg) {
   return out;
 }
 
-sim::Randomize ParseRandomize(const std::string& arg) {
-  sim::Randomize r;
-  for (const std::string& item : SplitList(arg)) {
-    if (item == "lighting")
-      r.lighting = true;
-    else if (item == "table")
-      r.table = true;
-    else if (item == "camera")
-      r.camera = true;
-    else if (item == "noise")
-      r.noise = true;
-    else if (item == "all")
-      r = {true, true, true, true};
-    else if (!item.empty()) {
-      throw InputError("--randomize", 0, "",
-                       "unknown '" + item + "' (lighting, table, camera, noise, all)");
+/// `coco`, `bop` or both, comma-separated, in DatasetSpec::formats' order.
+std::vector<std::string> ParseFormats(const std::string& arg) {
+  std::vector<std::string> given = SplitList(arg), out;
+  for (const std::string& f : given) {
+    if (!f.empty() &&
+        std::count(sim::kDatasetOutputFormats.begin(), sim::kDatasetOutputFormats.end(), f) == 0) {
+      throw InputError("--format", 0, "", "unknown format '" + f + "' (coco, bop or coco,bop)");
     }
   }
-  return r;
+  for (const std::string& f : sim::kDatasetOutputFormats) {
+    if (std::count(given.begin(), given.end(), f)) out.push_back(f);
+  }
+  if (out.empty()) throw InputError("--format", 0, "", "no format given (coco, bop or coco,bop)");
+  return out;
 }
 
 }  // namespace
@@ -92,9 +89,22 @@ int RunGenerate(const GenerateArgs& args) {
   s.png_compression = args.png_compression;
   s.occluder_free = args.occluder_free;
   s.vis = args.vis;
+  s.formats = ParseFormats(args.format);
   if (!args.common.objects.empty())
     s.objects = sim::ParseObjectList(args.common.objects, Catalogue(args.common));
-  s.randomize = ParseRandomize(args.randomize);
+  s.randomize = sim::Randomize::Parse(args.randomize);
+  s.shadows = args.shadows == "on";
+  s.textures_dir = args.textures;
+  {
+    sim::RenderFlags flags;
+    sim::ParseChannels(args.channels, &flags);  // (InputError on an unknown name)
+    if (flags.normals) s.channels.push_back("normals");
+    if (flags.nocs) s.channels.push_back("nocs");
+  }
+  if (!s.textures_dir.empty() && !s.randomize.look.textures && !s.randomize.look.background) {
+    throw InputError("--textures", 0, "",
+                     "textures are drawn by --randomize textures (or background)");
+  }
   if (args.folds > 0) {
     s.folds = args.folds;
     s.splits.clear();
@@ -116,7 +126,9 @@ int RunGenerate(const GenerateArgs& args) {
                 o.jobs,
                 r.skipped ? (", " + std::to_string(r.skipped) + " already there").c_str() : "");
     if (r.merged) {
-      std::printf("dataset in %s: annotations.json, manifest.json, images/\n", o.out.c_str());
+      std::printf("dataset in %s: %smanifest.json%s\n", o.out.c_str(),
+                  s.Writes("coco") ? "annotations.json, images/, " : "",
+                  s.Writes("bop") ? ", bop/" : "");
     } else {
       std::printf("shard %d/%d written to %s; join with `simip merge DIR… --out OUT`\n",
                   o.shard_index, o.num_shards, o.out.c_str());

@@ -1,52 +1,92 @@
+#include <algorithm>
 #include <cstdio>
 
 #include "app/commands.h"
 #include "core/errors.h"
 #include "core/io.h"
+#include "core/rng.h"
 #include "loop/bench.h"
+#include "sim/dataset/generator.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
 #include "sim/render/renderer.h"
+#include "sim/spec/distractors.h"
 
 namespace simip::app {
 
 int RunRender(const RenderArgs& args) {
-  const auto& catalogue = Catalogue(args.common);
-  const sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
+  // --randomize: the kinds generate draws per capture that apply to one render.
+  sim::Randomize r = sim::Randomize::Parse(args.randomize);
+  {
+    // `all` is every kind render draws; naming camera or noise is refused below.
+    const auto items = SplitList(args.randomize);
+    auto named = [&](const char* k) {
+      return std::find(items.begin(), items.end(), k) != items.end();
+    };
+    if (named("all")) {
+      r.camera = named("camera");
+      r.noise = named("noise");
+    }
+  }
+  sim::RenderFlags flags;
+  sim::ParseChannels(args.channels, &flags);
+  if (r.camera || r.noise) {
+    throw InputError("--randomize", 0, "",
+                     std::string("'") + (r.camera ? "camera" : "noise") +
+                         "' is generate's (it records the draw per capture); render draws the "
+                         "others");
+  }
+  if (!args.textures.empty() && !r.look.textures && !r.look.background) {
+    throw InputError("--textures", 0, "",
+                     "textures are drawn by --randomize textures (or background)");
+  }
+  sim::AssetCatalogue catalogue = Catalogue(args.common);
+  sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
+  if (r.distractors) {
+    const std::vector<std::string> pool = sim::DistractorPool(catalogue);
+    Rng rng(Rng::Derive(args.common.seed, 0xD157));
+    sim::AddDistractors(scene, catalogue, pool, 1 + static_cast<int>(rng.Below(4)), rng);
+  }
   sim::World world(scene, catalogue);
   const sim::SettleResult settle = world.Settle();
   const auto states = world.State();
   sim::Renderer renderer(catalogue);
   const CameraRig rig = CameraRig::Default(args.scale);
-  // --randomize: the kinds generate draws per capture that apply to one render.
-  bool lighting = args.randomize_appearance, table = args.randomize_appearance;
-  for (const std::string& item : SplitList(args.randomize)) {
-    if (item == "lighting" || item == "all") lighting = true;
-    if (item == "table" || item == "all") table = true;
-    if (item == "camera" || item == "noise") {
-      throw InputError("--randomize", 0, "",
-                       "'" + item +
-                           "' is generate's (it records the draw per capture); render draws "
-                           "lighting and table");
-    }
-    if (item != "lighting" && item != "table" && item != "all" && item != "camera" &&
-        item != "noise" && !item.empty()) {
-      throw InputError("--randomize", 0, "", "unknown '" + item + "' (lighting, table, all)");
-    }
-  }
+  if (args.randomize_appearance) r.lighting = r.table = true;
   const sim::Appearance drawn = sim::Appearance::Random(args.common.seed);
   sim::Appearance appearance;
-  if (lighting) {
+  if (r.lighting) {
     appearance.light_dir_W = drawn.light_dir_W;
     appearance.ambient = drawn.ambient;
     appearance.diffuse = drawn.diffuse;
   }
-  if (table) appearance.table_color = drawn.table_color;
-  const sim::Capture capture =
-      sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance);
+  if (r.table) appearance.table_color = drawn.table_color;
+  sim::Look look;
+  if (args.shadows == "on" || r.look.any()) {
+    const sim::TextureSet textures =
+        args.textures.empty() ? sim::TextureSet() : sim::TextureSet::FromDir(args.textures);
+    sim::Look base;
+    base.shadows = args.shadows == "on";
+    std::vector<int> ids;
+    int box = 0;
+    for (const sim::BodyState& s : states) {
+      ids.push_back(s.id);
+      if (s.is_box) box = s.id;
+    }
+    look = sim::DrawLook(r.look, base, Rng::Derive(args.common.seed, 0x100C), textures, ids, box);
+  }
+  sim::Capture capture =
+      sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance, flags, look);
+  if (look.on) {
+    for (View& v : capture.views) {
+      sim::ApplyOptics(look, v.rgb);
+      sim::ApplyJpeg(look, v.rgb);
+    }
+    WriteJsonAtomic(args.common.out + "/look.json", look.ToJson());
+  }
   sim::WriteCapture(args.common.out, capture);
   if (!args.top_only) sim::WriteIpm(args.common.out, capture);
-  if (args.random_scene || loop::ParseBenchSceneId(args.scene)) {
+  if ((args.random_scene || loop::ParseBenchSceneId(args.scene)) && !r.distractors) {
     WriteJsonAtomic(args.common.out + "/scene.json", sim::SceneToJson(scene));
   }
   if (!args.common.quiet) {

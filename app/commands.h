@@ -14,7 +14,10 @@ struct RenderArgs {
   bool random_scene = false;
   bool top_only = false;
   bool randomize_appearance = false;  ///< the same as randomize = "lighting,table"
-  std::string randomize;              ///< generate's kinds: lighting, table (camera, noise: no)
+  std::string randomize;              ///< generate's kinds but camera and noise
+  std::string shadows = "off";        ///< on | off
+  std::string textures;               ///< --textures DIR
+  std::string channels;               ///< --channels normals,nocs
   double scale = 1.0;
 };
 /// `simip render`: settle, render every camera, write images and labels.json. Returns the
@@ -179,11 +182,15 @@ struct GenerateArgs {
   std::string split = "train,val,test";
   int folds = 0;
   std::string randomize;
+  std::string shadows = "off";  ///< on | off
+  std::string textures;         ///< --textures DIR
+  std::string channels;         ///< --channels normals,nocs
   double scale = 1.0;
   int episode_length = 6;
   int png_compression = 1;
   bool occluder_free = false;
   int vis = 8;
+  std::string format = "coco";  ///< --format coco,bop
 };
 /// `simip generate`: a synthetic COCO dataset (README "Datasets").
 int RunGenerate(const GenerateArgs& args);

@@ -107,6 +107,31 @@ void AddBoxLayoutOption(CLI::App& cmd, std::string& value) {
       ->capture_default_str();
 }
 
+/// The dataset look's flags, on render and generate; `randomize_help` lists the kinds.
+void AddChannelsOption(CLI::App& cmd, std::string& channels) {
+  cmd.add_option("--channels", channels,
+                 "geometry channels besides the labels, as 16-bit PNGs: normals (camera frame), "
+                 "nocs (object coordinates normalised by the object's bounding box)");
+}
+
+void AddLookOptions(CLI::App& cmd, std::string& randomize, std::string& shadows,
+                    std::string& textures, const char* randomize_help) {
+  cmd.add_option("--randomize", randomize, randomize_help);
+  cmd.add_option("--shadows", shadows,
+                 "the dataset look with the key light's shadows (soft, shadow-mapped) in every "
+                 "image; --randomize shadows draws them instead")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd.add_option("--textures", textures,
+                 "a folder of images (png, jpg, bmp, tif): every randomised texture comes from "
+                 "it (default: the built-in procedural wood, fabric, noise, stripes, marble)");
+}
+
+constexpr const char* kLookKinds =
+    "distractors (1-4 objects that are not the task's), textures (table, box, objects), materials "
+    "(specular, roughness), shadows, background, "
+    "blur, exposure (and white balance), jpeg";
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,9 +147,12 @@ int main(int argc, char** argv) {
   c_render->add_flag("--random-scene", render.random_scene, "draw a random scene from --seed");
   AddObjectsOption(*c_render, render.common);
   c_render->add_flag("--top-only", render.top_only, "render the top camera only");
-  c_render->add_option("--randomize", render.randomize,
-                       "lighting,table (or all): drawn from --seed as generate draws them per "
-                       "capture (camera and noise are generate's: it records them per capture)");
+  static const std::string render_kinds =
+      std::string("kinds drawn from --seed as generate draws them per capture: lighting, table, ") +
+      kLookKinds + " (or all); camera and noise are generate's (it records them per capture)";
+  AddLookOptions(*c_render, render.randomize, render.shadows, render.textures,
+                 render_kinds.c_str());
+  AddChannelsOption(*c_render, render.channels);
   c_render->add_flag("--randomize-appearance", render.randomize_appearance,
                      "the same as --randomize lighting,table");
   AddScaleOption(*c_render, render.scale);
@@ -318,7 +346,14 @@ int main(int argc, char** argv) {
   c_generate->add_option("--folds", generate.folds, "k folds instead of --split")
       ->check(CLI::Range(2, 100))
       ->excludes(o_split);
-  c_generate->add_option("--randomize", generate.randomize, "lighting,table,camera,noise (or all)");
+  static const std::string generate_kinds =
+      std::string(
+          "kinds drawn per capture and recorded per image: lighting, table, camera, "
+          "noise, ") +
+      kLookKinds + " (or all)";
+  AddLookOptions(*c_generate, generate.randomize, generate.shadows, generate.textures,
+                 generate_kinds.c_str());
+  AddChannelsOption(*c_generate, generate.channels);
   AddScaleOption(*c_generate, generate.scale);
   c_generate
       ->add_option("--captures-per-scene,--episode-length", generate.episode_length,
@@ -337,6 +372,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 10000000));
   c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
       ->check(CLI::Range(0, 9));
+  c_generate
+      ->add_option("--format", generate.format,
+                   "what to write: coco (images/, annotations.json), bop (bop/, as bop_toolkit "
+                   "reads it) or coco,bop")
+      ->capture_default_str();
 
   simip::app::VerifyArgs verify;
   auto* c_verify = app.add_subcommand("verify", "check a dataset against its manifest");

@@ -14,6 +14,45 @@
 namespace simip::sim {
 namespace {
 
+/// Generates `o` into a temporary folder once per iteration; reports captures per second.
+void TimeGenerate(benchmark::State& state, GenerateOptions o, const std::string& folder) {
+  o.out = std::filesystem::temp_directory_path().string() + "/" + folder;
+  o.quiet = true;
+  int captures = 0;
+  for (auto _ : state) {
+    std::filesystem::remove_all(o.out);
+    GenerateDataset(o);
+    captures += o.spec.captures;
+  }
+  std::filesystem::remove_all(o.out);
+  state.counters["captures_per_s"] = benchmark::Counter(captures, benchmark::Counter::kIsRate);
+}
+
+/// Two worker processes (--jobs 2, this machine's cores), top camera with labels, 60 captures
+/// (10 scenes of 6): the flat look, shadows and textures, and every kind of the look. First in
+/// the file: generate forks its workers, which must happen before this process renders.
+void BM_GenerateTwoJobs(benchmark::State& state) {
+  GenerateOptions o;
+  o.jobs = 2;
+  o.spec.captures = 60;
+  o.spec.seed = 1;
+  if (state.range(0) == 1) o.spec.randomize = Randomize::Parse("shadows,textures");
+  if (state.range(0) == 2) {
+    o.spec.randomize = Randomize::Parse("textures,materials,shadows,background,blur,exposure,jpeg");
+  }
+  TimeGenerate(state, o, "simip_look_bench");
+  state.SetLabel(state.range(0) == 0   ? "flat look"
+                 : state.range(0) == 1 ? "shadows and textures"
+                                       : "every kind of the look");
+}
+BENCHMARK(BM_GenerateTwoJobs)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime()
+    ->Iterations(2);
+
 View FullView() {
   const auto& cat = AssetCatalogue::Default();
   RandomSceneOptions o;
@@ -50,21 +89,11 @@ BENCHMARK(BM_EncodeRgbPng)->Arg(1)->Arg(3)->Arg(6)->Unit(benchmark::kMillisecond
 
 /// One process (--jobs 1), full resolution: episodes of 6 captures, everything written.
 void BM_GenerateOneProcess(benchmark::State& state) {
-  const std::string dir = std::filesystem::temp_directory_path().string() + "/simip_dataset_bench";
-  int captures = 0;
-  for (auto _ : state) {
-    std::filesystem::remove_all(dir);
-    GenerateOptions o;
-    o.out = dir;
-    o.quiet = true;
-    o.spec.captures = 12;
-    o.spec.seed = 1;
-    o.spec.all_cameras = state.range(0) != 0;
-    GenerateDataset(o);
-    captures += o.spec.captures;
-  }
-  std::filesystem::remove_all(dir);
-  state.counters["captures_per_s"] = benchmark::Counter(captures, benchmark::Counter::kIsRate);
+  GenerateOptions o;
+  o.spec.captures = 12;
+  o.spec.seed = 1;
+  o.spec.all_cameras = state.range(0) != 0;
+  TimeGenerate(state, o, "simip_dataset_bench");
   state.SetLabel(state.range(0) ? "all five cameras" : "top camera");
 }
 BENCHMARK(BM_GenerateOneProcess)

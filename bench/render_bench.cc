@@ -45,6 +45,41 @@ BENCHMARK(BM_RenderTop)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+/// The top view 1024×768 with every label and the amodal masks in the dataset look: 0 shadows
+/// alone, 1 shadows and textures (table, box, objects), 2 those with materials, 3 the look's
+/// per-pixel lighting alone (no shadows, no textures). Per frame the
+/// scene is set again (as generate does per capture), so the shadow map is redrawn each time.
+void BM_RenderTopLook(benchmark::State& state) {
+  const auto& cat = AssetCatalogue::Default();
+  Renderer r(cat);
+  const auto states = Settled(kSeed);
+  std::vector<int> ids;
+  int box = 0;
+  for (const BodyState& s : states) {
+    ids.push_back(s.id);
+    if (s.is_box) box = s.id;
+  }
+  LookKinds kinds;
+  kinds.textures = state.range(0) >= 1;
+  kinds.materials = state.range(0) >= 2;
+  Look base;
+  base.shadows = state.range(0) <= 2;
+  kinds.textures = kinds.textures && state.range(0) <= 2;
+  const Look look = DrawLook(kinds, base, 3, TextureSet(), ids, box);
+  const Camera cam = CameraRig::Default().top;
+  r.SetScene(DrawablesFromState(states), {}, look);
+  r.Render(cam);  // warm-up: shader compile, texture upload
+  for (auto _ : state) {
+    r.SetScene(DrawablesFromState(states), {}, look);
+    benchmark::DoNotOptimize(r.Render(cam));
+  }
+  state.SetLabel(state.range(0) == 0   ? "shadows"
+                 : state.range(0) == 1 ? "shadows, textures"
+                 : state.range(0) == 2 ? "shadows, textures, materials"
+                                       : "per-pixel lighting alone");
+}
+BENCHMARK(BM_RenderTopLook)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_RenderAllFive(benchmark::State& state) {
   const auto& cat = AssetCatalogue::Default();
   Renderer r(cat);

@@ -67,6 +67,12 @@ struct View {
   cv::Mat affordance;  ///< CV_8UC1, AffordanceBit mask of the visible surface
   cv::Mat part;        ///< CV_8UC1, compartment number (1…n) on box floors, else 0
   std::map<int, cv::Mat> amodal;  ///< object id → CV_8UC1 mask (255) of the whole object
+  /// On request (RenderFlags): CV_16UC3, the surface normal n in the camera frame (x right,
+  /// y down, z forward) as 65535 (n + 1) / 2, channels in x, y, z order; 0 where nothing is.
+  cv::Mat normals;
+  /// On request: CV_16UC3, object coordinates normalised by the object's bounding box (NOCS:
+  /// its centre 0.5, its diagonal 1) as 65535 v, x, y, z order; 0 off objects.
+  cv::Mat nocs;
 };
 
 }  // namespace simip

@@ -41,6 +41,7 @@ endif()
 
 # simip::sim — the Bullet world and the OSMesa renderer.
 add_library(simip_sim
+  dataset/bop.cc
   dataset/coco.cc
   dataset/generator.cc
   physics/executor.cc
@@ -50,7 +51,9 @@ add_library(simip_sim
   render/capture.cc
   render/mesh.cc
   render/ipm.cc
+  render/look.cc
   render/renderer.cc
+  render/renderer_look.cc
 )
 add_library(simip::sim ALIAS simip_sim)
 target_link_libraries(simip_sim PUBLIC simip::spec PRIVATE PkgConfig::OSMESA ${BULLET_LIBRARIES})

@@ -29,11 +29,13 @@
 #include "core/labels.h"
 #include "core/rng.h"
 #include "core/sha256.h"
+#include "sim/dataset/bop.h"
 #include "sim/dataset/coco.h"
 #include "sim/physics/executor.h"
 #include "sim/physics/world_gripper.h"
 #include "sim/render/capture.h"
 #include "sim/render/ipm.h"
+#include "sim/spec/distractors.h"
 
 namespace simip::sim {
 namespace fs = std::filesystem;
@@ -97,14 +99,12 @@ struct CaptureRandom {
   Eigen::Vector3d jitter_t_m = Eigen::Vector3d::Zero();
   double rgb_sigma = 0, depth_sigma_m = 0;
   uint64_t noise_seed = 0;
+  Look look;  ///< the dataset look (off: the flat look)
 
   Json ToJson(const Randomize& r) const {
     Json j;
     Json applied = Json::array();
-    if (r.lighting) applied.push_back("lighting");
-    if (r.table) applied.push_back("table");
-    if (r.camera) applied.push_back("camera");
-    if (r.noise) applied.push_back("noise");
+    for (const std::string& k : r.Names()) applied.push_back(k);
     j["applied"] = applied;
     j["table_color"] = Vec(appearance.table_color);
     j["light_dir_W"] = Vec(appearance.light_dir_W);
@@ -114,6 +114,7 @@ struct CaptureRandom {
     j["camera_jitter_t_m"] = Vec(jitter_t_m);
     j["rgb_noise_sigma"] = rgb_sigma;
     j["depth_noise_sigma_m"] = depth_sigma_m;
+    if (look.on) j["look"] = look.ToJson();
     return j;
   }
 };
@@ -218,9 +219,12 @@ const IpmMapper& CachedIpmMapper(const std::vector<Camera>& sides, const Camera&
 }
 
 /// Encodes the images, writes them atomically, then the fragment (the capture's COCO images
-/// and annotations and its files' hashes).
-void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob& job) {
+/// and annotations, its BOP entries and its files' hashes).
+void WriteCaptureJob(const std::string& out, const DatasetSpec& spec,
+                     const std::map<std::string, int>& bop_ids, CaptureJob& job) {
   Json images = Json::array(), annotations = Json::array(), files = Json::array();
+  Json bop_entries = Json::array();
+  const bool coco = spec.Writes("coco"), bop = spec.Writes("bop");
   const std::string id = CaptureId(job.capture);
   const std::string rel_dir = "images/" + job.split + "/";
   const Json random_json = job.random.ToJson(spec.randomize);
@@ -230,7 +234,9 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
     const std::string stem = rel_dir + id + (vi == 0 ? "" : "_" + v.camera.name);
     const int image_id = job.capture * kMaxViews + static_cast<int>(vi) + 1;
 
-    cv::Mat depth_mm;
+    cv::Mat depth_mm, depth_m = v.depth;  // (depth_m: metres as written, noise included)
+    // The camera: optics, sensor noise, then the JPEG round trip.
+    if (job.random.look.on) ApplyOptics(job.random.look, v.rgb);
     if (spec.randomize.noise) {
       cv::Mat rgb = v.rgb.clone();
       uint8_t* p = rgb.ptr<uint8_t>(0);
@@ -244,10 +250,21 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
       for (size_t i = 0, n = d.total(); i < n; ++i) {
         if (q[i] > 0) q[i] += static_cast<float>(job.random.depth_sigma_m * gauss.Next());
       }
+      depth_m = d;
       d.convertTo(depth_mm, CV_16UC1, 1000.0);
     } else {
       v.depth.convertTo(depth_mm, CV_16UC1, 1000.0);
     }
+    if (job.random.look.on) ApplyJpeg(job.random.look, v.rgb);
+    if (bop) {
+      const int im_id = job.step * static_cast<int>(job.views.size()) + static_cast<int>(vi);
+      BopView b = MakeBopView(v, depth_m, job.labels, bop_ids, job.split, job.episode, im_id);
+      for (const auto& [rel, mat] : b.pngs) {
+        WritePngListed(out, rel, mat, spec.png_compression, files);
+      }
+      bop_entries.push_back(std::move(b.entry));
+    }
+    if (!coco) continue;
     const std::pair<const char*, const cv::Mat*> pngs[] = {{"rgb", &v.rgb},
                                                            {"depth", &depth_mm},
                                                            {"instance", &v.instance},
@@ -267,6 +284,14 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
       const std::string rel = stem + "_" + kind + ".png";
       WritePngListed(out, rel, *mat, spec.png_compression, files);
       if (std::string(kind) != "rgb") image[std::string(kind) + "_file"] = rel;
+    }
+    // The geometry channels asked for (`--channels`).
+    for (const auto& [kind, mat] : {std::pair<const char*, const cv::Mat*>{"normals", &v.normals},
+                                    std::pair<const char*, const cv::Mat*>{"nocs", &v.nocs}}) {
+      if (mat->empty()) continue;
+      const std::string rel = stem + "_" + kind + ".png";
+      WritePngListed(out, rel, *mat, spec.png_compression, files);
+      image[std::string(kind) + "_file"] = rel;
     }
     if (job.capture < spec.vis) {
       // Colour previews beside the label images of the first captures (`--vis`).
@@ -326,7 +351,7 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
       annotations.push_back(a);
     }
   }
-  if (job.views.size() > 1) {
+  if (coco && job.views.size() > 1) {
     // The IPM pair: the top view made from the side views (as seen, noise included) beside the
     // true top view and its labels.
     const std::vector<View> sides(job.views.begin() + 1, job.views.end());
@@ -357,6 +382,7 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
   frag["split"] = job.split;
   frag["images"] = images;
   frag["annotations"] = annotations;
+  if (bop) frag["bop"] = bop_entries;
   frag["files"] = files;
   WriteFileAtomic(FragmentPath(out, job.capture), frag.dump() + "\n");
 }
@@ -365,9 +391,11 @@ void WriteCaptureJob(const std::string& out, const DatasetSpec& spec, CaptureJob
 /// action; at most two captures wait, so memory stays flat.
 class Writer {
  public:
-  Writer(std::string out, const DatasetSpec& spec, std::function<void()> on_done)
+  Writer(std::string out, const DatasetSpec& spec, std::map<std::string, int> bop_ids,
+         std::function<void()> on_done)
       : out_(std::move(out)),
         spec_(spec),
+        bop_ids_(std::move(bop_ids)),
         on_done_(std::move(on_done)),
         thread_([this] { Loop(); }) {}
   ~Writer() {
@@ -405,7 +433,7 @@ class Writer {
         job = std::move(queue_.front());
       }
       try {
-        WriteCaptureJob(out_, spec_, job);
+        WriteCaptureJob(out_, spec_, bop_ids_, job);
       } catch (...) {
         std::lock_guard lock(mu_);
         failure_ = std::current_exception();
@@ -424,6 +452,7 @@ class Writer {
 
   std::string out_;
   const DatasetSpec& spec_;
+  std::map<std::string, int> bop_ids_;
   std::function<void()> on_done_;
   std::mutex mu_;
   std::condition_variable cv_;
@@ -437,6 +466,14 @@ class Writer {
 /// compartment, on a container or on the table, a rotation in 15° steps, a flip for
 /// two-pose objects. The data-collecting robot knows its objects (this is the generator, not a
 /// planner): it computes the gripper's target from the object's true bounds.
+/// The assets a dataset draws from: the bundled ones and the user's, and with `--randomize
+/// distractors` the procedural distractors.
+AssetCatalogue DatasetCatalogue(const GenerateOptions& o) {
+  AssetCatalogue c = AssetCatalogue::WithUserDirs(o.assets_dir);
+  if (o.spec.randomize.distractors) DistractorPool(c);
+  return c;
+}
+
 GripperCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
                             const AssetCatalogue& catalogue, const Camera& top,
                             const cv::Mat& depth, bool* any) {
@@ -447,7 +484,7 @@ GripperCommand RandomAction(Rng& rng, const std::vector<BodyState>& states,
   for (const auto& s : states) {
     if (s.is_box) {
       box = &s;
-    } else if (s.X_WO.translation().z() > -0.05) {
+    } else if (s.X_WO.translation().z() > -0.05 && !IsDistractor(s.cls)) {  // (not the task's)
       objects.push_back(&s);
       if (catalogue.Get(s.asset).is_container()) containers.push_back(&s);
     }
@@ -524,10 +561,16 @@ SceneSpec EpisodeScene(uint64_t seed, int episode, const AssetCatalogue& catalog
 namespace {
 
 /// Replays episode `e` from its start and hands the captures marked in `need` to the writer.
-void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer, int e,
-                const std::vector<bool>& need, Writer& writer) {
+void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer,
+                const TextureSet& textures, int e, const std::vector<bool>& need, Writer& writer) {
   const uint64_t episode_seed = Rng::Derive(spec.seed, static_cast<uint64_t>(e));
-  World world(EpisodeScene(spec.seed, e, catalogue, spec.objects), catalogue);
+  SceneSpec scene = EpisodeScene(spec.seed, e, catalogue, spec.objects);
+  if (spec.randomize.distractors) {
+    Rng rng(Rng::Derive(episode_seed, 0xD157));
+    AddDistractors(scene, catalogue, DistractorNames(catalogue), 1 + static_cast<int>(rng.Below(4)),
+                   rng);
+  }
+  World world(scene, catalogue);
   world.Settle();
   Rng action_rng(Rng::Derive(episode_seed, kActionSalt));
   const CameraRig base = CameraRig::Default(spec.scale);
@@ -547,14 +590,32 @@ void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Render
       world.Settle();
     }
     // Later captures depend on this one's top depth; render it even when it exists already.
-    const CaptureRandom random = DrawRandom(
-        spec.randomize, Rng::Derive(episode_seed, kCaptureSalt + static_cast<uint64_t>(p)));
+    const uint64_t capture_seed =
+        Rng::Derive(episode_seed, kCaptureSalt + static_cast<uint64_t>(p));
+    CaptureRandom random = DrawRandom(spec.randomize, capture_seed);
     CameraRig rig = base;
     rig.top = Jitter(base.top, random);
     for (auto& s : rig.side) s = Jitter(s, random);
     const std::vector<BodyState> states = world.State();
+    if (spec.shadows || spec.randomize.look.any()) {
+      Look look_base;
+      look_base.shadows = spec.shadows;
+      std::vector<int> ids;
+      int box = 0;
+      for (const BodyState& s : states) {
+        ids.push_back(s.id);
+        if (s.is_box) box = s.id;
+      }
+      random.look = DrawLook(spec.randomize.look, look_base, Rng::Derive(capture_seed, 0x100C),
+                             textures, ids, box);
+    }
     const bool all = need[p] && spec.all_cameras;
-    Capture cap = CaptureState(states, catalogue, renderer, rig, all, random.appearance);
+    RenderFlags flags;
+    for (const std::string& c : spec.channels) {
+      if (need[p]) ParseChannels(c, &flags);
+    }
+    Capture cap =
+        CaptureState(states, catalogue, renderer, rig, all, random.appearance, flags, random.look);
     prev_top = cap.views[0].camera;
     prev_depth = cap.views[0].depth;
     if (!need[p]) continue;
@@ -571,8 +632,13 @@ void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Render
         for (const auto& s : states) {
           if (s.is_box || s.id == inst) alone.push_back(s);
         }
-        renderer.SetScene(DrawablesFromState(alone), random.appearance);
-        job.free_rgb[inst] = renderer.Render(top.camera, RenderFlags{false, false}).rgb;
+        renderer.SetScene(DrawablesFromState(alone), random.appearance, random.look);
+        cv::Mat free = renderer.Render(top.camera, RenderFlags{false, false}).rgb;
+        if (random.look.on) {
+          ApplyOptics(random.look, free);
+          ApplyJpeg(random.look, free);
+        }
+        job.free_rgb[inst] = free;
       }
     }
     job.capture = e * spec.episode_length + p;
@@ -599,13 +665,15 @@ std::vector<bool> Missing(const std::string& out, const DatasetSpec& spec, int e
 
 void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
                const std::function<void()>& on_done) {
-  const AssetCatalogue catalogue = AssetCatalogue::WithUserDirs(o.assets_dir);
+  const AssetCatalogue catalogue = DatasetCatalogue(o);
   Renderer renderer(catalogue);
-  Writer writer(o.out, o.spec, on_done);
+  const TextureSet textures =
+      o.spec.textures_dir.empty() ? TextureSet() : TextureSet::FromDir(o.spec.textures_dir);
+  Writer writer(o.out, o.spec, BopObjectIds(catalogue), on_done);
   for (int e : episodes) {
     const std::vector<bool> need = Missing(o.out, o.spec, e);
     if (std::find(need.begin(), need.end(), true) == need.end()) continue;
-    RunEpisode(o.spec, catalogue, renderer, e, need, writer);
+    RunEpisode(o.spec, catalogue, renderer, textures, e, need, writer);
   }
   writer.Close();
 }
@@ -665,8 +733,9 @@ void RemoveStaleTemporaries(const GenerateOptions& o) {
     const std::string name = it->path().filename().string();
     if (name.find(".tmp.") == std::string::npos || name.size() < 6) continue;
     if (!std::all_of(name.begin(), name.begin() + 6, ::isdigit)) continue;
-    const int c = std::stoi(name.substr(0, 6));
-    const int e = c / o.spec.episode_length;
+    // A BOP image is named by its image id; its scene folder is the episode.
+    const auto scene = BopSceneOf(fs::relative(it->path(), o.out, ec).generic_string());
+    const int e = scene ? *scene : std::stoi(name.substr(0, 6)) / o.spec.episode_length;
     if (e % o.num_shards == o.shard_index) fs::remove(it->path(), ec);
   }
 }
@@ -703,6 +772,10 @@ class AtomicStream {
     return hash_.HexDigest();
   }
   uint64_t bytes() const { return bytes_; }
+  void Abort() {
+    out_.close();
+    std::remove(tmp_.c_str());
+  }
 
  private:
   std::string path_, tmp_;
@@ -717,6 +790,60 @@ bool SameDir(const std::string& a, const std::string& b) {
 }
 
 }  // namespace
+
+namespace {
+
+/// `--randomize`'s kinds in the order it lists them, each with its flag.
+std::vector<std::pair<const char*, bool Randomize::*>> BaseKinds() {
+  return {{"lighting", &Randomize::lighting},
+          {"table", &Randomize::table},
+          {"camera", &Randomize::camera},
+          {"noise", &Randomize::noise},
+          {"distractors", &Randomize::distractors}};
+}
+std::vector<std::pair<const char*, bool LookKinds::*>> LookKindList() {
+  return {{"textures", &LookKinds::textures}, {"materials", &LookKinds::materials},
+          {"shadows", &LookKinds::shadows},   {"background", &LookKinds::background},
+          {"blur", &LookKinds::blur},         {"exposure", &LookKinds::exposure},
+          {"jpeg", &LookKinds::jpeg}};
+}
+
+}  // namespace
+
+Randomize Randomize::Parse(const std::string& list) {
+  Randomize r;
+  std::string known;
+  for (const auto& [name, flag] : BaseKinds()) known += std::string(name) + ", ";
+  for (const auto& [name, flag] : LookKindList()) known += std::string(name) + ", ";
+  size_t start = 0;
+  while (start <= list.size()) {
+    size_t end = list.find(',', start);
+    if (end == std::string::npos) end = list.size();
+    const std::string item = list.substr(start, end - start);
+    start = end + 1;
+    if (item.empty()) continue;
+    bool found = item == "all";
+    for (const auto& [name, flag] : BaseKinds()) {
+      if (item == name || item == "all") r.*flag = found = true;
+    }
+    for (const auto& [name, flag] : LookKindList()) {
+      if (item == name || item == "all") r.look.*flag = found = true;
+    }
+    if (!found) throw InputError("--randomize", 0, "", "unknown '" + item + "' (" + known + "all)");
+  }
+  return r;
+}
+
+std::vector<std::string> Randomize::Names() const {
+  std::vector<std::string> out;
+  for (const auto& [name, flag] : BaseKinds()) {
+    if (this->*flag) out.emplace_back(name);
+  }
+  for (const auto& [name, flag] : LookKindList()) {
+    if (look.*flag) out.emplace_back(name);
+  }
+  return out;
+}
 
 Json DatasetSpec::ToJson() const {
   Json j;
@@ -734,12 +861,20 @@ Json DatasetSpec::ToJson() const {
                     {"table", randomize.table},
                     {"camera", randomize.camera},
                     {"noise", randomize.noise}};
+  // The look's kinds only when on: a dataset without them keeps its generate.json bytes.
+  for (const std::string& k : randomize.Names()) {
+    if (!j["randomize"].contains(k)) j["randomize"][k] = true;
+  }
+  if (shadows) j["shadows"] = true;
+  if (!channels.empty()) j["channels"] = channels;
+  if (!textures_dir.empty()) j["textures"] = textures_dir;
   j["scale"] = scale;
   j["png_compression"] = png_compression;
   if (occluder_free) j["occluder_free"] = true;
   if (!objects.empty()) j["objects"] = objects;
   j["vis"] = vis;
   if (!classes.empty()) j["classes"] = classes;
+  if (formats != std::vector<std::string>{"coco"}) j["formats"] = formats;
   return j;
 }
 
@@ -759,8 +894,14 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
     }
     s.folds = j.at("folds").get<int>();
     const Json& r = j.at("randomize");
-    s.randomize = {r.at("lighting").get<bool>(), r.at("table").get<bool>(),
-                   r.at("camera").get<bool>(), r.at("noise").get<bool>()};
+    std::string kinds;
+    for (const auto& [k, on] : r.items()) {
+      if (on.get<bool>()) kinds += "," + k;
+    }
+    s.randomize = Randomize::Parse(kinds);
+    s.shadows = j.value("shadows", false);
+    if (j.contains("channels")) s.channels = j.at("channels").get<std::vector<std::string>>();
+    s.textures_dir = j.value("textures", std::string());
     s.scale = j.at("scale").get<double>();
     s.png_compression = j.at("png_compression").get<int>();
     s.occluder_free = j.value("occluder_free", false);
@@ -769,6 +910,13 @@ DatasetSpec DatasetSpec::FromJson(const Json& j, const std::string& file) {
     if (j.contains("classes")) {
       s.classes = j.at("classes").get<std::vector<std::string>>();
       for (const auto& c : s.classes) RegisterClass(c);  // (InputError for a bad name)
+    }
+    if (j.contains("formats")) s.formats = j.at("formats").get<std::vector<std::string>>();
+    if (s.formats.empty()) throw InputError(file, 0, "formats", "no format");
+    for (const std::string& f : s.formats) {
+      if (std::count(kDatasetOutputFormats.begin(), kDatasetOutputFormats.end(), f) != 1) {
+        throw InputError(file, 0, "formats", "unknown format '" + f + "'");
+      }
     }
     return s;
   } catch (const Json::exception& e) {
@@ -793,12 +941,11 @@ std::string DatasetSpec::CommandLine() const {
       c << (i ? "," : "") << splits[i].name << ":" << Json(splits[i].weight).dump();
     }
   }
-  std::string r;
-  if (randomize.lighting) r += ",lighting";
-  if (randomize.table) r += ",table";
-  if (randomize.camera) r += ",camera";
-  if (randomize.noise) r += ",noise";
-  if (!r.empty()) c << " --randomize " << r.substr(1);
+  const std::vector<std::string> kinds = randomize.Names();
+  for (size_t i = 0; i < kinds.size(); ++i) c << (i ? "," : " --randomize ") << kinds[i];
+  if (shadows) c << " --shadows on";
+  for (size_t i = 0; i < channels.size(); ++i) c << (i ? "," : " --channels ") << channels[i];
+  if (!textures_dir.empty()) c << " --textures " << textures_dir;
   c << " --captures-per-scene " << episode_length << " --scale " << Json(scale).dump()
     << " --png-compression " << png_compression;
   if (occluder_free) c << " --occluder-free";
@@ -814,7 +961,15 @@ std::string DatasetSpec::CommandLine() const {
       i = j;
     }
   }
+  if (formats != std::vector<std::string>{"coco"}) {
+    c << " --format ";
+    for (size_t i = 0; i < formats.size(); ++i) c << (i ? "," : "") << formats[i];
+  }
   return c.str();
+}
+
+bool DatasetSpec::Writes(const std::string& format) const {
+  return std::find(formats.begin(), formats.end(), format) != formats.end();
 }
 
 std::vector<std::string> DatasetSpec::SplitNames() const {
@@ -894,12 +1049,14 @@ GenerateResult GenerateDataset(const GenerateOptions& given) {
   const auto t0 = std::chrono::steady_clock::now();
   GenerateOptions o = given;
   if (o.spec.classes.empty()) {
-    o.spec.classes = CatalogueClasses(AssetCatalogue::WithUserDirs(o.assets_dir));
+    o.spec.classes = CatalogueClasses(DatasetCatalogue(o));
   }
   const DatasetSpec& spec = o.spec;
   if (spec.captures < 1 || spec.episode_length < 1 || spec.splits.empty()) {
     throw InputError("--scenes", 0, "", "nothing to generate");
   }
+  // A bad texture folder is an error before anything is written (the workers read it again).
+  if (!spec.textures_dir.empty()) TextureSet::FromDir(spec.textures_dir);
   GenerateResult result;
   // A split without a scene is made empty, with a warning that says how many scenes fill
   // every split (an episode's split depends only on the seed and its index).
@@ -946,9 +1103,13 @@ GenerateResult GenerateDataset(const GenerateOptions& given) {
     if (a != b || !grows) {
       std::string diff;
       const Json was = old.ToJson(), now = spec.ToJson();  // named: items() of a temporary dangles
-      for (const auto& [k, v] : was.items()) {
-        if (now.contains(k) && now[k] != v) {
-          diff += (diff.empty() ? "" : ", ") + k + " " + v.dump() + " (now " + now[k].dump() + ")";
+      Json keys = was;
+      keys.update(now);  // (an optional key may be on one side only)
+      for (const auto& [k, unused] : keys.items()) {
+        const Json v = was.value(k, Json()), n = now.value(k, Json());
+        if (n != v) {
+          diff += (diff.empty() ? "" : ", ") + k + " " + (v.is_null() ? "not given" : v.dump()) +
+                  " (now " + (n.is_null() ? "not given" : n.dump()) + ")";
         }
       }
       throw InputError(spec_file, 0, "",
@@ -960,6 +1121,8 @@ GenerateResult GenerateDataset(const GenerateOptions& given) {
     WriteJsonAtomic(spec_file, spec.ToJson());
   }
   RemoveStaleTemporaries(o);
+  // Every shard writes the models (the same bytes): only it knows the catalogue (--assets).
+  if (spec.Writes("bop")) WriteBopModels(o.out, DatasetCatalogue(o));
 
   std::vector<int> episodes;
   int todo = 0;
@@ -1091,6 +1254,18 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
     h.Update(gj);
     files.push_back({"generate.json", {h.HexDigest(), gj.size()}});
   }
+  const auto write_listed = [&](const std::string& rel, const std::string& bytes) {
+    WriteFileAtomic(out + "/" + rel, bytes);
+    files.push_back({rel, {Sha256Hex(bytes), bytes.size()}});
+  };
+  const bool bop = spec->Writes("bop");
+  if (bop) {
+    for (const auto& [rel, bytes] : BopDatasetFiles(dirs, CameraRig::Default(spec->scale).top)) {
+      write_listed(rel, bytes);
+    }
+  }
+  std::vector<Json> bop_scene;  // the BOP entries of the episode being merged
+  int64_t n_bop_images = 0;
 
   AtomicStream ann(out + "/annotations.json");
   const std::string ann_tmp2 = out + "/annotations.json.part2.tmp." + std::to_string(::getpid());
@@ -1159,6 +1334,17 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
       part2 << (n_annotations++ ? ",\n" : "") << a.dump();
       sc.annotations += (sc.n_annotations++ ? ",\n" : "") + a.dump();
     }
+    if (bop) {
+      for (const Json& e : frag.at("bop")) bop_scene.push_back(e);
+      if ((c + 1) % spec->episode_length == 0 || c + 1 == spec->captures) {
+        const int scene = frag.at("episode").get<int>();
+        for (const auto& [rel, bytes] : BopSceneFiles(split, scene, bop_scene)) {
+          write_listed(rel, bytes);
+        }
+        n_bop_images += static_cast<int64_t>(bop_scene.size());
+        bop_scene.clear();
+      }
+    }
   }
   part2.close();
   ann.Write("\n],\n\"annotations\": [\n");
@@ -1174,7 +1360,12 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   std::remove(ann_tmp2.c_str());
   ann.Write("\n]\n}\n");
   const uint64_t ann_bytes = ann.bytes();
-  files.push_back({"annotations.json", {ann.Commit(), ann_bytes}});
+  if (spec->Writes("coco")) {
+    files.push_back({"annotations.json", {ann.Commit(), ann_bytes}});
+  } else {
+    ann.Abort();
+    per_split.clear();  // (no COCO file at all)
+  }
   for (const auto& [split, sc] : per_split) {
     const std::string text =
         "{\n\"info\": " + info.dump() +
@@ -1205,6 +1396,7 @@ void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, 
   m["counts"] = {{"captures", spec->captures}, {"episodes", spec->episodes()},
                  {"images", n_images},         {"annotations", n_annotations},
                  {"images_by_split", splits},  {"files", files.size()}};
+  if (bop) m["counts"]["bop_images"] = n_bop_images;
   Json fl = Json::array();
   for (const auto& [path, v] : files) {
     fl.push_back({{"path", path}, {"sha256", v.first}, {"bytes", v.second}});

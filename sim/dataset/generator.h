@@ -19,6 +19,16 @@ struct Randomize {
   bool table = false;     ///< table colour
   bool camera = false;    ///< camera pose jitter (±1°, ±5 mm)
   bool noise = false;     ///< Gaussian sensor noise on RGB (σ 1–6 levels) and depth (σ 1 mm)
+  /// 1–4 objects of class `distractor` per scene, on the table beside or between the task's
+  /// (procedural shapes and the catalogue's distractor assets); labelled, never moved.
+  bool distractors = false;
+  LookKinds look;  ///< the dataset look's kinds (textures, materials, shadows, …)
+
+  /// From `--randomize`'s comma-separated kinds (`all`: every kind). Throws InputError on an
+  /// unknown kind, naming the known ones.
+  static Randomize Parse(const std::string& list);
+  /// The kinds that are on, in the order `--randomize` lists them.
+  std::vector<std::string> Names() const;
 };
 
 /// A named part of the dataset and its weight (episodes are drawn by weight).
@@ -37,6 +47,15 @@ struct DatasetSpec {
   std::vector<SplitDef> splits = {{"train", 0.8}, {"val", 0.1}, {"test", 0.1}};
   int folds = 0;  ///< > 0: splits are fold0…fold{k−1} with equal weights
   Randomize randomize;
+  /// `--shadows on`: the dataset look with the key light's shadows in every capture (also the
+  /// look's default where `--randomize shadows` does not draw it).
+  bool shadows = false;
+  /// `--textures DIR`: every randomised texture comes from the images of DIR (else the
+  /// built-in procedural set).
+  std::string textures_dir;
+  /// `--channels`: geometry channels written beside the labels ("normals", "nocs"), in that
+  /// order.
+  std::vector<std::string> channels;
   double scale = 1.0;       ///< camera resolution scale
   int png_compression = 1;  ///< zlib level of every PNG
   /// `--occluder-free`: for every object another hides part of in the top view, its amodal mask
@@ -51,6 +70,9 @@ struct DatasetSpec {
   /// The class names of ids 1…n (class.png, COCO categories) when the assets name classes of
   /// their own; empty: the built-in classes. GenerateDataset fills it from the catalogue.
   std::vector<std::string> classes;
+  /// `--format`: what is written, in this order: "coco" (images/, annotations.json) and/or
+  /// "bop" (bop/, sim/dataset/bop.h).
+  std::vector<std::string> formats = {"coco"};
 
   Json ToJson() const;
   static DatasetSpec FromJson(const Json& j, const std::string& file);
@@ -59,7 +81,11 @@ struct DatasetSpec {
   /// The splits' names: fold0…fold{k−1} with folds, else those of `splits`.
   std::vector<std::string> SplitNames() const;
   int episodes() const { return (captures + episode_length - 1) / episode_length; }
+  bool Writes(const std::string& format) const;
 };
+
+/// The formats `--format` knows, in the order DatasetSpec::formats keeps them.
+inline const std::vector<std::string> kDatasetOutputFormats = {"coco", "bop"};
 
 struct GenerateOptions {
   std::string out;
@@ -92,10 +118,12 @@ std::string EpisodeSplit(const DatasetSpec& spec, int episode);
 /// class,affordance}.png` (with `occluder_free`, `<id>_amodal<inst>.png` and
 /// `<id>_free<inst>.png` of the occluded objects) and one annotation fragment per capture
 /// `fragments/<id>.json`,
-/// each written atomically after its images, and `generate.json`. Captures whose fragment
-/// exists are kept (resume). Capture c is position c mod L of episode c / L: the episode's
-/// random scene settles and is captured, then each further capture follows one random action
-/// (ExecuteAction) and a settle. With one shard, MergeDataset({out}, out) follows.
+/// each written atomically after its images, and `generate.json`. With "bop" in the formats,
+/// also the BOP images and models under `bop/` (sim/dataset/bop.h; without "coco", no
+/// images/). Captures whose fragment exists are kept (resume). Capture c is position c mod L
+/// of episode c / L: the episode's random scene settles and is captured, then each further
+/// capture follows one random action (ExecuteAction) and a settle. With one shard,
+/// MergeDataset({out}, out) follows.
 /// Throws InputError if `out` holds a dataset of a different spec.
 /// With jobs > 1 the workers are fork()ed processes: call it from a process that has not
 /// rendered yet (Mesa's worker threads do not survive a fork).
@@ -105,8 +133,9 @@ GenerateResult GenerateDataset(const GenerateOptions& options);
 bool IsDatasetDir(const std::string& dir);
 
 /// Joins shard directories (or one directory several shards wrote into) into `out`: copies
-/// images and fragments (checking their hashes), writes annotations.json (COCO) and
-/// manifest.json. Throws InputError if a capture is missing or the shards disagree.
+/// images and fragments (checking their hashes), writes annotations.json (COCO), the BOP
+/// scenes' JSON files, models and camera.json (with "bop") and manifest.json. Throws
+/// InputError if a capture is missing or the shards disagree.
 /// The result is byte-identical to a single-process GenerateDataset.
 void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, bool quiet = true);
 

@@ -9,6 +9,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "core/errors.h"
 #include "core/io.h"
 #include "sim/render/ipm.h"
 
@@ -85,9 +86,9 @@ SceneLabels MakeLabels(const std::vector<BodyState>& states, const AssetCatalogu
 
 Capture CaptureState(const std::vector<BodyState>& states, const AssetCatalogue& catalogue,
                      Renderer& renderer, const CameraRig& rig, bool all_cameras,
-                     const Appearance& appearance, const RenderFlags& flags) {
+                     const Appearance& appearance, const RenderFlags& flags, const Look& look) {
   Capture c;
-  renderer.SetScene(DrawablesFromState(states), appearance);
+  renderer.SetScene(DrawablesFromState(states), appearance, look);
   c.views.push_back(renderer.Render(rig.top, flags));
   if (all_cameras) {
     for (const auto& cam : rig.side) c.views.push_back(renderer.Render(cam, flags));
@@ -171,6 +172,24 @@ void WriteView(const std::string& dir, const View& view) {
   }
   for (const auto& [id, mask] : view.amodal) {
     WritePngAtomic(dir + "/amodal/" + std::to_string(id) + ".png", mask);
+  }
+  if (!view.normals.empty()) WritePngAtomic(dir + "/normals.png", view.normals);
+  if (!view.nocs.empty()) WritePngAtomic(dir + "/nocs.png", view.nocs);
+}
+
+void ParseChannels(const std::string& list, RenderFlags* flags) {
+  size_t at = 0;
+  while (at <= list.size()) {
+    const size_t end = std::min(list.find(',', at), list.size());
+    const std::string item = list.substr(at, end - at);
+    at = end + 1;
+    if (item == "normals") {
+      flags->normals = true;
+    } else if (item == "nocs") {
+      flags->nocs = true;
+    } else if (!item.empty()) {
+      throw InputError("--channels", 0, "", "unknown '" + item + "' (normals, nocs)");
+    }
   }
 }
 

@@ -26,10 +26,12 @@ std::vector<Drawable> DrawablesFromState(const std::vector<BodyState>& states);
 SceneLabels MakeLabels(const std::vector<BodyState>& states, const AssetCatalogue& catalogue,
                        const std::vector<View>& views);
 
-/// Renders the top camera (and the side cameras when `all_cameras`).
+/// Renders the top camera (and the side cameras when `all_cameras`), in `look` when it is on
+/// (its camera effects not applied: ApplyOptics, ApplyJpeg).
 Capture CaptureState(const std::vector<BodyState>& states, const AssetCatalogue& catalogue,
                      Renderer& renderer, const CameraRig& rig, bool all_cameras,
-                     const Appearance& appearance = {}, const RenderFlags& flags = {});
+                     const Appearance& appearance = {}, const RenderFlags& flags = {},
+                     const Look& look = {});
 
 /// Writes `<dir>/<camera>/rgb.png, depth.png (uint16 mm), instance.png (uint16), class.png,
 /// affordance.png, part.png, amodal/<id>.png` for every view and `<dir>/labels.json`.
@@ -46,5 +48,9 @@ void WriteIpm(const std::string& dir, const Capture& capture);
 /// for depth (near bright), instance, class, part (when there is one) and affordance.
 std::vector<std::pair<std::string, cv::Mat>> LabelPreviews(const View& view);
 void WriteView(const std::string& dir, const View& view);
+
+/// `--channels LIST`: the geometry channels to render besides the labels (normals, nocs).
+/// Throws InputError on an unknown name.
+void ParseChannels(const std::string& list, RenderFlags* flags);
 
 }  // namespace simip::sim

@@ -8,6 +8,7 @@
 
 #include "core/camera.h"
 #include "core/view.h"
+#include "sim/render/look.h"
 #include "sim/spec/asset.h"
 
 namespace simip::sim {
@@ -33,8 +34,10 @@ struct Appearance {
 
 /// What a Render call produces besides RGB.
 struct RenderFlags {
-  bool labels = true;  ///< depth, instance, class, affordance, part
-  bool amodal = true;  ///< per-object amodal masks (a second pass)
+  bool labels = true;    ///< depth, instance, class, affordance, part
+  bool amodal = true;    ///< per-object amodal masks (in the same pass)
+  bool normals = false;  ///< View::normals (a pass of its own)
+  bool nocs = false;     ///< View::nocs (the same pass as normals)
 };
 
 /// Off-screen OpenGL 4.5 core renderer on OSMesa (llvmpipe). One multi-render-target pass
@@ -49,7 +52,10 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  void SetScene(std::vector<Drawable> drawables, const Appearance& appearance = {});
+  /// The scene to draw, lit by `appearance`; `look` (when on) is the dataset look, drawn with
+  /// the same labels. Its camera effects are not applied here (ApplyOptics, ApplyJpeg).
+  void SetScene(std::vector<Drawable> drawables, const Appearance& appearance = {},
+                const Look& look = {});
   /// Renders one camera. Throws std::runtime_error on a GL failure.
   View Render(const Camera& camera, const RenderFlags& flags = {});
 

@@ -314,7 +314,7 @@ TEST(Generate, RandomizationIsRecordedAndChangesPixels) {
   const std::string plain = TempDir("plain"), rnd = TempDir("rnd");
   GenerateDataset(Small(plain, 1));
   GenerateOptions o = Small(rnd, 1);
-  o.spec.randomize = {true, true, true, true};
+  o.spec.randomize = Randomize::Parse("lighting,table,camera,noise");
   GenerateDataset(o);
   const Json im = ReadJson(rnd + "/annotations.json")["images"][0];
   EXPECT_EQ(im["randomization"]["applied"], Json::array({"lighting", "table", "camera", "noise"}));

@@ -3,3 +3,4 @@ simip_test(world_test LABEL unit SOURCES world_test.cc judge_test.cc LIBS simip:
 simip_test(executor_test LABEL render SOURCES executor_test.cc LIBS simip::sim)
 simip_test(render_test LABEL render SOURCES render_test.cc golden_test.cc ipm_test.cc LIBS simip::sim)
 simip_test(mesh_asset_test LABEL render SOURCES mesh_asset_test.cc LIBS simip::sim)
+simip_test(look_test LABEL render SOURCES look_test.cc LIBS simip::sim)
