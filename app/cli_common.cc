@@ -165,4 +165,36 @@ std::pair<double, double> ParseNoise(const std::string& flag, const std::string&
   return {a, b};
 }
 
+sim::Randomize ParseRenderRandomize(const std::string& list, const std::string& textures,
+                                    bool distractors_ok) {
+  sim::Randomize r = sim::Randomize::Parse(list);
+  const std::vector<std::string> items = SplitList(list);
+  auto named = [&](const char* k) {
+    return std::find(items.begin(), items.end(), k) != items.end();
+  };
+  if (named("all")) {
+    // `all` is every kind this command draws; a kind named explicitly is judged below.
+    r.camera = named("camera");
+    r.noise = named("noise");
+    r.distractors = distractors_ok || named("distractors");
+  }
+  for (const auto& [on, kind] : {std::pair{r.camera, "camera"}, std::pair{r.noise, "noise"}}) {
+    if (on) {
+      throw InputError("--randomize", 0, "",
+                       std::string("'") + kind +
+                           "' is generate's (it records the draw per capture); this command "
+                           "draws the others");
+    }
+  }
+  if (r.distractors && !distractors_ok) {
+    throw InputError("--randomize", 0, "",
+                     "'distractors' changes the scene: render and generate add them");
+  }
+  if (!textures.empty() && !r.look.textures && !r.look.background) {
+    throw InputError("--textures", 0, "",
+                     "textures are drawn by --randomize textures (or background)");
+  }
+  return r;
+}
+
 }  // namespace simip::app

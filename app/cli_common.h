@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "sim/dataset/generator.h"
 #include "sim/spec/scene_spec.h"
 
 namespace simip::app {
@@ -23,6 +24,13 @@ struct CommonOptions {
 
 /// "a,b,c" → {"a", "b", "c"} (empty items kept).
 std::vector<std::string> SplitList(const std::string& s);
+
+/// `--randomize` of a command that renders (render, run, bench): the kinds generate draws that
+/// apply to one render; `all` is every such kind. camera and noise are refused (generate's: it
+/// records them per capture), and distractors unless `distractors_ok`; `textures` (--textures)
+/// needs a texture kind. Throws InputError.
+sim::Randomize ParseRenderRandomize(const std::string& list, const std::string& textures,
+                                    bool distractors_ok);
 
 /// The .json files of `paths`: files as given, folders searched recursively (sorted). Throws
 /// InputError for a path that does not exist.

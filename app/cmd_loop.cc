@@ -29,6 +29,16 @@ namespace simip::app {
 namespace fs = std::filesystem;
 namespace {
 
+/// The look of a closed loop's renders; the side cameras (--view ipm…) keep the flat look, so
+/// the two are not combined.
+sim::Randomize LoopLook(const LookArgs& look, const std::string& view) {
+  sim::Randomize r = ParseRenderRandomize(look.randomize, look.textures, false);
+  if ((!r.Names().empty() || look.shadows == "on") && view != "top") {
+    throw InputError("--view", 0, "", "a look (--randomize, --shadows) is for --view top");
+  }
+  return r;
+}
+
 planner::PoseDictionary LoadDictionary(const std::string& dir_arg) {
   const std::string dir = dir_arg.empty() ? DefaultPosedictDir() : dir_arg;
   if (!std::filesystem::exists(dir + "/posedict.json")) {
@@ -158,6 +168,10 @@ int RunRun(const RunArgs& args) {
   lo.view = args.view;
   lo.box_layout = args.box_layout == "on";
   lo.unknown_objects = args.unknown_objects == "on";
+  lo.look = LoopLook(args.look, args.view);
+  lo.look_shadows = args.look.shadows == "on";
+  lo.look_textures = args.look.textures;
+  lo.look_seed = args.common.seed;
   lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   lo.scale = args.scale;
   std::tie(lo.noise_pos_mm, lo.noise_yaw_deg) = ParseNoise("--exec-noise", args.exec_noise);
@@ -276,6 +290,9 @@ int RunBenchCommand(const BenchArgs& args) {
   o.view = args.view;
   o.box_layout = args.box_layout == "on";
   o.unknown_objects = args.unknown_objects == "on";
+  o.look = LoopLook(args.look, args.view);
+  o.look_shadows = args.look.shadows == "on";
+  o.look_textures = args.look.textures;
   o.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   loop::PlannerView(o.view, o.planner_cmd.empty() ? o.perception : "external", o.models_dir,
                     o.scale);  // fail early, not in every worker

@@ -16,30 +16,10 @@ namespace simip::app {
 
 int RunRender(const RenderArgs& args) {
   // --randomize: the kinds generate draws per capture that apply to one render.
-  sim::Randomize r = sim::Randomize::Parse(args.randomize);
-  {
-    // `all` is every kind render draws; naming camera or noise is refused below.
-    const auto items = SplitList(args.randomize);
-    auto named = [&](const char* k) {
-      return std::find(items.begin(), items.end(), k) != items.end();
-    };
-    if (named("all")) {
-      r.camera = named("camera");
-      r.noise = named("noise");
-    }
-  }
+  sim::Randomize r = ParseRenderRandomize(args.randomize, args.textures, true);
+  if (args.randomize_appearance) r.lighting = r.table = true;
   sim::RenderFlags flags;
   sim::ParseChannels(args.channels, &flags);
-  if (r.camera || r.noise) {
-    throw InputError("--randomize", 0, "",
-                     std::string("'") + (r.camera ? "camera" : "noise") +
-                         "' is generate's (it records the draw per capture); render draws the "
-                         "others");
-  }
-  if (!args.textures.empty() && !r.look.textures && !r.look.background) {
-    throw InputError("--textures", 0, "",
-                     "textures are drawn by --randomize textures (or background)");
-  }
   sim::AssetCatalogue catalogue = Catalogue(args.common);
   sim::SceneSpec scene = SceneFromArgs(args.common, args.scene, args.random_scene);
   if (r.distractors) {
@@ -52,7 +32,6 @@ int RunRender(const RenderArgs& args) {
   const auto states = world.State();
   sim::Renderer renderer(catalogue);
   const CameraRig rig = CameraRig::Default(args.scale);
-  if (args.randomize_appearance) r.lighting = r.table = true;
   const sim::Appearance drawn = sim::Appearance::Random(args.common.seed);
   sim::Appearance appearance;
   if (r.lighting) {
@@ -63,8 +42,7 @@ int RunRender(const RenderArgs& args) {
   if (r.table) appearance.table_color = drawn.table_color;
   sim::Look look;
   if (args.shadows == "on" || r.look.any()) {
-    const sim::TextureSet textures =
-        args.textures.empty() ? sim::TextureSet() : sim::TextureSet::FromDir(args.textures);
+    const sim::TextureSet textures = sim::TextureSet::FromArg(args.textures);
     sim::Look base;
     base.shadows = args.shadows == "on";
     std::vector<int> ids;

@@ -72,8 +72,16 @@ struct PlanArgs {
 };
 int RunPlan(const PlanArgs& args);
 
+/// The look of a closed loop's renders (run, bench): --randomize, --shadows, --textures.
+struct LookArgs {
+  std::string randomize;
+  std::string shadows = "off";
+  std::string textures;
+};
+
 struct RunArgs {
   CommonOptions common;
+  LookArgs look;
   std::string scene;
   bool random_scene = false;
   std::string method = "simip";
@@ -129,6 +137,7 @@ int RunJudge(const JudgeArgs& args);
 
 struct BenchArgs {
   CommonOptions common;
+  LookArgs look;
   int scenes = 240;
   std::string methods = "simip,simip-replan,random";
   int jobs = 1;

@@ -124,7 +124,8 @@ void AddLookOptions(CLI::App& cmd, std::string& randomize, std::string& shadows,
       ->capture_default_str();
   cmd.add_option("--textures", textures,
                  "a folder of images (png, jpg, bmp, tif): every randomised texture comes from "
-                 "it (default: the built-in procedural wood, fabric, noise, stripes, marble)");
+                 "it; builtin (the default): the procedural wood, fabric, noise, stripes, "
+                 "marble; builtin:held-out: their variants no other set draws (a test domain)");
 }
 
 constexpr const char* kLookKinds =
@@ -147,6 +148,9 @@ int main(int argc, char** argv) {
   c_render->add_flag("--random-scene", render.random_scene, "draw a random scene from --seed");
   AddObjectsOption(*c_render, render.common);
   c_render->add_flag("--top-only", render.top_only, "render the top camera only");
+  static const std::string loop_kinds =
+      std::string("the look of every render, drawn per scene from --seed: lighting, table, ") +
+      kLookKinds + " but distractors (or all); default: the flat look the networks were trained on";
   static const std::string render_kinds =
       std::string("kinds drawn from --seed as generate draws them per capture: lighting, table, ") +
       kLookKinds + " (or all); camera and noise are generate's (it records them per capture)";
@@ -201,6 +205,8 @@ int main(int argc, char** argv) {
   AddViewOption(*c_run, run.view);
   AddBoxLayoutOption(*c_run, run.box_layout);
   AddUnknownObjectsOption(*c_run, run.unknown_objects);
+  AddLookOptions(*c_run, run.look.randomize, run.look.shadows, run.look.textures,
+                 loop_kinds.c_str());
   AddModelsOption(*c_run, run.models);
   AddScaleOption(*c_run, run.scale);
   c_run->add_option("--posedict", run.posedict, "pose dictionary directory");
@@ -286,6 +292,8 @@ int main(int argc, char** argv) {
   AddViewOption(*c_bench, bench.view);
   AddBoxLayoutOption(*c_bench, bench.box_layout);
   AddUnknownObjectsOption(*c_bench, bench.unknown_objects);
+  AddLookOptions(*c_bench, bench.look.randomize, bench.look.shadows, bench.look.textures,
+                 loop_kinds.c_str());
   AddModelsOption(*c_bench, bench.models);
   c_bench->add_option("--posedict", bench.posedict, "pose dictionary directory");
   c_bench->add_flag("--no-timing", bench.no_timing, "write 0 for timings (byte-identical output)");

@@ -80,6 +80,10 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     lo.view = o.view;
     lo.box_layout = o.box_layout;
     lo.unknown_objects = o.unknown_objects;
+    lo.look = o.look;
+    lo.look_shadows = o.look_shadows;
+    lo.look_textures = o.look_textures;
+    lo.look_seed = Rng::Derive(o.seed, static_cast<uint64_t>(w.index));  // (per scene)
     lo.models_dir = o.models_dir;
     lo.noise_yaw_deg = o.noise_yaw_deg;
     // An external planner's files live in a scratch folder for the run only.
@@ -193,6 +197,14 @@ std::string BenchOptionsHash(const BenchOptions& o) {
     }
   }
   if (!o.planner_cmd.empty()) h.Update("planner=" + o.planner_name + ":" + o.planner_cmd + ";");
+  {
+    std::string look;
+    for (const std::string& k : o.look.Names()) look += k + ",";
+    if (o.look_shadows) look += "shadows=on,";
+    if (!look.empty() || !o.look_textures.empty()) {
+      h.Update("look=" + look + "textures=" + o.look_textures + ";");
+    }
+  }
   const std::string dict = o.posedict_dir + "/posedict.json";
   if (fs::exists(dict)) h.Update("posedict=" + Sha256File(dict) + ";");
   return h.HexDigest().substr(0, 16);

@@ -33,6 +33,9 @@ struct BenchOptions {
   std::string view = "top";           ///< top | ipm | ipm-corrected
   bool box_layout = true;             ///< PerceptionOptions::box_layout
   bool unknown_objects = false;       ///< PerceptionOptions::unknown_objects
+  sim::Randomize look;                ///< LoopOptions::look (drawn per scene)
+  bool look_shadows = false;          ///< LoopOptions::look_shadows
+  std::string look_textures;          ///< LoopOptions::look_textures
   std::string models_dir;             ///< learned weights
   double noise_pos_mm = 0;            ///< --exec-noise
   double noise_yaw_deg = 0;

@@ -156,6 +156,52 @@ planner::Identity IdentityFromLabels(const SceneLabels& labels) {
   return id;
 }
 
+namespace {
+
+/// A run's renders in its look: the appearance and the dataset look drawn from the options
+/// (the flat look when none is asked for), the camera's optics and JPEG on the colour image.
+class RunCamera {
+ public:
+  RunCamera(const LoopOptions& opt, const std::vector<sim::BodyState>& states) {
+    const sim::Randomize& r = opt.look;
+    const sim::Appearance drawn = sim::Appearance::Random(Rng::Derive(opt.look_seed, 0xA99E));
+    if (r.lighting) {
+      appearance_.light_dir_W = drawn.light_dir_W;
+      appearance_.ambient = drawn.ambient;
+      appearance_.diffuse = drawn.diffuse;
+    }
+    if (r.table) appearance_.table_color = drawn.table_color;
+    if (!opt.look_shadows && !r.look.any()) return;
+    sim::Look base;
+    base.shadows = opt.look_shadows;
+    std::vector<int> ids;
+    int box = 0;
+    for (const sim::BodyState& b : states) {
+      ids.push_back(b.id);
+      if (b.is_box) box = b.id;
+    }
+    look_ = sim::DrawLook(r.look, base, Rng::Derive(opt.look_seed, 0x100C),
+                          sim::TextureSet::FromArg(opt.look_textures), ids, box);
+  }
+  sim::Capture Shoot(const std::vector<sim::BodyState>& states,
+                     const sim::AssetCatalogue& catalogue, sim::Renderer& renderer,
+                     const CameraRig& rig) const {
+    sim::Capture c =
+        sim::CaptureState(states, catalogue, renderer, rig, false, appearance_, {}, look_);
+    if (look_.on) {
+      sim::ApplyOptics(look_, c.views[0].rgb);
+      sim::ApplyJpeg(look_, c.views[0].rgb);
+    }
+    return c;
+  }
+
+ private:
+  sim::Appearance appearance_;
+  sim::Look look_;
+};
+
+}  // namespace
+
 RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& catalogue,
                         const planner::PoseDictionary* dictionary, sim::Renderer& renderer,
                         const LoopOptions& opt) {
@@ -169,7 +215,8 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   world.Settle();
   const CameraRig rig = CameraRig::Default(opt.scale);
   auto t0 = Clock::now();
-  sim::Capture cap = sim::CaptureState(world.State(), catalogue, renderer, rig, false);
+  const RunCamera camera(opt, world.State());
+  sim::Capture cap = camera.Shoot(world.State(), catalogue, renderer, rig);
   run.render_ms += Ms(t0, Clock::now());
   run.initial_rgb = cap.views[0].rgb;
   std::vector<sim::BodyState> states = world.State();
@@ -341,7 +388,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
     rec.after = Records(after, verdict);
 
     t0 = Clock::now();
-    cap = sim::CaptureState(after, catalogue, renderer, rig, false);
+    cap = camera.Shoot(after, catalogue, renderer, rig);
     run.render_ms += Ms(t0, Clock::now());
     const View& actual = cap.views[0];
 

@@ -15,6 +15,7 @@
 #include "loop/perception_audit.h"
 #include "planner/observation.h"
 #include "planner/search.h"
+#include "sim/dataset/generator.h"
 #include "sim/physics/executor.h"
 #include "sim/physics/judge.h"
 #include "sim/render/renderer.h"
@@ -71,8 +72,15 @@ struct LoopOptions {
   std::string view = "top";      ///< top | ipm | ipm-corrected (loop/planner_view.h)
   bool box_layout = true;        ///< PerceptionOptions::box_layout
   bool unknown_objects = false;  ///< PerceptionOptions::unknown_objects
-  double noise_pos_mm = 0;       ///< --exec-noise: σ on grasp and place points (seeded per step)
-  double noise_yaw_deg = 0;      ///< σ on the wrist's turn
+  /// The look of every render of the run (off: the flat look the networks were trained on):
+  /// the kinds of `--randomize` that apply to a render (lighting, table and the dataset
+  /// look's), drawn from `look_seed`; `--shadows on`; `--textures`.
+  sim::Randomize look;
+  bool look_shadows = false;
+  std::string look_textures;
+  uint64_t look_seed = 0;
+  double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
+  double noise_yaw_deg = 0;  ///< σ on the wrist's turn
   std::shared_ptr<const ExternalPlanner> external;  ///< set: plans come from outside
 };
 

@@ -668,7 +668,7 @@ void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
   const AssetCatalogue catalogue = DatasetCatalogue(o);
   Renderer renderer(catalogue);
   const TextureSet textures =
-      o.spec.textures_dir.empty() ? TextureSet() : TextureSet::FromDir(o.spec.textures_dir);
+      TextureSet::FromArg(o.spec.textures_dir);
   Writer writer(o.out, o.spec, BopObjectIds(catalogue), on_done);
   for (int e : episodes) {
     const std::vector<bool> need = Missing(o.out, o.spec, e);
@@ -1056,7 +1056,7 @@ GenerateResult GenerateDataset(const GenerateOptions& given) {
     throw InputError("--scenes", 0, "", "nothing to generate");
   }
   // A bad texture folder is an error before anything is written (the workers read it again).
-  if (!spec.textures_dir.empty()) TextureSet::FromDir(spec.textures_dir);
+  TextureSet::FromArg(spec.textures_dir);
   GenerateResult result;
   // A split without a scene is made empty, with a warning that says how many scenes fill
   // every split (an episode's split depends only on the seed and its index).

@@ -214,12 +214,22 @@ TextureSet TextureSet::FromDir(const std::string& dir) {
   return set;
 }
 
+TextureSet TextureSet::FromArg(const std::string& arg) {
+  if (arg.empty() || arg == "builtin") return TextureSet();
+  if (arg == "builtin:held-out") {
+    TextureSet set;
+    set.first_variant_ = kProceduralVariants;
+    return set;
+  }
+  return FromDir(arg);
+}
+
 std::pair<std::string, std::shared_ptr<const TextureImage>> TextureSet::Draw(uint64_t seed) const {
   Rng rng(Rng::Derive(seed, 0x7E5E));
   if (!images_.empty()) return images_[rng.Below(images_.size())];
   const auto& kinds = ProceduralKinds();
   const size_t kind = rng.Below(kinds.size());
-  const int variant = static_cast<int>(rng.Below(kProceduralVariants));
+  const int variant = first_variant_ + static_cast<int>(rng.Below(kProceduralVariants));
   static std::mutex mu;
   static std::map<std::pair<size_t, int>, std::shared_ptr<const TextureImage>> pool;
   std::lock_guard<std::mutex> lock(mu);

@@ -71,6 +71,10 @@ class TextureSet {
   /// Every .png/.jpg/.jpeg/.bmp/.tif(f) of `dir` in file-name order. Throws InputError on an
   /// unreadable folder, an unreadable image or a folder without images.
   static TextureSet FromDir(const std::string& dir);
+  /// `--textures ARG`: empty or "builtin" the procedural set; "builtin:held-out" the
+  /// procedural variants no other set draws (for a test domain no training image has seen);
+  /// anything else a folder (FromDir).
+  static TextureSet FromArg(const std::string& arg);
 
   bool procedural() const { return images_.empty(); }
   /// A texture drawn from `seed`: (name, image).
@@ -80,6 +84,7 @@ class TextureSet {
  private:
   std::string dir_;
   std::vector<std::pair<std::string, std::shared_ptr<const TextureImage>>> images_;
+  int first_variant_ = 0;  ///< procedural: variants first_variant_ … + kVariants − 1
 };
 
 /// The kinds of look randomisation (`--randomize`), beside lighting, table, camera and noise.

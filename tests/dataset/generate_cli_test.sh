@@ -142,7 +142,16 @@ bad "--textures without a texture kind" "--textures" generate --out "$work/x" --
 bad "--textures of a missing folder" "not a folder" generate --out "$work/x" --scenes 2 --randomize textures --textures "$work/none"
 printf 'not an image' >"$work/tex/b.png"
 bad "--textures with a broken image" "b.png.*not a readable image" generate --out "$work/x" --scenes 2 --randomize textures --textures "$work/tex"
-bad "render --randomize noise" "is generate.s" render "$(dirname "$0")/../../scenes/two_objects.json" --out "$work/r" --randomize noise
+scene="$(dirname "$0")/../../scenes/two_objects.json"
+bad "render --randomize noise" "is generate.s" render "$scene" --out "$work/r" --randomize noise
+bad "run --randomize distractors" "changes the scene" run "$scene" --out "$work/r" --randomize distractors
+bad "run with a look and --view ipm" "--view: a look" run "$scene" --out "$work/r" --shadows on --view ipm
+bad "bench --randomize camera" "is generate.s" bench --scenes 1 --out "$work/r" --randomize camera
+# A closed loop in a look no training image had: held-out textures, shadows, other lights.
+"$simip" run "$scene" --out "$work/run_look" --shadows on --randomize lighting,textures \
+  --textures builtin:held-out --quiet
+check "run in a held-out look: exit 0" "[ $? -eq 0 ]"
+check "run in a held-out look: executed" "grep -q '\"executed_success\": true' '$work/run_look/run.json'"
 
 # verify: a flipped byte is exit 1 and names the file.
 f=$(ls "$work/ds"/images/*/000001_rgb.png | head -1)

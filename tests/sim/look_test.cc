@@ -9,6 +9,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "core/errors.h"
 #include "sim/dataset/generator.h"
@@ -278,6 +279,20 @@ TEST(Channels, NormalsAndNocsFollowTheGeometry) {
   ASSERT_GT(object, 5000);
   EXPECT_GT(table_ok, 0.999 * table) << table_ok << " of " << table;
   EXPECT_GT(object_ok, 0.98 * object) << object_ok << " of " << object;
+}
+
+// The held-out set draws procedural variants the built-in set never draws.
+TEST(TextureSet, HeldOutTexturesAreNoneOfTheBuiltIns) {
+  const TextureSet builtin = TextureSet::FromArg("builtin"),
+                   held_out = TextureSet::FromArg("builtin:held-out");
+  std::set<std::string> a, b;
+  for (uint64_t seed = 0; seed < 2000; ++seed) {
+    a.insert(builtin.Draw(seed).first);
+    b.insert(held_out.Draw(seed).first);
+  }
+  EXPECT_EQ(a.size(), ProceduralKinds().size() * 16);
+  EXPECT_EQ(b.size(), ProceduralKinds().size() * 16);
+  for (const std::string& name : b) EXPECT_EQ(a.count(name), 0u) << name;
 }
 
 }  // namespace
