@@ -182,7 +182,7 @@ int RunEval(const EvalArgs& args) {
     const auto t0 = Clock::now();
     const L::LearnedOutput out = models->Run(rgb, 0.05f, 0.3f);
     net_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    if (parse_ms.size() < 30) {
+    if (parse_ms.size() < static_cast<size_t>(args.timed_images)) {
       // Whole perception as the planner runs it: networks at its thresholds + layers.
       View v;
       v.camera = im.camera;

@@ -250,6 +250,7 @@ struct EvalArgs {
   std::string view = "top";             ///< perception: top | ipm | ipm-corrected
   std::string unknown_objects = "off";  ///< on | off (PerceptionOptions::unknown_objects)
   int threads = 1;
+  int timed_images = 30;  ///< perception: the first N images also get a timed whole parse
 };
 /// `simip eval`: the paper's Table II metrics (metrics.json) and COCO results (detections.json).
 int RunEval(const EvalArgs& args);

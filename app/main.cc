@@ -498,6 +498,12 @@ int main(int argc, char** argv) {
   AddUnknownObjectsOption(*c_eval, eval.unknown_objects);
   c_eval->add_option("--threads", eval.threads, "torch threads")->check(CLI::Range(1, 64));
   c_eval
+      ->add_option("--timed-images", eval.timed_images,
+                   "perception: time the planner's whole parse on the first N images (0: none; "
+                   "the metrics never depend on it)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000000));
+  c_eval
       ->add_option("--view", eval.view,
                    "perception: what the networks see — the top render, the IPM top view or "
                    "the corrected IPM view (ipm_correction.pt of --models)")
