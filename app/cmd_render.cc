@@ -32,27 +32,9 @@ int RunRender(const RenderArgs& args) {
   const auto states = world.State();
   sim::Renderer renderer(catalogue);
   const CameraRig rig = CameraRig::Default(args.scale);
-  const sim::Appearance drawn = sim::Appearance::Random(args.common.seed);
-  sim::Appearance appearance;
-  if (r.lighting) {
-    appearance.light_dir_W = drawn.light_dir_W;
-    appearance.ambient = drawn.ambient;
-    appearance.diffuse = drawn.diffuse;
-  }
-  if (r.table) appearance.table_color = drawn.table_color;
-  sim::Look look;
-  if (args.shadows == "on" || r.look.any()) {
-    const sim::TextureSet textures = sim::TextureSet::FromArg(args.textures);
-    sim::Look base;
-    base.shadows = args.shadows == "on";
-    std::vector<int> ids;
-    int box = 0;
-    for (const sim::BodyState& s : states) {
-      ids.push_back(s.id);
-      if (s.is_box) box = s.id;
-    }
-    look = sim::DrawLook(r.look, base, Rng::Derive(args.common.seed, 0x100C), textures, ids, box);
-  }
+  const sim::Appearance appearance = r.AppearanceOf(args.common.seed);
+  const sim::Look look = r.LookOf(states, args.shadows == "on", args.common.seed,
+                                  sim::TextureSet::FromArg(args.textures));
   sim::Capture capture =
       sim::CaptureState(states, catalogue, renderer, rig, !args.top_only, appearance, flags, look);
   if (look.on) {

@@ -1,5 +1,6 @@
 #include "core/view.h"
 
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -87,8 +88,10 @@ int ClassIdEnd() {
 }
 
 bool IsDistractor(ObjectClass c) {
-  return c != ObjectClass::kNone && c != ObjectClass::kUnknown &&
-         std::string(ClassName(c)) == "distractor";
+  // (The planner asks this of every layer of every imagined scene: the built-in classes
+  // answer without the registry.)
+  if (static_cast<int>(c) < kNumClasses || c == ObjectClass::kUnknown) return false;
+  return std::strcmp(ClassName(c), "distractor") == 0;
 }
 
 }  // namespace simip

@@ -121,13 +121,7 @@ struct CaptureRandom {
 
 CaptureRandom DrawRandom(const Randomize& r, uint64_t seed) {
   CaptureRandom c;
-  const Appearance drawn = Appearance::Random(seed);
-  if (r.lighting) {
-    c.appearance.light_dir_W = drawn.light_dir_W;
-    c.appearance.ambient = drawn.ambient;
-    c.appearance.diffuse = drawn.diffuse;
-  }
-  if (r.table) c.appearance.table_color = drawn.table_color;
+  c.appearance = r.AppearanceOf(seed);
   Rng rng(Rng::Derive(seed, 0xCA3E7A));
   if (r.camera) {
     for (int i = 0; i < 3; ++i) c.jitter_rot_deg[i] = rng.Uniform(-1.0, 1.0);
@@ -564,6 +558,8 @@ namespace {
 void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Renderer& renderer,
                 const TextureSet& textures, int e, const std::vector<bool>& need, Writer& writer) {
   const uint64_t episode_seed = Rng::Derive(spec.seed, static_cast<uint64_t>(e));
+  RenderFlags channels;
+  for (const std::string& c : spec.channels) ParseChannels(c, &channels);
   SceneSpec scene = EpisodeScene(spec.seed, e, catalogue, spec.objects);
   if (spec.randomize.distractors) {
     Rng rng(Rng::Derive(episode_seed, 0xD157));
@@ -597,23 +593,10 @@ void RunEpisode(const DatasetSpec& spec, const AssetCatalogue& catalogue, Render
     rig.top = Jitter(base.top, random);
     for (auto& s : rig.side) s = Jitter(s, random);
     const std::vector<BodyState> states = world.State();
-    if (spec.shadows || spec.randomize.look.any()) {
-      Look look_base;
-      look_base.shadows = spec.shadows;
-      std::vector<int> ids;
-      int box = 0;
-      for (const BodyState& s : states) {
-        ids.push_back(s.id);
-        if (s.is_box) box = s.id;
-      }
-      random.look = DrawLook(spec.randomize.look, look_base, Rng::Derive(capture_seed, 0x100C),
-                             textures, ids, box);
-    }
+    random.look = spec.randomize.LookOf(states, spec.shadows, capture_seed, textures);
     const bool all = need[p] && spec.all_cameras;
-    RenderFlags flags;
-    for (const std::string& c : spec.channels) {
-      if (need[p]) ParseChannels(c, &flags);
-    }
+    // A capture that is only replayed for the next one's sake needs no geometry channels.
+    const RenderFlags flags = need[p] ? channels : RenderFlags{};
     Capture cap =
         CaptureState(states, catalogue, renderer, rig, all, random.appearance, flags, random.look);
     prev_top = cap.views[0].camera;
@@ -667,8 +650,7 @@ void RunWorker(const GenerateOptions& o, const std::vector<int>& episodes,
                const std::function<void()>& on_done) {
   const AssetCatalogue catalogue = DatasetCatalogue(o);
   Renderer renderer(catalogue);
-  const TextureSet textures =
-      TextureSet::FromArg(o.spec.textures_dir);
+  const TextureSet textures = TextureSet::FromArg(o.spec.textures_dir);
   Writer writer(o.out, o.spec, BopObjectIds(catalogue), on_done);
   for (int e : episodes) {
     const std::vector<bool> need = Missing(o.out, o.spec, e);
@@ -843,6 +825,32 @@ std::vector<std::string> Randomize::Names() const {
     if (look.*flag) out.emplace_back(name);
   }
   return out;
+}
+
+Appearance Randomize::AppearanceOf(uint64_t seed) const {
+  Appearance a;
+  const Appearance drawn = Appearance::Random(seed);
+  if (lighting) {
+    a.light_dir_W = drawn.light_dir_W;
+    a.ambient = drawn.ambient;
+    a.diffuse = drawn.diffuse;
+  }
+  if (table) a.table_color = drawn.table_color;
+  return a;
+}
+
+Look Randomize::LookOf(const std::vector<BodyState>& states, bool shadows, uint64_t seed,
+                       const TextureSet& textures) const {
+  if (!shadows && !look.any()) return {};
+  Look base;
+  base.shadows = shadows;
+  std::vector<int> ids;
+  int box = 0;
+  for (const BodyState& s : states) {
+    ids.push_back(s.id);
+    if (s.is_box) box = s.id;
+  }
+  return DrawLook(look, base, Rng::Derive(seed, 0x100C), textures, ids, box);
 }
 
 Json DatasetSpec::ToJson() const {

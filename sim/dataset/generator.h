@@ -29,6 +29,13 @@ struct Randomize {
   static Randomize Parse(const std::string& list);
   /// The kinds that are on, in the order `--randomize` lists them.
   std::vector<std::string> Names() const;
+  /// The appearance these kinds draw from `seed`: lighting and table from Appearance::Random,
+  /// the rest the default's.
+  Appearance AppearanceOf(uint64_t seed) const;
+  /// The dataset look these kinds draw from `seed` for a state's objects, with `shadows` as its
+  /// default; off (the flat look) when neither a look kind nor `shadows` asks for it.
+  Look LookOf(const std::vector<BodyState>& states, bool shadows, uint64_t seed,
+              const TextureSet& textures) const;
 };
 
 /// A named part of the dataset and its weight (episodes are drawn by weight).
