@@ -170,7 +170,8 @@ int RunRun(const RunArgs& args) {
   lo.unknown_objects = args.unknown_objects == "on";
   lo.look = LoopLook(args.look, args.view);
   lo.look_shadows = args.look.shadows == "on";
-  lo.look_textures = args.look.textures;
+  lo.look_textures =
+      std::make_shared<const sim::TextureSet>(sim::TextureSet::FromArg(args.look.textures));
   lo.look_seed = args.common.seed;
   lo.models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   lo.scale = args.scale;

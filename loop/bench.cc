@@ -63,6 +63,8 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
   const sim::AssetCatalogue catalogue = sim::AssetCatalogue::WithUserDirs(o.assets_dir);
   const planner::PoseDictionary dict = planner::PoseDictionary::Load(o.posedict_dir);
   sim::Renderer renderer(catalogue);
+  const auto textures =
+      std::make_shared<const sim::TextureSet>(sim::TextureSet::FromArg(o.look_textures));
   for (const WorkItem& w : work) {
     const Method& method = o.methods[w.method];
     const std::string file = RunFile(o.out, w.index, method.name, w.repeat);
@@ -82,7 +84,7 @@ void RunWorker(const BenchOptions& o, const std::vector<WorkItem>& work, const s
     lo.unknown_objects = o.unknown_objects;
     lo.look = o.look;
     lo.look_shadows = o.look_shadows;
-    lo.look_textures = o.look_textures;
+    lo.look_textures = textures;
     lo.look_seed = Rng::Derive(o.seed, static_cast<uint64_t>(w.index));  // (per scene)
     lo.models_dir = o.models_dir;
     lo.noise_yaw_deg = o.noise_yaw_deg;
@@ -168,6 +170,22 @@ std::optional<BenchSceneId> ParseBenchSceneId(const std::string& s) {
   return id;
 }
 
+namespace {
+
+/// Every file under `dir` (relative name and SHA-256, in name order) into `h`.
+void HashFiles(Sha256& h, const std::string& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    h.Update(fs::relative(f, dir).string() + "=" + Sha256File(f.string()) + ";");
+  }
+}
+
+}  // namespace
+
 std::string BenchOptionsHash(const BenchOptions& o) {
   Sha256 h;
   char line[256];
@@ -186,16 +204,7 @@ std::string BenchOptionsHash(const BenchOptions& o) {
     h.Update(objects + ";");
   }
   // Every asset folder's files (JSON, meshes, textures) are part of the configuration.
-  for (const std::string& assets : sim::AssetCatalogue::Dirs(o.assets_dir)) {
-    std::vector<fs::path> files;
-    for (const auto& e : fs::recursive_directory_iterator(assets)) {
-      if (e.is_regular_file()) files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
-    for (const auto& f : files) {
-      h.Update(fs::relative(f, assets).string() + "=" + Sha256File(f.string()) + ";");
-    }
-  }
+  for (const std::string& assets : sim::AssetCatalogue::Dirs(o.assets_dir)) HashFiles(h, assets);
   if (!o.planner_cmd.empty()) h.Update("planner=" + o.planner_name + ":" + o.planner_cmd + ";");
   {
     std::string look;
@@ -204,6 +213,9 @@ std::string BenchOptionsHash(const BenchOptions& o) {
     if (!look.empty() || !o.look_textures.empty()) {
       h.Update("look=" + look + "textures=" + o.look_textures + ";");
     }
+    // A texture folder's images, like the asset folders' files, are part of it.
+    std::error_code ec;
+    if (fs::is_directory(o.look_textures, ec)) HashFiles(h, o.look_textures);
   }
   const std::string dict = o.posedict_dir + "/posedict.json";
   if (fs::exists(dict)) h.Update("posedict=" + Sha256File(dict) + ";");

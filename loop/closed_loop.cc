@@ -162,27 +162,10 @@ namespace {
 /// (the flat look when none is asked for), the camera's optics and JPEG on the colour image.
 class RunCamera {
  public:
-  RunCamera(const LoopOptions& opt, const std::vector<sim::BodyState>& states) {
-    const sim::Randomize& r = opt.look;
-    const sim::Appearance drawn = sim::Appearance::Random(Rng::Derive(opt.look_seed, 0xA99E));
-    if (r.lighting) {
-      appearance_.light_dir_W = drawn.light_dir_W;
-      appearance_.ambient = drawn.ambient;
-      appearance_.diffuse = drawn.diffuse;
-    }
-    if (r.table) appearance_.table_color = drawn.table_color;
-    if (!opt.look_shadows && !r.look.any()) return;
-    sim::Look base;
-    base.shadows = opt.look_shadows;
-    std::vector<int> ids;
-    int box = 0;
-    for (const sim::BodyState& b : states) {
-      ids.push_back(b.id);
-      if (b.is_box) box = b.id;
-    }
-    look_ = sim::DrawLook(r.look, base, Rng::Derive(opt.look_seed, 0x100C),
-                          sim::TextureSet::FromArg(opt.look_textures), ids, box);
-  }
+  RunCamera(const LoopOptions& opt, const std::vector<sim::BodyState>& states)
+      : appearance_(opt.look.AppearanceOf(Rng::Derive(opt.look_seed, 0xA99E))),
+        look_(opt.look.LookOf(states, opt.look_shadows, opt.look_seed,
+                              opt.look_textures ? *opt.look_textures : sim::TextureSet())) {}
   sim::Capture Shoot(const std::vector<sim::BodyState>& states,
                      const sim::AssetCatalogue& catalogue, sim::Renderer& renderer,
                      const CameraRig& rig) const {

@@ -77,7 +77,9 @@ struct LoopOptions {
   /// look's), drawn from `look_seed`; `--shadows on`; `--textures`.
   sim::Randomize look;
   bool look_shadows = false;
-  std::string look_textures;
+  /// Loaded once per process (null: the built-in set): the renderer keeps every texture it
+  /// was given, by its address.
+  std::shared_ptr<const sim::TextureSet> look_textures;
   uint64_t look_seed = 0;
   double noise_pos_mm = 0;   ///< --exec-noise: σ on grasp and place points (seeded per step)
   double noise_yaw_deg = 0;  ///< σ on the wrist's turn
