@@ -57,6 +57,9 @@ if(SIMIP_WITH_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
 endif()
 
+if(SIMIP_WITH_TORCH)
+  find_package(Torch REQUIRED)  # here: its targets are seen by every folder below
+endif()
 add_subdirectory(sim)
 add_subdirectory(planner)
 add_subdirectory(loop)

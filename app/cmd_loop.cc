@@ -58,6 +58,11 @@ void CheckPerception(const std::string& p) {
 
 }  // namespace
 
+std::string DefaultModelsDir() {
+  if (const char* env = std::getenv("SIMIP_MODELS"); env && *env) return env;
+  return std::string(SIMIP_SOURCE_DIR) + "/models/learned";
+}
+
 std::string DefaultPosedictDir() {
   if (const char* env = std::getenv("SIMIP_POSEDICT"); env && *env) return env;
   return std::string(SIMIP_SOURCE_DIR) + "/models/posedict";

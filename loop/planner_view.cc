@@ -4,11 +4,9 @@
 
 #include "core/camera.h"
 #include "core/errors.h"
+#include "planner/learned/plugin.h"
 #include "sim/render/capture.h"
 #include "sim/render/ipm.h"
-#ifdef SIMIP_HAVE_TORCH
-#include "planner/learned/ipm_correction.h"
-#endif
 
 namespace simip::loop {
 
@@ -27,13 +25,8 @@ PlannerView::PlannerView(const std::string& kind, const std::string& perception,
                          perception + "')");
   }
   if (kind == "ipm-corrected") {
-#ifdef SIMIP_HAVE_TORCH
     corrector_ =
-        std::make_shared<const planner::learned::IpmCorrector>(models_dir + "/ipm_correction.pt");
-#else
-    (void)models_dir;
-    throw InputError("--view", 0, "", "ipm-corrected needs libtorch: SIMIP_WITH_TORCH=OFF");
-#endif
+        planner::learned::Plugin().make_ipm_corrector(models_dir + "/ipm_correction.pt", 1);
   }
 }
 
@@ -52,9 +45,8 @@ View PlannerView::Make(const View& top, const std::vector<sim::BodyState>& state
   if (!mapper_)
     mapper_ = std::make_unique<sim::IpmMapper>(sim::CamerasOf(sides), cap.views[0].camera);
   cv::Mat rgb = mapper_->Map(sides).rgb;
-#ifdef SIMIP_HAVE_TORCH
-  if (corrector_) rgb = corrector_->Correct(mapper_->Warp(sides), rgb);
-#endif
+  if (corrector_)
+    rgb = planner::learned::Plugin().correct_ipm(*corrector_, mapper_->Warp(sides), rgb);
   View v;
   v.camera = top.camera;
   cv::resize(rgb, v.rgb, top.rgb.size(), 0, 0, cv::INTER_LINEAR);

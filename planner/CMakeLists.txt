@@ -2,6 +2,7 @@ add_library(simip_planner
   box_layout.cc
   imagination.cc
   learned/coco_eval.cc
+  learned/plugin.cc
   model_depth.cc
   observation.cc
   perception.cc
@@ -17,11 +18,12 @@ target_link_libraries(simip_planner PUBLIC simip::core opencv_core opencv_imgpro
   opencv_imgcodecs)
 simip_target_defaults(simip_planner)
 
-# The learned perception (libtorch). Torch stays in learned/nets.cc and learned/train.cc; every
-# header the rest of the project includes is torch-free.
+# The learned parts (libtorch): an object library, built into the torch plugin with the app's
+# train and eval commands (app/CMakeLists.txt; loaded on first use, core/plugin.h) and linked
+# directly by the networks' own tests and benchmarks. Every header the rest of the project
+# includes is torch-free; the rest reaches the networks through learned/plugin.h.
 if(SIMIP_WITH_TORCH)
-  find_package(Torch REQUIRED)
-  target_sources(simip_planner PRIVATE
+  add_library(simip_learned OBJECT
     learned/completion.cc
     learned/completion_nets.cc
     learned/completion_train.cc
@@ -29,8 +31,9 @@ if(SIMIP_WITH_TORCH)
     learned/ipm_correction.cc
     learned/learned_perception.cc
     learned/nets.cc
+    learned/plugin_entry.cc
     learned/train.cc
   )
-  target_link_libraries(simip_planner PRIVATE ${TORCH_LIBRARIES})
-  target_compile_definitions(simip_planner PUBLIC SIMIP_HAVE_TORCH=1)
+  target_link_libraries(simip_learned PUBLIC simip::planner ${TORCH_LIBRARIES})
+  simip_target_defaults(simip_learned)
 endif()

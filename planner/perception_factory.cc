@@ -3,10 +3,7 @@
 #include <filesystem>
 
 #include "core/errors.h"
-#ifdef SIMIP_HAVE_TORCH
-#include "planner/learned/completion.h"
-#include "planner/learned/learned_perception.h"
-#endif
+#include "planner/learned/plugin.h"
 
 namespace simip::planner {
 
@@ -35,34 +32,19 @@ std::unique_ptr<Perception> MakePerception(const std::string& name, PerceptionOp
   if (completion == "off") options.completion = false;
   const bool learned_completion =
       options.completion && (completion == "learned" || (completion == "on" && learned));
-#ifdef SIMIP_HAVE_TORCH
-  // The perception's weights first: their errors name the detector, the first file needed.
-  std::shared_ptr<const learned::LearnedModels> models;
-  if (learned) {
-    const std::string dir = PerceptionModelsDir(models_dir, view);
-    if (dir != models_dir && !std::filesystem::is_directory(dir)) {
-      throw InputError(dir, 0, "",
-                       "the networks for --view " + view +
-                           " are missing (train them with `simip train detector|segmenter|"
-                           "box-segmenter --view " +
-                           view + "`; models/README.md)");
-    }
-    models = std::make_shared<const learned::LearnedModels>(dir, 1, options.unknown_objects);
+  if (!learned) {
+    if (learned_completion) options.completer = learned::Plugin().make_completer(models_dir);
+    return std::make_unique<OraclePerception>(options);
   }
-  if (learned_completion)
-    options.completer = std::make_shared<learned::LearnedCompleter>(models_dir);
-  if (!learned) return std::make_unique<OraclePerception>(options);
-  return std::make_unique<learned::LearnedPerception>(models, options, name == "learned-rgbd",
-                                                      name != "learned-flat");
-#else
-  (void)models_dir;
-  if (learned || learned_completion) {
-    throw InputError(learned ? "--perception" : "--completion", 0, "",
-                     "'" + (learned ? name : completion) +
-                         "' needs libtorch: this build has SIMIP_WITH_TORCH=OFF");
+  const std::string dir = PerceptionModelsDir(models_dir, view);
+  if (dir != models_dir && !std::filesystem::is_directory(dir)) {
+    throw InputError(dir, 0, "",
+                     "the networks for --view " + view +
+                         " are missing (train them with `simip train detector|segmenter|"
+                         "box-segmenter --view " +
+                         view + "`; models/README.md)");
   }
-  return std::make_unique<OraclePerception>(options);
-#endif
+  return learned::Plugin().make_perception(name, options, dir, models_dir, learned_completion);
 }
 
 }  // namespace simip::planner

@@ -32,7 +32,7 @@ for m in flat look; do
     --epochs 4 --seed 1 --threads 2 --quiet
   for t in clean shifted; do
     run "$S" eval --data "$OUT/test_$t" --models "$OUT/models_$m" --split test \
-      --out "$OUT/eval_${m}_on_$t" --quiet
+      --timed-images 0 --out "$OUT/eval_${m}_on_$t" --quiet
   done
 done
 run python3 scripts/look_table.py "$OUT"

@@ -49,6 +49,7 @@ add_library(simip_sim
   physics/world.cc
   physics/world_gripper.cc
   render/capture.cc
+  render/gl_api.cc
   render/mesh.cc
   render/ipm.cc
   render/look.cc
@@ -56,7 +57,9 @@ add_library(simip_sim
   render/renderer_look.cc
 )
 add_library(simip::sim ALIAS simip_sim)
-target_link_libraries(simip_sim PUBLIC simip::spec PRIVATE PkgConfig::OSMESA ${BULLET_LIBRARIES})
+# Mesa is loaded when the first Renderer is made (render/gl_api.h): its headers only here.
+target_link_libraries(simip_sim PUBLIC simip::spec PRIVATE ${BULLET_LIBRARIES} ${CMAKE_DL_LIBS})
+target_include_directories(simip_sim SYSTEM PRIVATE ${OSMESA_INCLUDE_DIRS})
 target_include_directories(simip_sim SYSTEM PUBLIC ${BULLET_INCLUDE_DIRS})
 target_compile_definitions(simip_sim PRIVATE GL_GLEXT_PROTOTYPES)
 simip_target_defaults(simip_sim)

@@ -122,6 +122,7 @@ Appearance Appearance::Random(uint64_t seed) {
 
 Renderer::Renderer(const AssetCatalogue& catalogue) : impl_(std::make_unique<Impl>()) {
   impl_->catalogue = &catalogue;
+  LoadGl();
   const int attribs[] = {OSMESA_FORMAT,
                          OSMESA_RGBA,
                          OSMESA_DEPTH_BITS,

@@ -3,17 +3,13 @@
 // look's pass and read-back) and renderer_look.cc (the dataset look, shadows, the geometry
 // channels). Not part of the interface.
 
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/gl.h>
-#include <GL/glext.h>
-#include <GL/osmesa.h>
-
 #include <Eigen/Core>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "sim/render/gl_api.h"
 #include "sim/render/look.h"
 #include "sim/render/mesh.h"
 #include "sim/render/renderer.h"

@@ -18,3 +18,10 @@ if(SIMIP_WITH_TORCH)
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/classes_recipe)
   set_tests_properties(cli.classes_recipe PROPERTIES LABELS render TIMEOUT 300)
 endif()
+# Start-up: no libtorch or Mesa for commands that do not need them; a missing plugin is exit 2.
+if(SIMIP_WITH_TORCH)
+  add_test(NAME cli.startup
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/startup_test.sh $<TARGET_FILE:simip>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/startup)
+  set_tests_properties(cli.startup PROPERTIES LABELS render TIMEOUT 300)
+endif()

@@ -17,19 +17,18 @@ simip_test(coco_eval_test LABEL unit
 if(SIMIP_WITH_TORCH)
   simip_test(learned_test LABEL unit
     SOURCES learned_test.cc
-    LIBS simip::planner)
+    LIBS simip_learned)
   add_dependencies(learned_test simip)
   simip_test(ipm_correction_test LABEL unit
     SOURCES ipm_correction_test.cc
-    LIBS simip::loop)
+    LIBS simip::loop simip_learned)
   add_dependencies(ipm_correction_test simip)
-  # Completion: the partial convolution and spectral norm are tested on tensors (links torch).
-  find_package(Torch REQUIRED)
+  # Completion: the partial convolution and spectral norm are tested on tensors.
   simip_test(completion_test LABEL unit
     SOURCES completion_test.cc
-    LIBS simip::loop ${TORCH_LIBRARIES})
+    LIBS simip::loop simip_learned)
   add_dependencies(completion_test simip)
   simip_test(nets_test LABEL unit
     SOURCES nets_test.cc
-    LIBS simip::loop ${TORCH_LIBRARIES})
+    LIBS simip::loop simip_learned)
 endif()

@@ -5,15 +5,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "app/commands.h"
+#include "app/learned/plugin.h"
 #include "core/errors.h"
 #include "core/io.h"
 #include "loop/metrics.h"
 #include "planner/learned/dataset.h"
-#ifdef SIMIP_HAVE_TORCH
 #include "planner/learned/ipm_correction.h"
-#endif
 
-namespace simip::app {
+namespace simip::app::learned {
 namespace {
 
 struct Stat {
@@ -30,8 +29,7 @@ struct Stat {
 
 }  // namespace
 
-int RunEvalIpm(const EvalArgs& args) {
-#ifdef SIMIP_HAVE_TORCH
+int EvalIpm(const EvalArgs& args) {
   namespace L = planner::learned;
   const std::string models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
   const auto images = L::LoadDataset(args.data, args.split);
@@ -102,10 +100,6 @@ int RunEvalIpm(const EvalArgs& args) {
         ssim_obj[1].Mean(), args.common.out.c_str());
   }
   return 0;
-#else
-  (void)args;
-  throw InputError("eval", 0, "", "this build has SIMIP_WITH_TORCH=OFF");
-#endif
 }
 
-}  // namespace simip::app
+}  // namespace simip::app::learned

@@ -9,15 +9,14 @@
 #include <opencv2/photo.hpp>
 
 #include "app/commands.h"
+#include "app/learned/plugin.h"
 #include "core/errors.h"
 #include "core/io.h"
-#include "planner/learned/dataset.h"
-#ifdef SIMIP_HAVE_TORCH
 #include "planner/learned/completion.h"
+#include "planner/learned/dataset.h"
 #include "planner/learned/detector.h"
-#endif
 
-namespace simip::app {
+namespace simip::app::learned {
 namespace {
 
 struct Mean {
@@ -65,8 +64,7 @@ double Iou(const cv::Mat& a, const cv::Mat& b) {
 
 }  // namespace
 
-int RunEvalCompletion(const EvalArgs& args) {
-#ifdef SIMIP_HAVE_TORCH
+int EvalCompletion(const EvalArgs& args) {
   namespace L = planner::learned;
   using Clock = std::chrono::steady_clock;
   const std::string models_dir = args.models.empty() ? DefaultModelsDir() : args.models;
@@ -265,10 +263,6 @@ int RunEvalCompletion(const EvalArgs& args) {
                 ex_dir.c_str());
   }
   return 0;
-#else
-  (void)args;
-  throw InputError("eval", 0, "", "needs libtorch: this build has SIMIP_WITH_TORCH=OFF");
-#endif
 }
 
-}  // namespace simip::app
+}  // namespace simip::app::learned

@@ -9,19 +9,18 @@
 #include <sstream>
 
 #include "app/commands.h"
+#include "app/learned/plugin.h"
 #include "core/errors.h"
 #include "core/io.h"
 #include "planner/learned/coco_eval.h"
 #include "planner/learned/dataset.h"
-#include "sim/dataset/coco.h"
-#ifdef SIMIP_HAVE_TORCH
 #include "planner/learned/ipm_correction.h"
 #include "planner/learned/learned_perception.h"
 #include "planner/learned/train.h"
 #include "planner/perception_factory.h"
-#endif
+#include "sim/dataset/coco.h"
 
-namespace simip::app {
+namespace simip::app::learned {
 namespace {
 
 std::vector<std::string> CommaList(const std::vector<std::string>& args) {
@@ -82,13 +81,7 @@ class RateProgress {
 
 }  // namespace
 
-std::string DefaultModelsDir() {
-  if (const char* env = std::getenv("SIMIP_MODELS"); env && *env) return env;
-  return std::string(SIMIP_SOURCE_DIR) + "/models/learned";
-}
-
-int RunTrain(const TrainArgs& args) {
-#ifdef SIMIP_HAVE_TORCH
+int TrainNetworks(const TrainArgs& args) {
   planner::learned::TrainOptions o;
   o.kind = args.network;
   o.data_dirs = CommaList(args.data);
@@ -128,14 +121,9 @@ int RunTrain(const TrainArgs& args) {
     }
   }
   return 0;
-#else
-  (void)args;
-  throw InputError("train", 0, "", "this build has SIMIP_WITH_TORCH=OFF");
-#endif
 }
 
-int RunEval(const EvalArgs& args) {
-#ifdef SIMIP_HAVE_TORCH
+int EvalPerception(const EvalArgs& args) {
   namespace L = planner::learned;
   using Clock = std::chrono::steady_clock;
   if (args.perception != "learned" && args.perception != "learned-rgbd") {
@@ -339,10 +327,6 @@ int RunEval(const EvalArgs& args) {
         found, objects, aff_mean, median(parse_ms), args.threads, args.common.out.c_str());
   }
   return 0;
-#else
-  (void)args;
-  throw InputError("eval", 0, "", "this build has SIMIP_WITH_TORCH=OFF");
-#endif
 }
 
-}  // namespace simip::app
+}  // namespace simip::app::learned
