@@ -41,7 +41,7 @@ if(SIMIP_WITH_TORCH)
   add_library(simip_torch MODULE $<TARGET_OBJECTS:simip_learned>
     $<TARGET_OBJECTS:simip_app_learned>)
   target_link_libraries(simip_torch PRIVATE ${TORCH_LIBRARIES} opencv_core opencv_imgproc
-    opencv_imgcodecs opencv_photo)
+    opencv_photo)
   set_target_properties(simip_torch PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
   add_dependencies(simip simip_torch)
 endif()

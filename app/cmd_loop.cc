@@ -8,6 +8,7 @@
 
 #include "app/commands.h"
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/io.h"
 #include "core/labels.h"
 #include "loop/bench.h"
@@ -100,7 +101,7 @@ int RunPlan(const PlanArgs& args) {
     }
     if (!std::filesystem::is_regular_file(args.rgb))
       throw InputError(args.rgb, 0, "", "image missing");
-    view.rgb = cv::imread(args.rgb, cv::IMREAD_COLOR);
+    view.rgb = ReadImageFile(args.rgb, cv::IMREAD_COLOR);
     if (view.rgb.empty()) throw InputError(args.rgb, 0, "", "missing or unreadable image");
     Json j;
     try {

@@ -196,7 +196,7 @@ struct GenerateArgs {
   std::string channels;         ///< --channels normals,nocs
   double scale = 1.0;
   int episode_length = 6;
-  int png_compression = 1;
+  int png_compression = -1;  ///< kFastPng
   bool occluder_free = false;
   int vis = 8;
   std::string format = "coco";  ///< --format coco,bop

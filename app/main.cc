@@ -378,8 +378,12 @@ int main(int argc, char** argv) {
                    "(0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0, 10000000));
-  c_generate->add_option("--png-compression", generate.png_compression, "zlib level 0-9")
-      ->check(CLI::Range(0, 9));
+  c_generate
+      ->add_option("--png-compression", generate.png_compression,
+                   "zlib level 0-9, libpng choosing a filter per row; -1: the fast path (the sub "
+                   "filter, level 1, run-length matching; three times faster, same pixels)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 9));
   c_generate
       ->add_option("--format", generate.format,
                    "what to write: coco (images/, annotations.json), bop (bop/, as bop_toolkit "

@@ -75,17 +75,31 @@ void BM_AffordanceRles(benchmark::State& state) {
 }
 BENCHMARK(BM_AffordanceRles)->Unit(benchmark::kMillisecond);
 
-/// PNG of the RGB image by zlib level: the main cost of a capture.
+/// PNG of the RGB image by zlib level: the main cost of a capture. Level -1: no level given,
+/// OpenCV's fast path (the sub filter on every row, zlib level 1, run-length strategy) instead
+/// of libpng choosing a filter per row.
 void BM_EncodeRgbPng(benchmark::State& state) {
   const View v = FullView();
+  const int level = static_cast<int>(state.range(0));
+  std::vector<int> params;
+  if (level >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, level};
   std::vector<uchar> buf;
-  for (auto _ : state) {
-    cv::imencode(".png", v.rgb, buf,
-                 {cv::IMWRITE_PNG_COMPRESSION, static_cast<int>(state.range(0))});
-  }
+  for (auto _ : state) cv::imencode(".png", v.rgb, buf, params);
   state.counters["bytes"] = static_cast<double>(buf.size());
 }
-BENCHMARK(BM_EncodeRgbPng)->Arg(1)->Arg(3)->Arg(6)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodeRgbPng)->Arg(-1)->Arg(1)->Arg(3)->Arg(6)->Unit(benchmark::kMillisecond);
+
+/// The same for the instance image (16-bit, a few values in runs): most of a capture's files.
+void BM_EncodeInstancePng(benchmark::State& state) {
+  const View v = FullView();
+  const int level = static_cast<int>(state.range(0));
+  std::vector<int> params;
+  if (level >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, level};
+  std::vector<uchar> buf;
+  for (auto _ : state) cv::imencode(".png", v.instance, buf, params);
+  state.counters["bytes"] = static_cast<double>(buf.size());
+}
+BENCHMARK(BM_EncodeInstancePng)->Arg(-1)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 
 /// One process (--jobs 1), full resolution: episodes of 6 captures, everything written.
 void BM_GenerateOneProcess(benchmark::State& state) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/sha256.h"
 
 namespace simip {
@@ -66,8 +67,7 @@ void WriteFileAtomic(const std::string& path, std::string_view bytes) {
 
 void WritePngAtomic(const std::string& path, const cv::Mat& image) {
   std::vector<uchar> buf;
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 3};
-  if (!cv::imencode(".png", image, buf, params)) {
+  if (!EncodeImage(".png", image, buf, PngParams(kFastPng))) {
     throw std::runtime_error("cannot encode PNG " + path);
   }
   WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));

@@ -1,10 +1,10 @@
 #include "core/plugin.h"
 
 #include <dlfcn.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <mutex>
 
 #include "core/errors.h"
@@ -13,49 +13,64 @@ namespace simip {
 namespace {
 
 std::mutex g_mutex;
-void* g_handle = nullptr;
+std::map<std::string, void*> g_handles;
+
+const char* EnvOf(const std::string& file) {
+  if (file == "libsimip_torch.so") return "SIMIP_TORCH_PLUGIN";
+  if (file == "libsimip_codecs.so") return "SIMIP_CODECS_PLUGIN";
+  return nullptr;
+}
 
 }  // namespace
 
-std::string TorchPluginPath() {
-  if (const char* env = std::getenv("SIMIP_TORCH_PLUGIN"); env && *env) return env;
+std::string PluginPath(const std::string& file) {
+  if (const char* var = EnvOf(file)) {
+    if (const char* env = std::getenv(var); env && *env) return env;
+  }
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return (ec ? std::filesystem::path(".") : exe.parent_path()) / "libsimip_torch.so";
+  const std::filesystem::path beside = (ec ? std::filesystem::path(".") : exe.parent_path()) / file;
+  if (std::filesystem::exists(beside, ec)) return beside;
+#ifdef SIMIP_PLUGIN_DIR
+  // Tests, benchmarks and the Python module live elsewhere in the build folder.
+  const std::filesystem::path built = std::filesystem::path(SIMIP_PLUGIN_DIR) / file;
+  if (std::filesystem::exists(built, ec)) return built;
+#endif
+  return beside;
 }
 
-void* TorchPluginSymbol(const char* name) {
+void* PluginSymbol(const std::string& file, const char* name) {
   const std::lock_guard<std::mutex> lock(g_mutex);
-  if (!g_handle) {
-    const std::string path = TorchPluginPath();
+  void*& handle = g_handles[file];
+  const std::string path = PluginPath(file);
+  if (!handle) {
     if (!std::filesystem::exists(path)) {
       throw InputError(path, 0, "",
-                       "the learned parts (libtorch) are not here: this build has no networks "
-                       "(SIMIP_WITH_TORCH=OFF), or SIMIP_TORCH_PLUGIN names the wrong file");
+                       file == "libsimip_torch.so"
+                           ? "the learned parts (libtorch) are not here: this build has no "
+                             "networks (SIMIP_WITH_TORCH=OFF), or SIMIP_TORCH_PLUGIN names the "
+                             "wrong file"
+                           : "this plugin of simip is missing (build it: make build)");
     }
     // RTLD_NOW: a missing symbol is an error here, not a crash later. RTLD_LOCAL: the plugin's
-    // libtorch stays out of the way of every later lookup.
-    g_handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (!g_handle) {
+    // libraries stay out of every later lookup.
+    handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
       const char* why = dlerror();
-      throw InputError(
-          path, 0, "",
-          std::string("cannot load the learned parts: ") + (why ? why : "unknown dlopen error"));
+      throw InputError(path, 0, "",
+                       std::string("cannot load it: ") + (why ? why : "unknown dlopen error"));
     }
   }
   dlerror();
-  void* sym = dlsym(g_handle, name);
+  void* sym = dlsym(handle, name);
   if (!sym) {
     throw InputError(
-        TorchPluginPath(), 0, "",
+        path, 0, "",
         std::string("the plugin has no '") + name + "': it is from another build of simip");
   }
   return sym;
 }
 
-bool TorchPluginLoaded() {
-  const std::lock_guard<std::mutex> lock(g_mutex);
-  return g_handle != nullptr;
-}
+void* TorchPluginSymbol(const char* name) { return PluginSymbol("libsimip_torch.so", name); }
 
 }  // namespace simip

@@ -4,19 +4,24 @@
 
 namespace simip {
 
-/// The learned parts (libtorch) live in a plugin, `libsimip_torch.so`, that is loaded the first
-/// time a command needs a network: commands that run none never map libtorch (it alone costs
-/// about 0.5 s and 160 MiB at start-up). The plugin is looked for in `SIMIP_TORCH_PLUGIN` (a
-/// file), else beside the running executable.
+/// Heavy libraries live in plugins beside the program, loaded the first time they are needed:
+/// a command that needs none of them starts in milliseconds.
+/// - `libsimip_torch.so`: the networks and the train/eval commands (libtorch alone costs about
+///   0.5 s and 160 MiB at start-up); looked for in `SIMIP_TORCH_PLUGIN` (a file) first.
+/// - `libsimip_codecs.so`: OpenCV's image files (PNG, JPEG, …; image_codecs.h), whose
+///   libopencv_imgcodecs pulls in GDAL and about 140 libraries (50 MiB, 0.1 s); looked for in
+///   `SIMIP_CODECS_PLUGIN` first.
+/// Else each is looked for beside the running executable, then in the build folder.
 ///
-/// Returns the address of the `extern "C"` symbol `name` of the plugin, loading it on the
-/// first call. Throws InputError naming the file when the plugin is missing or does not load.
+/// Returns the address of the `extern "C"` symbol `name` of the plugin `file`, loading it on
+/// the first call. Throws InputError naming the file when the plugin is missing or does not
+/// load.
+void* PluginSymbol(const std::string& file, const char* name);
+
+/// Where the plugin `file` is looked for first, and where it is found (empty when nowhere).
+std::string PluginPath(const std::string& file);
+
+/// PluginSymbol of the torch plugin.
 void* TorchPluginSymbol(const char* name);
-
-/// Where the plugin is looked for (whether or not it is there).
-std::string TorchPluginPath();
-
-/// Whether the plugin has been loaded into this process (for tests of the above).
-bool TorchPluginLoaded();
 
 }  // namespace simip

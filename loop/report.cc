@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "core/image_codecs.h"
 #include "loop/bench.h"
 
 namespace simip::loop {
@@ -53,7 +54,7 @@ std::string Base64(const std::vector<uchar>& data) {
 
 std::string ImgTag(const cv::Mat& img, int width_px) {
   std::vector<uchar> buf;
-  cv::imencode(".jpg", img, buf, {cv::IMWRITE_JPEG_QUALITY, 85});
+  EncodeImage(".jpg", img, buf, {cv::IMWRITE_JPEG_QUALITY, 85});
   return "<img style=\"width:" + std::to_string(width_px) + "px\" src=\"data:image/jpeg;base64," +
          Base64(buf) + "\">";
 }
@@ -115,7 +116,7 @@ std::vector<std::string> MethodsOf(const Json& results) {
 /// A captioned picture (caption as text, readable at any zoom); nothing if the file is missing.
 std::string Figure(const std::string& file, int width_px, const std::string& caption) {
   if (!std::filesystem::exists(file)) return "";
-  const cv::Mat img = cv::imread(file);
+  const cv::Mat img = ReadImageFile(file, cv::IMREAD_COLOR);
   if (img.empty()) return "";
   return "<figure>" + ImgTag(img, width_px) + "<figcaption>" + Escape(caption) +
          "</figcaption></figure>";
@@ -125,10 +126,10 @@ std::string Figure(const std::string& file, int width_px, const std::string& cap
 // the page: the planning tree.
 std::string FullSizeFigure(const std::string& file, const std::string& caption) {
   if (!std::filesystem::exists(file)) return "";
-  const cv::Mat img = cv::imread(file);
+  const cv::Mat img = ReadImageFile(file, cv::IMREAD_COLOR);
   if (img.empty()) return "";
   std::vector<uchar> buf;
-  cv::imencode(".png", img, buf);
+  EncodeImage(".png", img, buf);
   return "<figure style=\"max-width:100%;overflow-x:auto\"><img style=\"width:" +
          std::to_string(img.cols) + "px;max-width:none\" src=\"data:image/png;base64," +
          Base64(buf) + "\"><figcaption>" + Escape(caption) + "</figcaption></figure>";

@@ -14,8 +14,7 @@ add_library(simip_planner
   search.cc
 )
 add_library(simip::planner ALIAS simip_planner)
-target_link_libraries(simip_planner PUBLIC simip::core opencv_core opencv_imgproc opencv_photo
-  opencv_imgcodecs)
+target_link_libraries(simip_planner PUBLIC simip::core opencv_core opencv_imgproc opencv_photo)
 simip_target_defaults(simip_planner)
 
 # The learned parts (libtorch): an object library, built into the torch plugin with the app's

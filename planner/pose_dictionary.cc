@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/io.h"
 #include "core/json_doc.h"
 
@@ -152,7 +153,7 @@ PoseDictionary PoseDictionary::Load(const std::string& dir) {
       auto load = [&](const std::string& key, int flags, int type) {
         const std::string path = dir + "/" + files[key];
         cv::Mat m;
-        if (std::filesystem::exists(path)) m = cv::imread(path, flags);
+        if (std::filesystem::exists(path)) m = ReadImageFile(path, flags);
         if (m.empty()) {
           r.Problem(key, "cannot read image " + path);
           ok = false;

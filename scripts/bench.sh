@@ -6,4 +6,4 @@ build=${1:-build}
 "$build/bench/planner_bench" --scenes 100 --benchmark_min_time=2
 [ -x "$build/bench/dataset_bench" ] && "$build/bench/dataset_bench" || true
 [ -x "$build/bench/learned_bench" ] && "$build/bench/learned_bench" || true
-/usr/bin/time -f "simip render: %e s wall, %M KB peak RSS" "$build/simip" render scenes/design_example.json --out out/bench-render --quiet
+bash scripts/startup_bench.sh "$build"

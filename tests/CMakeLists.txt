@@ -2,7 +2,8 @@
 function(simip_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  # (imgcodecs: tests read and write images with OpenCV itself; simip loads it as a plugin)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} opencv_imgcodecs GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE SIMIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SIMIP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   simip_target_defaults(${name})

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/io.h"
 #include "core/labels.h"
 
@@ -97,7 +98,7 @@ std::vector<DatasetImage> LoadDataset(const std::string& dir, const std::string&
 }
 
 cv::Mat ReadImage(const std::string& path, int expected_type) {
-  cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
+  cv::Mat m = ReadImageFile(path, cv::IMREAD_UNCHANGED);
   if (m.empty()) throw InputError(path, 0, "", "missing or unreadable image");
   if (m.type() != expected_type) throw InputError(path, 0, "", "unexpected image type");
   return m;

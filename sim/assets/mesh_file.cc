@@ -23,6 +23,7 @@
 #include <stdexcept>
 
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/io.h"
 #include "core/sha256.h"
 
@@ -116,7 +117,7 @@ std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMate
     if (embedded->mHeight == 0) {
       const cv::Mat bytes(1, static_cast<int>(embedded->mWidth), CV_8U,
                           const_cast<aiTexel*>(embedded->pcData));
-      img = cv::imdecode(bytes, cv::IMREAD_COLOR);
+      img = DecodeImage(bytes, cv::IMREAD_COLOR);
     } else {
       // Raw BGRA texels.
       const cv::Mat bgra(static_cast<int>(embedded->mHeight), static_cast<int>(embedded->mWidth),
@@ -134,7 +135,7 @@ std::shared_ptr<const TextureImage> TextureOf(const aiScene& scene, const aiMate
     warnings.push_back("texture " + p.string() + " is missing; the material's colour is used");
     return nullptr;
   }
-  cv::Mat img = cv::imread(p.string(), cv::IMREAD_COLOR);
+  cv::Mat img = ReadImageFile(p.string(), cv::IMREAD_COLOR);
   if (img.empty()) {
     warnings.push_back("texture " + p.string() + " is unreadable; the material's colour is used");
     return nullptr;

@@ -26,6 +26,7 @@
 #include <thread>
 
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/labels.h"
 #include "core/rng.h"
 #include "core/sha256.h"
@@ -161,7 +162,7 @@ struct CaptureJob {
 
 std::string EncodePng(const cv::Mat& m, int level) {
   std::vector<uchar> buf;
-  if (!cv::imencode(".png", m, buf, {cv::IMWRITE_PNG_COMPRESSION, level})) {
+  if (!EncodeImage(".png", m, buf, PngParams(level))) {
     throw std::runtime_error("cannot encode PNG");
   }
   return std::string(reinterpret_cast<const char*>(buf.data()), buf.size());

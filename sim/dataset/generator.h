@@ -63,8 +63,8 @@ struct DatasetSpec {
   /// `--channels`: geometry channels written beside the labels ("normals", "nocs"), in that
   /// order.
   std::vector<std::string> channels;
-  double scale = 1.0;       ///< camera resolution scale
-  int png_compression = 1;  ///< zlib level of every PNG
+  double scale = 1.0;        ///< camera resolution scale
+  int png_compression = -1;  ///< zlib level of every PNG; -1: kFastPng (core/image_codecs.h)
   /// `--occluder-free`: for every object another hides part of in the top view, its amodal mask
   /// and the top view rendered without the other objects (the exact truth for completion).
   bool occluder_free = false;

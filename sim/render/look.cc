@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
+#include "core/image_codecs.h"
 #include "core/rng.h"
 
 namespace simip::sim {
@@ -204,7 +205,7 @@ TextureSet TextureSet::FromDir(const std::string& dir) {
   TextureSet set;
   set.dir_ = dir;
   for (const fs::path& f : files) {
-    const cv::Mat img = cv::imread(f.string(), cv::IMREAD_COLOR);
+    const cv::Mat img = ReadImageFile(f.string(), cv::IMREAD_COLOR);
     if (img.empty()) throw InputError(f.string(), 0, "--textures", "not a readable image");
     if (img.cols < 2 || img.rows < 2 || img.cols > 8192 || img.rows > 8192) {
       throw InputError(f.string(), 0, "--textures", "image size must be 2…8192 px a side");
@@ -319,8 +320,8 @@ void ApplyOptics(const Look& look, cv::Mat& bgr) {
 void ApplyJpeg(const Look& look, cv::Mat& bgr) {
   if (look.jpeg_quality <= 0) return;
   std::vector<uchar> buf;
-  cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, std::min(look.jpeg_quality, 100)});
-  bgr = cv::imdecode(buf, cv::IMREAD_COLOR);
+  EncodeImage(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, std::min(look.jpeg_quality, 100)});
+  bgr = DecodeImage(buf, cv::IMREAD_COLOR);
 }
 
 }  // namespace simip::sim

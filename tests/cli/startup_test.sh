@@ -11,7 +11,7 @@ check "the program is not linked to libtorch" "! readelf -d '$simip' | grep -q t
 check "the program is not linked to Mesa" "! readelf -d '$simip' | grep -qi osmesa"
 LD_DEBUG=files "$simip" --version >"$work/version" 2>"$work/ld"
 check "--version runs" "grep -q '^simip ' '$work/version'"
-check "--version maps neither libtorch nor Mesa" "! grep -qiE 'libtorch|libOSMesa' '$work/ld'"
+check "--version maps neither libtorch, Mesa nor imgcodecs" "! grep -qiE 'libtorch|libOSMesa|imgcodecs' '$work/ld'"
 
 export SIMIP_TORCH_PLUGIN="$work/no_such_plugin.so"
 "$simip" render "$src/scenes/design_example.json" --out "$work/render" --quiet
@@ -28,4 +28,9 @@ SIMIP_TORCH_PLUGIN="$work/bad_plugin.so" "$simip" eval --data "$work/none" --out
   2>"$work/err" >/dev/null
 check "a file that is not the plugin exits 2" "[ $? -eq 2 ]"
 check "and says it cannot load it" "grep -q '^error: .*bad_plugin.so: cannot load' '$work/err'"
+SIMIP_CODECS_PLUGIN="$work/no_codecs.so" "$simip" render "$src/scenes/design_example.json" \
+  --out "$work/render2" --quiet 2>"$work/err" >/dev/null
+check "no image codecs: exit 2 naming the plugin" \
+  "[ $? -eq 2 ] && grep -q '^error: .*no_codecs.so: ' '$work/err'"
+check "and nothing half-written" "[ ! -e '$work/render2/top/rgb.png' ]"
 finish

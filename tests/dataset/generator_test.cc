@@ -3,14 +3,17 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "core/errors.h"
 #include "core/io.h"
+#include "core/sha256.h"
 #include "sim/dataset/coco.h"
 
 namespace simip::sim {
@@ -61,6 +64,59 @@ void ExpectSameTree(const std::string& a, const std::string& b) {
 Json ReadJson(const std::string& path) {
   std::ifstream in(path);
   return Json::parse(in);
+}
+
+// The pixels of every image and the bytes of every label file of a small dataset (all five
+// cameras, the IPM pairs, the amodal masks) against hashes recorded with the code before the PNG
+// encoder was made faster: the files' bytes changed with the encoder, what they hold did not.
+// manifest.json (file hashes) and generate.json (the arguments) are left out, and the JSON files
+// are compared without the hashes and sizes of the image files they list.
+// Regenerate with SIMIP_UPDATE_GOLDEN=1 after an intended change.
+TEST(Generate, ImagesHoldThePixelsRecordedBeforeTheFastEncoder) {
+  const std::string out = TempDir("pixels");
+  GenerateOptions o = Small(out, 4);
+  o.spec.all_cameras = true;
+  GenerateDataset(o);
+  Json now = Json::object();
+  for (const auto& [path, bytes] : Tree(out)) {
+    if (path == "manifest.json" || path == "generate.json") continue;
+    if (path.size() > 4 && path.substr(path.size() - 4) == ".png") {
+      const cv::Mat m = cv::imread(out + "/" + path, cv::IMREAD_UNCHANGED);
+      ASSERT_FALSE(m.empty()) << path;
+      now[path] = std::to_string(m.cols) + "x" + std::to_string(m.rows) + " type " +
+                  std::to_string(m.type()) + " " +
+                  Sha256Hex(std::string_view(reinterpret_cast<const char*>(m.data),
+                                             m.total() * m.elemSize()));
+    } else {  // without the listed files' hashes and sizes, which follow the encoder
+      Json j = Json::parse(bytes);
+      std::function<void(Json&)> strip = [&](Json& x) {
+        if (x.is_object()) {
+          if (x.contains("path") && x.contains("sha256")) {
+            x.erase("sha256");
+            x.erase("bytes");
+          }
+          for (auto& [k, v] : x.items()) strip(v);
+        } else if (x.is_array()) {
+          for (auto& v : x) strip(v);
+        }
+      };
+      strip(j);
+      now[path] = Sha256Hex(j.dump());
+    }
+  }
+  const std::string golden =
+      std::string(SIMIP_SOURCE_DIR) + "/tests/data/golden/generate_pixels.json";
+  if (std::getenv("SIMIP_UPDATE_GOLDEN")) {
+    WriteJsonAtomic(golden, now);
+    GTEST_SKIP() << "golden file written";
+  }
+  const Json want = ReadJson(golden);
+  EXPECT_EQ(now.size(), want.size());
+  for (const auto& [path, hash] : want.items()) {
+    ASSERT_TRUE(now.contains(path)) << path << " is missing";
+    EXPECT_EQ(now[path], hash) << path << " holds other pixels or bytes";
+  }
+  fs::remove_all(out);
 }
 
 TEST(Generate, CocoFileAgreesWithTheLabelImages) {
