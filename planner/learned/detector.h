@@ -58,6 +58,9 @@ cv::Rect CropAround(const cv::Rect2f& bbox);
 /// U-Net on bbox crops (96×96, class given as 7 one-hot input planes) with two heads:
 /// object/background and 4 affordance channels (multi-label). The box segmenter is the same
 /// network trained on box crops only, at 192×192 (`simip train box-segmenter`).
+/// The most detections one forward pass of a segmenter takes (Segment cuts larger frames).
+constexpr size_t kSegmentChunk = 16;
+
 class Segmenter {
  public:
   /// Throws InputError (`<path>: …`) for a missing, empty, truncated or mismatched file (a

@@ -599,9 +599,18 @@ std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
   // are 4x larger). Affordance mIoU on the clean held-out split 0.926 -> 0.932.
   const std::vector<std::vector<int64_t>> flips =
       impl_->box ? std::vector<std::vector<int64_t>>{{3}} : kAllFlips;
-  const torch::Tensor logits =
-      MeanOverFlips(impl_->net->forward(WithFlips(torch::stack(inputs), flips)), flips)
-          .contiguous();
+  // At most kSegmentChunk detections per forward pass: a frame of a look the detector never saw
+  // can have a hundred boxes above eval's threshold, and one batch of them all (400 crops with
+  // the flips) took gigabytes and a new set of oneDNN kernels for every count.
+  std::vector<torch::Tensor> chunks;
+  for (size_t from = 0; from < inputs.size(); from += kSegmentChunk) {
+    const size_t to = std::min(inputs.size(), from + kSegmentChunk);
+    const std::vector<torch::Tensor> part(inputs.begin() + static_cast<std::ptrdiff_t>(from),
+                                          inputs.begin() + static_cast<std::ptrdiff_t>(to));
+    chunks.push_back(
+        MeanOverFlips(impl_->net->forward(WithFlips(torch::stack(part), flips)), flips));
+  }
+  const torch::Tensor logits = (chunks.size() == 1 ? chunks[0] : torch::cat(chunks)).contiguous();
   for (size_t i = 0; i < dets.size(); ++i) {
     for (int ch = 0; ch < kSegOut; ++ch) {
       cv::Mat small(impl_->size, impl_->size, CV_32FC1,

@@ -60,6 +60,35 @@ TEST_P(ShippedWeights, FindEveryObjectWithInstanceMiouAbove90) {
   EXPECT_EQ(out.kept.size(), gt_px.size()) << GetParam() << ": ghost or missing objects";
 }
 
+// A frame of many detections is segmented kSegmentChunk at a time: each chunk's masks are, bit
+// for bit, those of its detections segmented alone as one frame (a frame of a look the
+// detector never saw can have a hundred, and one batch of them all took gigabytes).
+TEST(Segmenter, AFrameOfManyDetectionsIsSegmentedInChunks) {
+  const Detector detector(kModels + "/detector.pt");
+  const Segmenter segmenter(kModels + "/segmenter.pt");
+  const cv::Mat rgb = cv::imread(kData + "/seven_objects/rgb.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(rgb.empty());
+  std::vector<Detection> dets;
+  for (const Detection& d : detector.Detect(rgb, 0.0f, 2 * kSegmentChunk + 4)) {
+    if (d.cls != ObjectClass::kBox) dets.push_back(d);
+  }
+  ASSERT_GT(dets.size(), kSegmentChunk + 1) << "too few detections to fill two chunks";
+  const std::vector<CropMasks> together = segmenter.Segment(rgb, dets);
+  ASSERT_EQ(together.size(), dets.size());
+  for (size_t from = 0; from < dets.size(); from += kSegmentChunk) {
+    const std::vector<Detection> chunk(
+        dets.begin() + static_cast<std::ptrdiff_t>(from),
+        dets.begin() + static_cast<std::ptrdiff_t>(std::min(dets.size(), from + kSegmentChunk)));
+    const std::vector<CropMasks> alone = segmenter.Segment(rgb, chunk);
+    for (size_t i = 0; i < chunk.size(); ++i) {
+      const CropMasks& t = together[from + i];
+      EXPECT_EQ(cv::norm(alone[i].object, t.object, cv::NORM_INF), 0.0) << from + i;
+      for (size_t a = 0; a < t.aff.size(); ++a)
+        EXPECT_EQ(cv::norm(alone[i].aff[a], t.aff[a], cv::NORM_INF), 0.0) << from + i;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Renders, ShippedWeights,
                          ::testing::Values("three_objects", "six_objects", "seven_objects",
                                            "stack_apple_in_cup", "box_b_rotated"));
