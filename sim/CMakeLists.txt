@@ -43,7 +43,9 @@ endif()
 add_library(simip_sim
   dataset/bop.cc
   dataset/coco.cc
+  dataset/dataset_spec.cc
   dataset/generator.cc
+  dataset/merge.cc
   physics/executor.cc
   physics/judge.cc
   physics/world.cc
