@@ -25,7 +25,9 @@ run "$S" generate --out "$OUT/test_shifted" --captures 120 --seed 43 --split tes
   --shadows on --randomize lighting,textures,distractors --textures builtin:held-out --quiet
 for m in flat look; do
   mkdir -p "$OUT/models_$m"
-  cp models/learned/box_segmenter.pt "$OUT/models_$m/"  # (not part of the experiment)
+  # The box segmenter and the completion networks are the shipped ones (not part of the
+  # experiment; the closed loop below needs them).
+  cp models/learned/box_segmenter.pt models/learned/completion_*.pt "$OUT/models_$m/"
   run "$S" train detector --data "$OUT/train_$m" --out "$OUT/models_$m/detector.pt" \
     --epochs 8 --seed 1 --threads 2 --quiet
   run "$S" train segmenter --data "$OUT/train_$m" --out "$OUT/models_$m/segmenter.pt" \

@@ -18,7 +18,7 @@ spec:
       restartPolicy: Never
       containers:
         - name: generate
-          image: simip:latest   # built from this repository (build/simip on PATH)
+          image: simip:latest   # built from this repository (build/ on PATH: simip and its plugins)
           command: ["simip", "generate", "--out", "/data/ds", "--scenes", "2000", "--seed", "1",
                     "--num-shards", "8", "--jobs", "2", "--quiet"]
           resources:
