@@ -2,7 +2,12 @@
 add_test(NAME cli.end_to_end
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/work)
-set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT 300)
+# (Under the sanitizers each of its processes runs two to three times slower.)
+if(SIMIP_SANITIZE)
+  set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT 900)
+else()
+  set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT 300)
+endif()
 add_test(NAME cli.check
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/check)
