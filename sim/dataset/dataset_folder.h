@@ -14,9 +14,7 @@
 #include "core/json_doc.h"
 #include "core/sha256.h"
 
-namespace simip::sim::dataset_folder {
-
-namespace fs = std::filesystem;
+namespace simip::sim {
 
 /// Keep in step with project(VERSION) in the top-level CMakeLists.txt.
 inline constexpr const char* kSimipVersion = "0.1.0";
@@ -77,7 +75,8 @@ class AtomicStream {
 
 inline bool SameDir(const std::string& a, const std::string& b) {
   std::error_code ec;
-  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec);
+  return std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec) &&
+         std::filesystem::equivalent(a, b, ec);
 }
 
-}  // namespace simip::sim::dataset_folder
+}  // namespace simip::sim

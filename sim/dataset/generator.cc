@@ -41,12 +41,6 @@
 
 namespace simip::sim {
 namespace fs = std::filesystem;
-using dataset_folder::AtomicStream;
-using dataset_folder::CaptureId;
-using dataset_folder::FragmentPath;
-using dataset_folder::kSimipVersion;
-using dataset_folder::ReadJsonFile;
-using dataset_folder::SameDir;
 
 namespace {
 

@@ -20,12 +20,6 @@
 namespace simip::sim {
 
 namespace fs = std::filesystem;
-using dataset_folder::AtomicStream;
-using dataset_folder::CaptureId;
-using dataset_folder::FragmentPath;
-using dataset_folder::kSimipVersion;
-using dataset_folder::ReadJsonFile;
-using dataset_folder::SameDir;
 
 void MergeDataset(const std::vector<std::string>& dirs, const std::string& out, bool) {
   if (dirs.empty()) throw InputError("DIR", 0, "", "no dataset directory given");

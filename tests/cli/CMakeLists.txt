@@ -3,11 +3,11 @@ add_test(NAME cli.end_to_end
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/work)
 # (Under the sanitizers each of its processes runs two to three times slower.)
+set(end_to_end_timeout 300)
 if(SIMIP_SANITIZE)
-  set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT 900)
-else()
-  set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT 300)
+  set(end_to_end_timeout 900)
 endif()
+set_tests_properties(cli.end_to_end PROPERTIES LABELS render TIMEOUT ${end_to_end_timeout})
 add_test(NAME cli.check
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_test.sh $<TARGET_FILE:simip> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/check)
