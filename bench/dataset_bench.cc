@@ -6,10 +6,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "core/png_writer.h"
 #include "sim/dataset/coco.h"
 #include "sim/dataset/generator.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
+#include "sim/render/look.h"
 
 namespace simip::sim {
 namespace {
@@ -53,14 +55,30 @@ BENCHMARK(BM_GenerateTwoJobs)
     ->UseRealTime()
     ->Iterations(2);
 
-View FullView() {
+/// A settled scene of 8 or more objects in the top view: the flat look, or (`look`) shadows and
+/// textures as generate --randomize shadows,textures draws them.
+View FullView(bool look = false) {
   const auto& cat = AssetCatalogue::Default();
   RandomSceneOptions o;
   o.min_objects = 8;
   World w(RandomScene(11, cat, o), cat);
   w.Settle();
   Renderer r(cat);
-  return CaptureState(w.State(), cat, r, CameraRig::Default(), false).views[0];
+  if (!look) return CaptureState(w.State(), cat, r, CameraRig::Default(), false).views[0];
+  std::vector<int> ids;
+  int box = 0;
+  for (const BodyState& s : w.State()) {
+    ids.push_back(s.id);
+    if (s.is_box) box = s.id;
+  }
+  LookKinds kinds;
+  kinds.textures = true;
+  Look base;
+  base.shadows = true;
+  r.SetScene(DrawablesFromState(w.State()), {}, DrawLook(kinds, base, 3, TextureSet(), ids, box));
+  View v;
+  v.rgb = r.Render(CameraRig::Default().top).rgb;
+  return v;
 }
 
 void BM_RlesByValue(benchmark::State& state) {
@@ -75,31 +93,35 @@ void BM_AffordanceRles(benchmark::State& state) {
 }
 BENCHMARK(BM_AffordanceRles)->Unit(benchmark::kMillisecond);
 
-/// PNG of the RGB image by zlib level: the main cost of a capture. Level -1: no level given,
-/// OpenCV's fast path (the sub filter on every row, zlib level 1, run-length strategy) instead
-/// of libpng choosing a filter per row.
-void BM_EncodeRgbPng(benchmark::State& state) {
-  const View v = FullView();
+/// A PNG by encoder: -2 simip's fast path (EncodePngFast: the sub filter, libdeflate level 1),
+/// -1 OpenCV's fast path (no level given: the sub filter, zlib level 1, run-length matching),
+/// 1-9 libpng choosing a filter per row at that zlib level.
+void EncodePng(benchmark::State& state, const cv::Mat& image) {
   const int level = static_cast<int>(state.range(0));
   std::vector<int> params;
   if (level >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, level};
   std::vector<uchar> buf;
-  for (auto _ : state) cv::imencode(".png", v.rgb, buf, params);
+  for (auto _ : state) {
+    if (level == -2) {
+      EncodePngFast(image, buf);
+    } else {
+      cv::imencode(".png", image, buf, params);
+    }
+  }
   state.counters["bytes"] = static_cast<double>(buf.size());
 }
-BENCHMARK(BM_EncodeRgbPng)->Arg(-1)->Arg(1)->Arg(3)->Arg(6)->Unit(benchmark::kMillisecond);
+
+/// The RGB image, the main cost of a capture: the flat look (range 1 = 0) or shadows and textures.
+void BM_EncodeRgbPng(benchmark::State& state) {
+  const View v = FullView(state.range(1) != 0);
+  EncodePng(state, v.rgb);
+  state.SetLabel(state.range(1) ? "shadows and textures" : "flat look");
+}
+BENCHMARK(BM_EncodeRgbPng)->ArgsProduct({{-2, -1, 1, 3, 6}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 /// The same for the instance image (16-bit, a few values in runs): most of a capture's files.
-void BM_EncodeInstancePng(benchmark::State& state) {
-  const View v = FullView();
-  const int level = static_cast<int>(state.range(0));
-  std::vector<int> params;
-  if (level >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, level};
-  std::vector<uchar> buf;
-  for (auto _ : state) cv::imencode(".png", v.instance, buf, params);
-  state.counters["bytes"] = static_cast<double>(buf.size());
-}
-BENCHMARK(BM_EncodeInstancePng)->Arg(-1)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
+void BM_EncodeInstancePng(benchmark::State& state) { EncodePng(state, FullView().instance); }
+BENCHMARK(BM_EncodeInstancePng)->Arg(-2)->Arg(-1)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 
 /// One process (--jobs 1), full resolution: episodes of 6 captures, everything written.
 void BM_GenerateOneProcess(benchmark::State& state) {

@@ -7,6 +7,7 @@ add_library(simip_core
   json_doc.cc
   labels.cc
   plugin.cc
+  png_writer.cc
   rng.cc
   runtime.cc
   sha256.cc
@@ -14,8 +15,12 @@ add_library(simip_core
 )
 add_library(simip::core ALIAS simip_core)
 target_include_directories(simip_core PUBLIC ${PROJECT_SOURCE_DIR})
+# libdeflate: the fast PNG path's compressor (png_writer.h).
+find_library(LIBDEFLATE_LIBRARY deflate REQUIRED)
+find_path(LIBDEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
 target_link_libraries(simip_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  opencv_core opencv_imgproc ${CMAKE_DL_LIBS})
+  opencv_core opencv_imgproc ${CMAKE_DL_LIBS} PRIVATE ${LIBDEFLATE_LIBRARY})
+target_include_directories(simip_core SYSTEM PRIVATE ${LIBDEFLATE_INCLUDE_DIR})
 target_include_directories(simip_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 simip_target_defaults(simip_core)
 target_compile_definitions(simip_core PRIVATE SIMIP_PLUGIN_DIR="${PROJECT_BINARY_DIR}")

@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/plugin.h"
+#include "core/png_writer.h"
 
 namespace simip {
 namespace {
@@ -29,6 +30,8 @@ cv::Mat DecodeImage(const std::vector<uchar>& bytes, int flags) {
 
 bool EncodeImage(const std::string& ext, const cv::Mat& image, std::vector<uchar>& bytes,
                  const std::vector<int>& params) {
+  // The fast path is simip's own encoder: no plugin to load for it.
+  if (ext == ".png" && params.empty() && EncodePngFast(image, bytes)) return true;
   return Codecs().encode(ext, image, bytes, params);
 }
 

@@ -15,14 +15,16 @@ namespace simip {
 cv::Mat ReadImageFile(const std::string& path, int flags);
 /// cv::imdecode: an empty Mat when `bytes` is no image.
 cv::Mat DecodeImage(const std::vector<uchar>& bytes, int flags);
-/// cv::imencode with `ext` (".png", ".jpg"); false when OpenCV cannot encode it.
+/// cv::imencode with `ext` (".png", ".jpg"); false when OpenCV cannot encode it. A PNG without
+/// parameters is written by EncodePngFast (core/png_writer.h), not OpenCV.
 bool EncodeImage(const std::string& ext, const cv::Mat& image, std::vector<uchar>& bytes,
                  const std::vector<int>& params = {});
 
 /// The parameters of a PNG at zlib `level` 0-9, libpng choosing a filter per row; level
-/// kFastPng: OpenCV's fast path — the sub filter on every row, zlib level 1, run-length
-/// matching — three times faster than level 1 with libpng's choice and smaller for label images
-/// (bench/dataset_bench --benchmark_filter=Encode), the same pixels.
+/// kFastPng (no parameters): simip's own encoder (core/png_writer.h) — the sub filter on every
+/// row, libdeflate at level 1 — for 8- and 16-bit images of 1, 3 or 4 channels, several times
+/// faster than level 1 with libpng's choice (bench/dataset_bench --benchmark_filter=Encode),
+/// the same pixels.
 constexpr int kFastPng = -1;
 std::vector<int> PngParams(int level);
 

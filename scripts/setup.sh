@@ -5,7 +5,7 @@ pkgs=(cmake make g++ pkg-config libbullet-dev libosmesa6-dev libopencv-dev libei
       libtorch-dev libopenblas0-openmp libglm-dev nlohmann-json3-dev libgtest-dev
       libbenchmark-dev libcli11-dev clang libclang-rt-14-dev python3-dev python3-pybind11
       python3-numpy python3-pytest libassimp-dev liburdfdom-dev libbullet-extras-dev
-      python3-imageio python3-pil)
+      python3-imageio python3-pil libdeflate-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
