@@ -4,6 +4,7 @@
 // channels). Not part of the interface.
 
 #include <Eigen/Core>
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -41,8 +42,8 @@ struct ShadeProgram {
   GLint M = -1, V = -1, P = -1, light = -1, cam = -1, ambient = -1, diffuse = -1, tint = -1,
         instance = -1, cls = -1, bit = -1, tex = -1;
   // The look's program only.
-  GLint tex_mode = -1, tex_is_color = -1, tex_mean = -1, tex_scale = -1, specular = -1,
-        shininess = -1, shadows = -1, soft = -1, shadow_map = -1, shadow_VP = -1;
+  GLint tex_is_color = -1, tex_mean = -1, tex_scale = -1, specular = -1, shininess = -1, soft = -1,
+        shadow_map = -1, shadow_VP = -1;
 
   static ShadeProgram Make(GLuint id) {
     ShadeProgram p;
@@ -59,13 +60,11 @@ struct ShadeProgram {
     p.cls = glGetUniformLocation(id, "u_class");
     p.bit = glGetUniformLocation(id, "u_bit");
     p.tex = glGetUniformLocation(id, "u_tex");
-    p.tex_mode = glGetUniformLocation(id, "u_tex_mode");
     p.tex_is_color = glGetUniformLocation(id, "u_tex_is_color");
     p.tex_mean = glGetUniformLocation(id, "u_tex_mean");
     p.tex_scale = glGetUniformLocation(id, "u_tex_scale");
     p.specular = glGetUniformLocation(id, "u_specular");
     p.shininess = glGetUniformLocation(id, "u_shininess");
-    p.shadows = glGetUniformLocation(id, "u_shadows");
     p.soft = glGetUniformLocation(id, "u_soft");
     p.shadow_map = glGetUniformLocation(id, "u_shadow_map");
     p.shadow_VP = glGetUniformLocation(id, "u_shadow_VP");
@@ -92,7 +91,15 @@ struct Renderer::Impl {
   OSMesaContext ctx = nullptr;
   unsigned char dummy[4 * 4 * 4] = {};
   GLuint shade = 0;
-  ShadeProgram plain, textured, look_program;
+  ShadeProgram plain, textured;
+  /// The look's programs by LookVariant (renderer_look.cc), linked on first use; the frame each
+  /// last had its per-frame uniforms set in.
+  std::array<ShadeProgram, 12> look_programs;
+  std::array<uint64_t, 12> look_program_frame{};
+  uint64_t look_frame = 0;
+  /// This frame's camera and light, for the look programs (DrawLook).
+  Eigen::Matrix4f look_V = Eigen::Matrix4f::Identity(), look_P = Eigen::Matrix4f::Identity();
+  Eigen::Vector3f look_cam = Eigen::Vector3f::Zero(), look_light = Eigen::Vector3f::UnitZ();
   GLuint shadow_program = 0, background_program = 0, empty_vao = 0;
   GLint shadow_M = -1, shadow_VP = -1, background_ray = -1, background_tex = -1;
   GLuint shadow_fbo = 0, shadow_tex = 0;
@@ -198,9 +205,9 @@ struct Renderer::Impl {
   /// Depth from the key light of every drawable (the table only receives), once per scene.
   void RenderShadowMap();
 
-  /// Sets the look program's material uniforms for a surface: its own texture (`own`, 0 if
-  /// none) wins over the material's.
-  void SetMaterial(const Material& mat, GLuint own);
+  /// Makes the look program for a surface current, with this frame's uniforms and the
+  /// material's: its own texture (`own`, 0 if none) wins over the material's.
+  const ShadeProgram& UseLookProgram(const Material& mat, GLuint own);
 
   /// Draws the normals and NOCS of the scene as `camera` sees it into `view` (after the main
   /// pass, with the main FBO's size).

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <string>
 
 #include "sim/physics/world.h"
 #include "sim/render/renderer_impl.h"
@@ -61,8 +62,7 @@ Eigen::Matrix4f LightViewProjection(const Eigen::Vector3f& l, float* extent_m) {
 }  // namespace
 
 void Renderer::Impl::EnsureLookPrograms() {
-  if (look_program.id) return;
-  look_program = ShadeProgram::Make(Link(shaders::kLookVertexShader, shaders::kLookShadeShader));
+  if (shadow_program) return;
   shadow_program = Link(shaders::kShadowVertexShader, shaders::kShadowFragmentShader);
   shadow_M = glGetUniformLocation(shadow_program, "u_M");
   shadow_VP = glGetUniformLocation(shadow_program, "u_shadow_VP");
@@ -98,53 +98,44 @@ void Renderer::Impl::DrawLook(const Camera& camera, const Eigen::Matrix4f& V,
     glEnable(GL_DEPTH_TEST);
     glEnable(GL_CULL_FACE);
   }
-  const ShadeProgram& p = look_program;
-  glUseProgram(p.id);
-  glUniformMatrix4fv(p.V, 1, GL_FALSE, V.data());
-  glUniformMatrix4fv(p.P, 1, GL_FALSE, P.data());
-  glUniform3fv(p.light, 1, light.data());
-  glUniform3fv(p.cam, 1, cam.data());
-  glUniform1f(p.ambient, appearance.ambient);
-  glUniform1f(p.diffuse, appearance.diffuse);
-  glUniform1i(p.tex, 0);
-  glUniform1i(p.shadow_map, 1);
-  glUniform1i(p.shadows, look.shadows ? 1 : 0);
-  glUniform1f(p.soft, look.shadow_soft_m / shadow_extent_m);
-  glUniformMatrix4fv(p.shadow_VP, 1, GL_FALSE, shadow_VP_matrix.data());
+  ++look_frame;
+  look_V = V;
+  look_P = P;
+  look_cam = cam;
+  look_light = light;
   if (look.shadows) {
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, shadow_tex);
     glActiveTexture(GL_TEXTURE0);
   }
-  auto set_model = [&](const Eigen::Isometry3d& X) {
+  // Per draw: the model, the labels, the tint, after the surface's program is current.
+  auto set_draw = [&](const ShadeProgram& p, const Eigen::Isometry3d& X, GLuint instance,
+                      GLuint cls, GLuint bit, const Eigen::Vector3f& tint) {
     const Eigen::Matrix4f M = X.matrix().cast<float>();
     glUniformMatrix4fv(p.M, 1, GL_FALSE, M.data());
+    glUniform1ui(p.instance, instance);
+    glUniform1ui(p.cls, cls);
+    glUniform1ui(p.bit, bit);
+    glUniform3fv(p.tint, 1, tint.data());
   };
   auto draw_table = [&] {
-    glUniform1ui(p.instance, 0);
-    glUniform1ui(p.cls, 0);
-    glUniform1ui(p.bit, 0);
-    glUniform3fv(p.tint, 1, appearance.table_color.data());
-    set_model(Eigen::Isometry3d::Identity());
-    SetMaterial(look.table, 0);
+    const ShadeProgram& p = UseLookProgram(look.table, 0);
+    set_draw(p, Eigen::Isometry3d::Identity(), 0, 0, 0, appearance.table_color);
     glBindVertexArray(table.vao);
     glDrawElements(GL_TRIANGLES, table.count, GL_UNSIGNED_INT, nullptr);
   };
   if (!table_fills_view) draw_table();
   const Eigen::Vector3f one = Eigen::Vector3f::Ones();
-  glUniform3fv(p.tint, 1, one.data());
   for (size_t i = 0; i < drawables.size(); ++i) {
     const Drawable& d = drawables[i];
     const GpuMesh& g = meshes.at(d.asset);
     if (!g.closed) glDisable(GL_CULL_FACE);
     glBindVertexArray(g.vao);
-    glUniform1ui(p.instance, static_cast<GLuint>(d.instance));
-    glUniform1ui(p.cls, static_cast<GLuint>(d.cls));
-    glUniform1ui(p.bit, static_cast<int>(i) < amodal_count ? 1u << i : 0u);
-    set_model(d.X_WO);
+    const GLuint bit = static_cast<int>(i) < amodal_count ? 1u << i : 0u;
     const Material& mat = look.MaterialOf(d.instance, d.cls == ObjectClass::kBox);
     for (const GpuRange& r : g.ranges) {
-      SetMaterial(mat, r.texture);
+      const ShadeProgram& p = UseLookProgram(mat, r.texture);
+      set_draw(p, d.X_WO, static_cast<GLuint>(d.instance), static_cast<GLuint>(d.cls), bit, one);
       glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
                      reinterpret_cast<void*>(static_cast<uintptr_t>(r.first) * sizeof(uint32_t)));
     }
@@ -230,24 +221,45 @@ void Renderer::Impl::RenderShadowMap() {
   shadow_dirty = false;
 }
 
-void Renderer::Impl::SetMaterial(const Material& mat, GLuint own) {
-  const ShadeProgram& p = look_program;
+const ShadeProgram& Renderer::Impl::UseLookProgram(const Material& mat, GLuint own) {
+  const int tex_mode = own ? 1 : mat.texture ? 2 : 0;
+  const bool specular = mat.specular > 0;
+  const int variant = tex_mode * 4 + (look.shadows ? 2 : 0) + (specular ? 1 : 0);
+  ShadeProgram& p = look_programs[variant];
+  if (!p.id) {
+    const std::string fragment = "#version 450 core\n#define TEX_MODE " + std::to_string(tex_mode) +
+                                 "\n#define SHADOWS " + (look.shadows ? "1" : "0") +
+                                 "\n#define SPECULAR " + (specular ? "1" : "0") + "\n" +
+                                 shaders::kLookShadeShaderBody;
+    p = ShadeProgram::Make(Link(shaders::kLookVertexShader, fragment.c_str()));
+  }
+  glUseProgram(p.id);
+  if (look_program_frame[variant] != look_frame) {
+    look_program_frame[variant] = look_frame;
+    glUniformMatrix4fv(p.V, 1, GL_FALSE, look_V.data());
+    glUniformMatrix4fv(p.P, 1, GL_FALSE, look_P.data());
+    glUniform3fv(p.light, 1, look_light.data());
+    glUniform3fv(p.cam, 1, look_cam.data());
+    glUniform1f(p.ambient, appearance.ambient);
+    glUniform1f(p.diffuse, appearance.diffuse);
+    glUniform1i(p.tex, 0);
+    glUniform1i(p.shadow_map, 1);
+    glUniform1f(p.soft, look.shadow_soft_m / shadow_extent_m);
+    glUniformMatrix4fv(p.shadow_VP, 1, GL_FALSE, shadow_VP_matrix.data());
+  }
   glUniform1f(p.specular, mat.specular);
   glUniform1f(p.shininess, Shininess(mat.roughness));
   if (own) {
     glBindTexture(GL_TEXTURE_2D, own);
-    glUniform1i(p.tex_mode, 1);
     glUniform1i(p.tex_is_color, 1);
   } else if (mat.texture) {
     const LookTexture& t = LookTextureFor(mat.texture);
     glBindTexture(GL_TEXTURE_2D, t.id);
-    glUniform1i(p.tex_mode, 2);
     glUniform1i(p.tex_is_color, mat.replace_color ? 1 : 0);
     glUniform3fv(p.tex_mean, 1, t.mean.data());
     glUniform1f(p.tex_scale, 1.0f / std::max(mat.texture_size_m, 1e-3f));
-  } else {
-    glUniform1i(p.tex_mode, 0);
   }
+  return p;
 }
 
 void Renderer::Impl::RenderChannels(const Eigen::Matrix4f& V, const Eigen::Matrix4f& P, View& view,

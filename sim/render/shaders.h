@@ -127,7 +127,12 @@ void main() {
   v_shadow = u_shadow_VP * pw;
 )" SIMIP_VERTEX_LABEL "}\n";
 
-inline const char* const kLookShadeShader = R"(#version 450 core
+// The fragment stage of the look, after "#version 450 core" and three defines: TEX_MODE (0 no
+// texture, 1 the mesh's coordinates, 2 triplanar in the object frame), SHADOWS and SPECULAR
+// (0 or 1). One program per combination (renderer_look.cc): llvmpipe runs a uniform branch's
+// body for every pixel block it cannot rule out, so the table, which covers most of a view,
+// would pay for the texture samples and shadow taps of surfaces that have them.
+inline const char* const kLookShadeShaderBody = R"(
 in vec3 v_pos_W;
 in vec3 v_nrm_W;
 in vec3 v_pos_O;
@@ -142,13 +147,11 @@ uniform vec3 u_cam;
 uniform float u_ambient;
 uniform float u_diffuse;
 uniform uint u_bit;
-uniform int u_tex_mode;        // 0 none, 1 the mesh's coordinates, 2 triplanar, object frame
 uniform bool u_tex_is_color;   // the texel is the colour (else it modulates it, mean 1)
 uniform vec3 u_tex_mean;       // mean linear texel (for modulation)
 uniform float u_tex_scale;     // repeats per metre (triplanar)
 uniform float u_specular;
 uniform float u_shininess;
-uniform bool u_shadows;
 uniform float u_soft;          // penumbra radius in shadow-map coordinates
 uniform sampler2D u_tex;
 uniform sampler2DShadow u_shadow_map;
@@ -159,7 +162,9 @@ layout(location = 2) out float o_depth;
 const vec2 kDisc[4] = vec2[](vec2(-0.94, -0.34), vec2(0.34, -0.94), vec2(0.94, 0.34),
                              vec2(-0.34, 0.94));
 vec3 texel() {
-  if (u_tex_mode == 1) return texture(u_tex, v_uv).rgb;
+#if TEX_MODE == 1
+  return texture(u_tex, v_uv).rgb;
+#else
   vec3 w = abs(normalize(v_nrm_O));
   w = w / (w.x + w.y + w.z);
   vec3 p = v_pos_O * u_tex_scale;
@@ -170,20 +175,22 @@ vec3 texel() {
   if (w.z > 0.02) t += w.z * texture(u_tex, p.xy).rgb;
   return t / max(w.x * float(w.x > 0.02) + w.y * float(w.y > 0.02) + w.z * float(w.z > 0.02),
                  1e-3);
+#endif
 }
 void main() {
   vec3 c = v_col;
-  if (u_tex_mode != 0) {
-    vec3 t = texel();
-    t = t * t;
-    c = u_tex_is_color ? t : c * (t / max(u_tex_mean, vec3(1e-3)));
-  }
+#if TEX_MODE != 0
+  vec3 t = texel();
+  t = t * t;
+  c = u_tex_is_color ? t : c * (t / max(u_tex_mean, vec3(1e-3)));
+#endif
   vec3 n = normalize(v_nrm_W);
   vec3 to_cam = normalize(u_cam - v_pos_W);
   if (dot(n, to_cam) < 0.0) n = -n;
   float d = max(dot(n, u_light), 0.0);
   float lit = 1.0;
-  if (u_shadows && d > 0.0) {
+#if SHADOWS
+  if (d > 0.0) {
     vec3 s = v_shadow.xyz / v_shadow.w * 0.5 + 0.5;
     float bias = 0.0015 + 0.003 * (1.0 - d);
     // Four bilinear percentage-closer taps on a rotated square: a soft penumbra of radius
@@ -194,11 +201,14 @@ void main() {
     }
     lit *= 0.25;
   }
+#endif
   float spec = 0.0;
-  if (u_specular > 0.0 && d > 0.0) {
+#if SPECULAR
+  if (d > 0.0) {
     vec3 h = normalize(u_light + to_cam);
     spec = u_specular * pow(max(dot(n, h), 0.0), u_shininess);
   }
+#endif
   vec3 rgb = c * (u_ambient + u_diffuse * d * lit) + vec3(spec * lit);
   o_color = vec4(sqrt(clamp(rgb, 0.0, 1.0)), 1.0);
 )" SIMIP_WRITE_LABELS "}\n";

@@ -12,6 +12,7 @@
 #include <set>
 
 #include "core/errors.h"
+#include "core/io.h"
 #include "sim/dataset/generator.h"
 #include "sim/physics/world.h"
 #include "sim/render/capture.h"
@@ -104,6 +105,32 @@ TEST(Look, NeverChangesALabel) {
       EXPECT_GT(rgb_differs, 0) << kinds;
     }
   }
+}
+
+// The colour images of every kind of the look (two seeds, every camera) hash to the values
+// recorded with the code before the look's speed changes (one program per surface kind instead
+// of uniform branches): the same pixels, bit for bit. SIMIP_UPDATE_GOLDEN=1 records them again
+// after an intended change of the look.
+TEST(Look, ColourImagesHoldThePixelsRecordedBeforeTheSpeedChanges) {
+  Json now = Json::object();
+  for (const std::string kinds :
+       {"shadows", "textures", "materials", "textures,materials", "background", "all"}) {
+    for (uint64_t seed : {1u, 2u}) {
+      const Capture c = Shoot(Drawn(kinds, seed, {}, true));
+      for (const View& v : c.views) {
+        now[kinds + " seed " + std::to_string(seed) + " " + v.camera.name] = Sha256Hex(
+            std::string_view(reinterpret_cast<const char*>(v.rgb.data), v.rgb.total() * 3));
+      }
+    }
+  }
+  const std::string path = std::string(SIMIP_SOURCE_DIR) + "/tests/data/golden/look_pixels.json";
+  if (std::getenv("SIMIP_UPDATE_GOLDEN")) {
+    WriteJsonAtomic(path, now);
+    GTEST_SKIP() << "golden file written";
+  }
+  const Json golden = Json::parse(ReadFile(path));
+  ASSERT_EQ(golden.size(), now.size());
+  for (const auto& [key, hash] : now.items()) EXPECT_EQ(hash, golden.value(key, "")) << key;
 }
 
 // With everything else the same, the shadows of the key light darken pixels and brighten
