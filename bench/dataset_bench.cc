@@ -30,13 +30,15 @@ void TimeGenerate(benchmark::State& state, GenerateOptions o, const std::string&
   state.counters["captures_per_s"] = benchmark::Counter(captures, benchmark::Counter::kIsRate);
 }
 
-/// Two worker processes (--jobs 2, this machine's cores), top camera with labels, 60 captures
-/// (10 scenes of 6): the flat look, shadows and textures, and every kind of the look. First in
+/// Two worker processes (--jobs 2, this machine's cores), top camera with labels, 400 captures
+/// (67 scenes of 6; a process's one-off costs — start-up, shader compilation, the procedural
+/// textures — are spread as over a dataset): the flat look, shadows and textures, and every
+/// kind of the look. First in
 /// the file: generate forks its workers, which must happen before this process renders.
 void BM_GenerateTwoJobs(benchmark::State& state) {
   GenerateOptions o;
   o.jobs = 2;
-  o.spec.captures = 60;
+  o.spec.captures = 400;
   o.spec.seed = 1;
   if (state.range(0) == 1) o.spec.randomize = Randomize::Parse("shadows,textures");
   if (state.range(0) == 2) {
@@ -53,7 +55,7 @@ BENCHMARK(BM_GenerateTwoJobs)
     ->Arg(2)
     ->Unit(benchmark::kSecond)
     ->UseRealTime()
-    ->Iterations(2);
+    ->Iterations(1);
 
 /// A settled scene of 8 or more objects in the top view: the flat look, or (`look`) shadows and
 /// textures as generate --randomize shadows,textures draws them.

@@ -45,34 +45,38 @@ void PngRow(const T* src, int width, uchar* dst) {
   }
 }
 
-/// The image's rows filtered: each a filter byte (1, sub) and the row with each byte minus the
-/// byte one pixel to its left.
+/// The image's rows filtered into `filtered`: each a filter byte (1, sub) and the row with each
+/// byte minus the byte one pixel to its left.
 template <typename T, int C>
-std::vector<uchar> SubFiltered(const cv::Mat& image) {
+void SubFilter(const cv::Mat& image, std::vector<uchar>& filtered) {
   constexpr size_t kBpp = C * sizeof(T);
   const size_t row_bytes = static_cast<size_t>(image.cols) * kBpp;
-  std::vector<uchar> filtered((row_bytes + 1) * image.rows);
-  std::vector<uchar> row(row_bytes);
+  filtered.resize((row_bytes + 1) * image.rows);
+  thread_local std::vector<uchar> row;
+  row.resize(row_bytes);
   for (int y = 0; y < image.rows; ++y) {
-    PngRow<T, C>(image.ptr<T>(y), image.cols, row.data());
+    const uchar* in = image.ptr<uchar>(y);
+    if constexpr (C != 1 || sizeof(T) != 1) {
+      // Grey 8-bit rows are already in PNG order.
+      PngRow<T, C>(image.ptr<T>(y), image.cols, row.data());
+      in = row.data();
+    }
     uchar* out = filtered.data() + y * (row_bytes + 1);
-    const uchar* in = row.data();
     out[0] = 1;
     std::memcpy(out + 1, in, kBpp);
     for (size_t i = kBpp; i < row_bytes; ++i) out[1 + i] = static_cast<uchar>(in[i] - in[i - kBpp]);
   }
-  return filtered;
 }
 
 template <typename T>
-std::vector<uchar> SubFiltered(const cv::Mat& image) {
+void SubFilter(const cv::Mat& image, std::vector<uchar>& filtered) {
   switch (image.channels()) {
     case 1:
-      return SubFiltered<T, 1>(image);
+      return SubFilter<T, 1>(image, filtered);
     case 3:
-      return SubFiltered<T, 3>(image);
+      return SubFilter<T, 3>(image, filtered);
     default:
-      return SubFiltered<T, 4>(image);
+      return SubFilter<T, 4>(image, filtered);
   }
 }
 
@@ -106,11 +110,16 @@ bool EncodePngFast(const cv::Mat& image, std::vector<uchar>& bytes) {
     return false;
   }
   const int bytes_per_sample = depth == CV_8U ? 1 : 2;
-  const std::vector<uchar> filtered =
-      depth == CV_8U ? SubFiltered<uint8_t>(image) : SubFiltered<uint16_t>(image);
+  // The buffers stay with the thread: no page faults for a fresh few megabytes per image.
+  thread_local std::vector<uchar> filtered, z;
+  if (depth == CV_8U) {
+    SubFilter<uint8_t>(image, filtered);
+  } else {
+    SubFilter<uint16_t>(image, filtered);
+  }
   libdeflate_compressor* c = Compressor(LevelFor(filtered));
   if (!c) return false;
-  std::vector<uchar> z(libdeflate_zlib_compress_bound(c, filtered.size()));
+  z.resize(libdeflate_zlib_compress_bound(c, filtered.size()));
   const size_t zn =
       libdeflate_zlib_compress(c, filtered.data(), filtered.size(), z.data(), z.size());
   if (zn == 0) return false;

@@ -1,5 +1,6 @@
 #include "sim/dataset/coco.h"
 
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "core/view.h"
@@ -129,9 +130,28 @@ cv::Mat Rle::Decode() const {
 
 Rle Rle::FromMask(const cv::Mat& mask) {
   CV_Assert(mask.type() == CV_8UC1);
-  // Runs of different non-zero values are adjacent and merge in the builder.
+  // Only the columns and rows of the mask's bounding box hold runs: the box is transposed and
+  // scanned column by column (an object's mask is a small part of the image). Runs are
+  // positions in the whole image, column-major; runs that meet across a column's end, or of
+  // different non-zero values, merge in the builder.
   RleBuilder b;
-  ForEachRun<uint8_t>(mask, [&](uint32_t, uint64_t start, uint64_t len) { b.Add(start, len); });
+  const cv::Rect box = cv::boundingRect(mask);
+  if (box.area() > 0) {
+    cv::Mat t;
+    cv::transpose(mask(box), t);
+    const uint64_t h = static_cast<uint64_t>(mask.rows);
+    for (int c = 0; c < t.rows; ++c) {
+      const uint8_t* p = t.ptr<uint8_t>(c);
+      const uint64_t base = static_cast<uint64_t>(box.x + c) * h + static_cast<uint64_t>(box.y);
+      const int n = t.cols;
+      for (int i = 0; i < n;) {
+        int j = i + 1;
+        while (j < n && (p[j] != 0) == (p[i] != 0)) ++j;
+        if (p[i] != 0) b.Add(base + static_cast<uint64_t>(i), static_cast<uint64_t>(j - i));
+        i = j;
+      }
+    }
+  }
   return b.Finish(mask.rows, mask.cols);
 }
 
