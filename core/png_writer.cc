@@ -45,38 +45,44 @@ void PngRow(const T* src, int width, uchar* dst) {
   }
 }
 
-/// The image's rows filtered into `filtered`: each a filter byte (1, sub) and the row with each
-/// byte minus the byte one pixel to its left.
+/// The image's rows filtered into `filtered`: each a filter byte (2, up) and the row with each
+/// byte minus the byte above it (the first row as it is: the row above is taken as zeros).
 template <typename T, int C>
-void SubFilter(const cv::Mat& image, std::vector<uchar>& filtered) {
+void UpFilter(const cv::Mat& image, std::vector<uchar>& filtered) {
   constexpr size_t kBpp = C * sizeof(T);
   const size_t row_bytes = static_cast<size_t>(image.cols) * kBpp;
   filtered.resize((row_bytes + 1) * image.rows);
-  thread_local std::vector<uchar> row;
-  row.resize(row_bytes);
+  thread_local std::vector<uchar> rows[2];
+  for (std::vector<uchar>& r : rows) r.resize(row_bytes);
+  const uchar* above = nullptr;
   for (int y = 0; y < image.rows; ++y) {
     const uchar* in = image.ptr<uchar>(y);
     if constexpr (C != 1 || sizeof(T) != 1) {
       // Grey 8-bit rows are already in PNG order.
+      std::vector<uchar>& row = rows[y % 2];
       PngRow<T, C>(image.ptr<T>(y), image.cols, row.data());
       in = row.data();
     }
     uchar* out = filtered.data() + y * (row_bytes + 1);
-    out[0] = 1;
-    std::memcpy(out + 1, in, kBpp);
-    for (size_t i = kBpp; i < row_bytes; ++i) out[1 + i] = static_cast<uchar>(in[i] - in[i - kBpp]);
+    out[0] = 2;
+    if (!above) {
+      std::memcpy(out + 1, in, row_bytes);
+    } else {
+      for (size_t i = 0; i < row_bytes; ++i) out[1 + i] = static_cast<uchar>(in[i] - above[i]);
+    }
+    above = in;
   }
 }
 
 template <typename T>
-void SubFilter(const cv::Mat& image, std::vector<uchar>& filtered) {
+void UpFilter(const cv::Mat& image, std::vector<uchar>& filtered) {
   switch (image.channels()) {
     case 1:
-      return SubFilter<T, 1>(image, filtered);
+      return UpFilter<T, 1>(image, filtered);
     case 3:
-      return SubFilter<T, 3>(image, filtered);
+      return UpFilter<T, 3>(image, filtered);
     default:
-      return SubFilter<T, 4>(image, filtered);
+      return UpFilter<T, 4>(image, filtered);
   }
 }
 
@@ -113,9 +119,9 @@ bool EncodePngFast(const cv::Mat& image, std::vector<uchar>& bytes) {
   // The buffers stay with the thread: no page faults for a fresh few megabytes per image.
   thread_local std::vector<uchar> filtered, z;
   if (depth == CV_8U) {
-    SubFilter<uint8_t>(image, filtered);
+    UpFilter<uint8_t>(image, filtered);
   } else {
-    SubFilter<uint16_t>(image, filtered);
+    UpFilter<uint16_t>(image, filtered);
   }
   libdeflate_compressor* c = Compressor(LevelFor(filtered));
   if (!c) return false;

@@ -1,10 +1,11 @@
 #pragma once
 
-// simip's own PNG encoder for the fast path (core/image_codecs.h, kFastPng): the sub filter on
-// every row, like OpenCV's fast path, and the rows compressed in one piece by libdeflate at
-// level 1 or 2 (by the image: png_writer.cc) — a plain zlib stream, so every PNG reader reads
-// it, with the same pixels as cv::imencode; faster than OpenCV's fast path by 1.4-2x and smaller
-// (bench/dataset_bench --benchmark_filter=Encode).
+// simip's own PNG encoder for the fast path (core/image_codecs.h, kFastPng): the up filter on
+// every row and the rows compressed in one piece by libdeflate at level 1 or 2 (by the image:
+// png_writer.cc) — a plain zlib stream that every PNG reader reads, with the same pixels as
+// cv::imencode. Against OpenCV's fast path (the sub filter, zlib level 1, run-length matching;
+// bench/dataset_bench --benchmark_filter=Encode): a textured render in half the time and 0.8 of
+// the bytes, a flat render and a label image 1.1-1.2x faster.
 
 #include <opencv2/core.hpp>
 #include <vector>

@@ -1,5 +1,7 @@
 #include "core/sha256.h"
 
+#include <immintrin.h>
+
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -21,11 +23,63 @@ constexpr uint32_t kK[64] = {
 
 uint32_t Rotr(uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
+/// `n` blocks with the CPU's SHA extensions (SHA-NI): the same rounds, four at a time in
+/// registers, five to six times the portable code's speed.
+__attribute__((target("sha,sse4.1,ssse3"))) void BlocksNi(uint32_t h[8], const unsigned char* p,
+                                                          size_t n) {
+  // The state as the instructions keep it: ABEF and CDGH.
+  __m128i tmp = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(h)), 0xB1);
+  __m128i state1 =
+      _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(h + 4)), 0x1B);
+  __m128i state0 = _mm_alignr_epi8(tmp, state1, 8);
+  state1 = _mm_blend_epi16(state1, tmp, 0xF0);
+  const __m128i big_endian = _mm_set_epi64x(0x0c0d0e0f08090a0bULL, 0x0405060700010203ULL);
+  for (; n > 0; --n, p += 64) {
+    const __m128i abef = state0, cdgh = state1;
+    __m128i msg[4];
+    for (int g = 0; g < 16; ++g) {
+      // Words 4g … 4g+3 of the schedule: read, or from the 16 before them.
+      __m128i w;
+      if (g < 4) {
+        w = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * g)),
+                             big_endian);
+      } else {
+        w = _mm_sha256msg1_epu32(msg[g % 4], msg[(g + 1) % 4]);
+        w = _mm_add_epi32(w, _mm_alignr_epi8(msg[(g + 3) % 4], msg[(g + 2) % 4], 4));
+        w = _mm_sha256msg2_epu32(w, msg[(g + 3) % 4]);
+      }
+      msg[g % 4] = w;
+      __m128i k = _mm_add_epi32(w, _mm_loadu_si128(reinterpret_cast<const __m128i*>(kK + 4 * g)));
+      state1 = _mm_sha256rnds2_epu32(state1, state0, k);
+      k = _mm_shuffle_epi32(k, 0x0E);
+      state0 = _mm_sha256rnds2_epu32(state0, state1, k);
+    }
+    state0 = _mm_add_epi32(state0, abef);
+    state1 = _mm_add_epi32(state1, cdgh);
+  }
+  tmp = _mm_shuffle_epi32(state0, 0x1B);
+  state1 = _mm_shuffle_epi32(state1, 0xB1);
+  state0 = _mm_blend_epi16(tmp, state1, 0xF0);
+  state1 = _mm_alignr_epi8(state1, tmp, 8);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h), state0);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), state1);
+}
+
+bool HasShaNi() {
+  static const bool has = __builtin_cpu_supports("sha") && __builtin_cpu_supports("sse4.1");
+  return has;
+}
+
 }  // namespace
 
-Sha256::Sha256()
-    : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-         0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+Sha256::Sha256(bool portable)
+    : portable_(portable), h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
+                              0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+
+void Sha256::Blocks(const unsigned char* p, size_t n) {
+  if (HasShaNi() && !portable_) return BlocksNi(h_, p, n);
+  for (; n > 0; --n, p += 64) Block(p);
+}
 
 void Sha256::Block(const unsigned char* p) {
   uint32_t w[64];
@@ -73,10 +127,13 @@ void Sha256::Update(std::string_view bytes) {
     p += take;
     n -= take;
     if (buf_len_ < 64) return;
-    Block(buf_);
+    Blocks(buf_, 1);
     buf_len_ = 0;
   }
-  for (; n >= 64; p += 64, n -= 64) Block(p);
+  const size_t whole = n / 64;
+  Blocks(p, whole);
+  p += 64 * whole;
+  n -= 64 * whole;
   std::memcpy(buf_, p, n);
   buf_len_ = n;
 }

@@ -154,31 +154,49 @@ std::shared_ptr<const TextureImage> ProceduralTexture(const std::string& kind, u
     throw std::invalid_argument("unknown procedural texture " + kind);
   }
   const double duty = rng.Uniform(0.3, 0.7);
+  enum Kind { kWood, kMarble, kFabric, kStripes, kNoise };
+  const Kind which = kind == "wood"      ? kWood
+                     : kind == "marble"  ? kMarble
+                     : kind == "fabric"  ? kFabric
+                     : kind == "stripes" ? kStripes
+                                         : kNoise;
   for (int y = 0; y < size; ++y) {
     auto* row = bgr.ptr<cv::Vec3b>(y);
     for (int x = 0; x < size; ++x) {
       const double u = (x + 0.5) / size, v = (y + 0.5) / size;
       const double s = along_y ? v : u, t = along_y ? u : v;
-      const double f = Fractal(oct, u, v);
       double m = 0;
-      if (kind == "wood") {
-        // Grain: rings along one axis, warped by low-frequency noise, with fine fibres.
-        const double ring = std::fmod(s * k + 1.5 * oct[0].At(u, v) + 8.0, 1.0);
-        m = 0.75 * std::pow(ring, 2.5) + 0.25 * oct[3].At(u, v);
-      } else if (kind == "marble") {
-        const double vein = std::sin(kTwoPi * (s * k + t) + 9.0 * (f - 0.5));
-        m = std::pow(1.0 - std::abs(vein), 6.0);
-      } else if (kind == "fabric") {
-        // Plain weave: warp and weft threads alternating over and under.
-        const double wu = std::sin(kTwoPi * u * k), wv = std::sin(kTwoPi * v * k);
-        const bool over = (wu > 0) == (wv > 0);
-        m = over ? 0.25 + 0.5 * std::abs(wu) : 0.75 - 0.5 * std::abs(wv);
-        m = 0.8 * m + 0.2 * oct[3].At(u, v);
-      } else if (kind == "stripes") {
-        m = std::fmod(s * k + 0.02 * (f - 0.5), 1.0) < duty ? 0.0 : 1.0;
-        m = 0.9 * m + 0.1 * f;
-      } else {
-        m = f * f * 1.6;
+      switch (which) {
+        case kWood: {
+          // Grain: rings along one axis, warped by low-frequency noise, with fine fibres.
+          const double ring = std::fmod(s * k + 1.5 * oct[0].At(u, v) + 8.0, 1.0);
+          m = 0.75 * std::pow(ring, 2.5) + 0.25 * oct[3].At(u, v);
+          break;
+        }
+        case kMarble: {
+          const double vein = std::sin(kTwoPi * (s * k + t) + 9.0 * (Fractal(oct, u, v) - 0.5));
+          m = std::pow(1.0 - std::abs(vein), 6.0);
+          break;
+        }
+        case kFabric: {
+          // Plain weave: warp and weft threads alternating over and under.
+          const double wu = std::sin(kTwoPi * u * k), wv = std::sin(kTwoPi * v * k);
+          const bool over = (wu > 0) == (wv > 0);
+          m = over ? 0.25 + 0.5 * std::abs(wu) : 0.75 - 0.5 * std::abs(wv);
+          m = 0.8 * m + 0.2 * oct[3].At(u, v);
+          break;
+        }
+        case kStripes: {
+          const double f = Fractal(oct, u, v);
+          m = std::fmod(s * k + 0.02 * (f - 0.5), 1.0) < duty ? 0.0 : 1.0;
+          m = 0.9 * m + 0.1 * f;
+          break;
+        }
+        case kNoise: {
+          const double f = Fractal(oct, u, v);
+          m = f * f * 1.6;
+          break;
+        }
       }
       const auto c = Mix(a, b, m);
       row[x] =

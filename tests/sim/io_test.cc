@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/rng.h"
+#include "core/sha256.h"
 
 namespace simip {
 namespace {
@@ -14,6 +15,25 @@ TEST(Io, Sha256KnownVectors) {
   EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(Sha256Hex(std::string(1000, 'a')),
             "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+}
+
+// The SHA extensions' path and the portable one agree on every length around the block size
+// and on data fed in odd pieces.
+TEST(Io, Sha256WithTheShaExtensionsEqualsThePortableCode) {
+  Rng rng(3);
+  std::string data(5000, '\0');
+  for (char& c : data) c = static_cast<char>(rng.Below(256));
+  for (size_t len : {0u, 1u, 55u, 56u, 63u, 64u, 65u, 127u, 128u, 129u, 1000u, 4999u, 5000u}) {
+    Sha256 fast, portable(true);
+    size_t at = 0;
+    while (at < len) {
+      const size_t piece = std::min<size_t>(len - at, 1 + rng.Below(150));
+      fast.Update(std::string_view(data).substr(at, piece));
+      portable.Update(std::string_view(data).substr(at, piece));
+      at += piece;
+    }
+    EXPECT_EQ(fast.HexDigest(), portable.HexDigest()) << len;
+  }
 }
 
 TEST(Io, AtomicWriteLeavesNoTemporaryFile) {

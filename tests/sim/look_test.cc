@@ -107,9 +107,10 @@ TEST(Look, NeverChangesALabel) {
   }
 }
 
-// The colour images of every kind of the look (two seeds, every camera) hash to the values
-// recorded with the code before the look's speed changes (one program per surface kind instead
-// of uniform branches): the same pixels, bit for bit. SIMIP_UPDATE_GOLDEN=1 records them again
+// The colour images of every kind of the look (two seeds, every camera) and the procedural
+// textures hash to the values recorded with the code before the look's speed changes (one
+// program per surface kind instead of uniform branches; the textures' kind chosen once, not per
+// pixel): the same pixels, bit for bit. SIMIP_UPDATE_GOLDEN=1 records them again
 // after an intended change of the look.
 TEST(Look, ColourImagesHoldThePixelsRecordedBeforeTheSpeedChanges) {
   Json now = Json::object();
@@ -121,6 +122,14 @@ TEST(Look, ColourImagesHoldThePixelsRecordedBeforeTheSpeedChanges) {
         now[kinds + " seed " + std::to_string(seed) + " " + v.camera.name] = Sha256Hex(
             std::string_view(reinterpret_cast<const char*>(v.rgb.data), v.rgb.total() * 3));
       }
+    }
+  }
+  // And every kind of procedural texture (two variants).
+  for (const std::string kind : {"wood", "marble", "fabric", "stripes", "noise"}) {
+    for (uint64_t variant : {3u, 17u}) {
+      const auto t = ProceduralTexture(kind, variant);
+      now["texture " + kind + " " + std::to_string(variant)] =
+          Sha256Hex(std::string_view(reinterpret_cast<const char*>(t->rgb.data()), t->rgb.size()));
     }
   }
   const std::string path = std::string(SIMIP_SOURCE_DIR) + "/tests/data/golden/look_pixels.json";
