@@ -50,7 +50,7 @@ Plan PlanFromJson(const JsonNode& root, const std::string& file) {
   }
   Ignore(r, root,
          {"perception", "completion", "seed", "objects_outside", "objects_remaining", "timing_ms",
-          "imagined_success", "checks", "nodes", "conflict_threshold_px"});
+          "imagined_success", "checks", "nodes", "restarts", "conflict_threshold_px"});
   if (const JsonNode* steps = r.Node("steps", true, JsonNode::Type::kArray)) {
     for (size_t i = 0; i < steps->items.size(); ++i) {
       const JsonNode& n = steps->items[i];

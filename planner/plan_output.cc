@@ -165,6 +165,7 @@ Json PlanToJson(const Plan& plan, bool extras) {
     j["imagined_success"] = plan.imagined_success();
     j["checks"] = plan.checks;
     j["nodes"] = plan.nodes;
+    j["restarts"] = plan.restarts;
     j["conflict_threshold_px"] = plan.threshold_px;
   }
   return j;

@@ -82,13 +82,19 @@ struct Context {
   std::set<int> given_up;
   int64_t checks = 0;
   int nodes = 0;
+  /// The search stops: its budget is spent (`exhausted`) or dfs's present run reached its cutoff
+  /// of expanded scenes (`node_limit`; RunBacktracking restarts it).
   bool timed_out = false;
+  bool exhausted = false;
+  int node_limit = 0;
+  /// dfs: the random choices of the present run (opt.seed, then one per restart).
+  uint64_t seed = 0;
 
   Context(const PoseDictionary* d, const PlannerOptions& o)
-      : dict(d), opt(o), angles(o.rotation_step_deg) {}
+      : dict(d), opt(o), angles(o.rotation_step_deg), node_limit(o.max_nodes), seed(o.seed) {}
 
   bool Spend() {
-    if (++checks > opt.max_checks) timed_out = true;
+    if (++checks > opt.max_checks) timed_out = exhausted = true;
     return !timed_out;
   }
 };
@@ -585,6 +591,10 @@ using ExpandFn = bool (*)(Context&, Plan&, const std::shared_ptr<const ParsedSce
 bool EnterNode(Context& ctx, SearchPath& sp) {
   if (sp.current.steps.size() > sp.deepest.steps.size()) sp.deepest = sp.current;
   if (++ctx.nodes > ctx.opt.max_nodes) {
+    ctx.timed_out = ctx.exhausted = true;
+    return false;
+  }
+  if (ctx.nodes > ctx.node_limit) {
     ctx.timed_out = true;
     return false;
   }
@@ -641,9 +651,9 @@ bool ExpandDfs(Context& ctx, Plan& plan, const std::shared_ptr<const ParsedScene
   }
   if (order.empty()) return true;
   if (!EnterNode(ctx, sp)) return false;
-  Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.opt.seed, 2 * depth + 1),
+  Imagination im(*state, ctx.dict, ctx.opt.validity, Rng::Derive(ctx.seed, 2 * depth + 1),
                  ctx.opt.jitter_points, &ctx.cache);
-  Rng rng(Rng::Derive(ctx.opt.seed, 2 * depth + 2));
+  Rng rng(Rng::Derive(ctx.seed, 2 * depth + 2));
   rng.Shuffle(order);
   // Forward check: every object outside needs one valid placement here, or this scene is a dead
   // end. At the start scene an object without any is given up (the plan packs the others).
@@ -770,6 +780,18 @@ bool ExpandBestFirst(Context& ctx, Plan& plan, const std::shared_ptr<const Parse
   return false;
 }
 
+/// Luby's sequence at `i` (0, 1, …): 1 1 2 1 1 2 4 1 1 2 1 1 2 4 8 …
+int Luby(int i) {
+  // Luby: for i + 1 = 2^k − 1 the run is 2^(k−1); else the sequence from its start again.
+  int n = i + 1;
+  for (;;) {
+    int k = 1;
+    while ((1 << k) - 1 < n) ++k;
+    if ((1 << k) - 1 == n) return 1 << (k - 1);
+    n -= (1 << (k - 1)) - 1;
+  }
+}
+
 void RunBacktracking(Context& ctx, Plan& plan, ExpandFn expand) {
   std::shared_ptr<const ParsedScene> start = plan.scenes.front();
   if (start->OutsideObjects().empty()) {
@@ -778,7 +800,19 @@ void RunBacktracking(Context& ctx, Plan& plan, ExpandFn expand) {
     return;
   }
   SearchPath sp;
-  const bool ok = expand(ctx, plan, start, 0, sp);
+  // dfs restarts (Gomes et al.'s randomised restarts): a run that reaches its cutoff starts
+  // again from the first scene with other random choices, within the same budget; placements
+  // that failed stay failed. Its first run's first descent is still greedy's.
+  const int unit = expand == ExpandDfs ? ctx.opt.restart_unit : 0;
+  if (unit > 0) ctx.node_limit = unit * Luby(0);
+  bool ok = expand(ctx, plan, start, 0, sp);
+  for (int run = 1; unit > 0 && !ok && ctx.timed_out && !ctx.exhausted; ++run) {
+    ctx.timed_out = false;
+    ctx.seed = Rng::Derive(ctx.opt.seed, 0x5E5747 + static_cast<uint64_t>(run));
+    ctx.node_limit = ctx.nodes + unit * Luby(run);
+    plan.restarts = run;
+    ok = expand(ctx, plan, start, 0, sp);
+  }
   if (ok && ctx.given_up.empty()) {
     plan.status = PlanStatus::kSolved;
   } else {

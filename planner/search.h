@@ -52,6 +52,10 @@ struct PlannerOptions {
   int64_t max_checks = 400000;
   /// dfs, best-first: budget of expanded scenes (backtracking).
   int max_nodes = 400;
+  /// dfs: restarts. A run that has expanded Luby's sequence (1 1 2 1 1 2 4 …) times this many
+  /// scenes starts again from the first scene with other random choices, within the same
+  /// budget; placements that failed stay failed. 0: one run, as the paper reads.
+  int restart_unit = 25;
 };
 
 /// One step of the plan (docs/outputs.md, plan.json steps[]).
@@ -126,6 +130,7 @@ struct Plan {
   PlanTiming timing_ms;
   int64_t checks = 0;  ///< validity checks spent
   int nodes = 0;       ///< scenes expanded
+  int restarts = 0;    ///< dfs: runs started again (PlannerOptions::restart_unit)
   /// Imagined scenes: scenes[0] the parsed initial scene, scenes[k] after step k. Per-object
   /// masks: scenes[k]->ComposeInstance() or its layers.
   std::vector<std::shared_ptr<const ParsedScene>> scenes;

@@ -16,7 +16,7 @@ Json WithoutTiming(const Plan& p) {
   return j;
 }
 
-Plan PlanFor(const SynthScene& sc, SearchMethod m, uint64_t seed, const PoseDictionary* dict,
+Plan PlanFor(const SynthScene& sc, const PlannerOptions& opt, const PoseDictionary* dict,
              int width = 1024) {
   SynthScene scaled = sc;
   scaled.width = width;
@@ -25,10 +25,15 @@ Plan PlanFor(const SynthScene& sc, SearchMethod m, uint64_t seed, const PoseDict
   const View v = RenderSynthetic(scaled, &labels);
   PerceptionOptions po = FlatPerception();
   po.dictionary = dict;
+  return PlanView(Obs(v, &labels), OraclePerception(po), dict, opt);
+}
+
+Plan PlanFor(const SynthScene& sc, SearchMethod m, uint64_t seed, const PoseDictionary* dict,
+             int width = 1024) {
   PlannerOptions opt;
   opt.method = m;
   opt.seed = seed;
-  return PlanView(Obs(v, &labels), OraclePerception(po), dict, opt);
+  return PlanFor(sc, opt, dict, width);
 }
 
 // One conformance suite, run against every method.
@@ -154,6 +159,34 @@ TEST(Search, DfsBacktracksWhereGreedyGetsStuck) {
     EXPECT_EQ(FirstInvalidStep(d, PlannerOptions{}), -1);
   }
   EXPECT_GT(greedy_stuck, 0);
+}
+
+// dfs restarts: with a cutoff of one expanded scene per unit, runs are cut and started again
+// with other random choices; the plan still packs both objects, within the budget of expanded
+// scenes, and the same seed gives the same plan. Without restarts there is one run.
+TEST(Search, DfsRestartsARunAtItsCutoffWithinTheBudget) {
+  SynthScene sc = DefaultBoxScene();
+  sc.floors = {cv::Rect(90, 130, 100, 100)};
+  sc.objects = {Apple({620, 180}), Cup({780, 180})};
+  int restarted = 0;
+  for (uint64_t seed = 0; seed < 8; ++seed) {
+    PlannerOptions o;
+    o.method = SearchMethod::kDfs;
+    o.seed = seed;
+    o.restart_unit = 1;
+    o.max_nodes = 40;
+    const Plan p = PlanFor(sc, o, nullptr);
+    ASSERT_EQ(p.status, PlanStatus::kSolved) << seed;
+    EXPECT_EQ(p.steps.size(), 2u);
+    EXPECT_LE(p.nodes, o.max_nodes);
+    restarted += p.restarts > 0;
+    const Plan again = PlanFor(sc, o, nullptr);
+    EXPECT_EQ(again.nodes, p.nodes);
+    EXPECT_EQ(again.restarts, p.restarts);
+    o.restart_unit = 0;
+    EXPECT_EQ(PlanFor(sc, o, nullptr).restarts, 0);
+  }
+  EXPECT_GT(restarted, 0);
 }
 
 TEST(Search, DfsPacksTheRestWhenOneObjectFitsNowhere) {
