@@ -195,7 +195,8 @@ int main(int argc, char** argv) {
   AddObjectsOption(*c_run, run.common);
   c_run
       ->add_option("--method", run.method,
-                   "simip | simip-greedy | simip-nocompletion | simip-replan | best-first | random")
+                   "simip | simip-greedy | simip-nocompletion | simip-norestart | simip-replan | "
+                   "best-first | random")
       ->capture_default_str();
   c_run->add_flag("--replan", run.replan, "re-plan after every executed step");
   AddCompletionOption(*c_run, run.completion);

@@ -127,7 +127,8 @@ void MeasureFidelity(const planner::ParsedScene& imagined, const planner::PlanSt
 }  // namespace
 
 std::vector<std::string> MethodNames() {
-  return {"simip", "simip-greedy", "simip-nocompletion", "simip-replan", "best-first", "random"};
+  return {"simip",      "simip-greedy", "simip-nocompletion", "simip-norestart", "simip-replan",
+          "best-first", "random"};
 }
 
 std::optional<Method> MethodFromName(const std::string& name) {
@@ -135,6 +136,7 @@ std::optional<Method> MethodFromName(const std::string& name) {
   if (name == "simip") return Method{name, SearchMethod::kDfs, true, false};
   if (name == "simip-greedy") return Method{name, SearchMethod::kGreedy, true, false};
   if (name == "simip-nocompletion") return Method{name, SearchMethod::kDfs, false, false};
+  if (name == "simip-norestart") return Method{name, SearchMethod::kDfs, true, false, false};
   if (name == "simip-replan") return Method{name, SearchMethod::kDfs, true, true};
   if (name == "best-first") return Method{name, SearchMethod::kBestFirst, true, false};
   if (name == "best-first-replan") return Method{name, SearchMethod::kBestFirst, true, true};
@@ -252,6 +254,7 @@ RunResult RunClosedLoop(const sim::SceneSpec& scene, const sim::AssetCatalogue& 
   planner::PlannerOptions plan_opt;
   plan_opt.method = opt.method.search;
   plan_opt.seed = opt.seed;
+  if (!opt.method.restarts) plan_opt.restart_unit = 0;
   // The planner's side of the wall: images, the camera model and the declared channels.
   auto make_plan = [&](const sim::Capture& c, uint64_t seed) {
     const View seen = planner_view.Make(c.views[0], world.State(), catalogue, renderer);

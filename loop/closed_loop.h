@@ -25,10 +25,12 @@ namespace simip::loop {
 
 /// A benchmark method: a search, completion on/off, open or closed loop.
 struct Method {
-  std::string name;  ///< "simip", "simip-nocompletion", "simip-replan", "best-first", "random"
+  std::string name;  ///< "simip", "simip-nocompletion", "simip-norestart", "best-first", …
   planner::SearchMethod search = planner::SearchMethod::kDfs;
   bool completion = true;
   bool replan = false;
+  /// dfs: restarts at the cutoff (planner::PlannerOptions::restart_unit); simip-norestart: one run.
+  bool restarts = true;
 };
 /// The methods of docs/methods.md by name; nullopt if unknown.
 std::optional<Method> MethodFromName(const std::string& name);
