@@ -253,6 +253,7 @@ class Env {
     planner::PlannerOptions opt;
     opt.method = m->search;
     opt.seed = seed ? *seed : seed_;
+    if (!m->restarts) opt.restart_unit = 0;
     const planner::Plan plan = planner::PlanView(
         planner::Observe(cap_.views[0], oracle.channels(), loop::IdentityFromLabels(cap_.labels)),
         oracle, &dict_, opt);
