@@ -8,7 +8,7 @@
 #   scripts/results.sh [SECTION ...]     run these sections (default: all, in order)
 #
 # BUILD (default build) is the build folder, OUT (default out/results) the output folder.
-# All of it takes about 3 hours on 2 cores (oracle5 about 40 min, each 240-scene learned bench
+# All of it takes about 3 hours on 2 cores (oracle5 about 45 min, each 240-scene learned bench
 # 4–6 min, the benchmarks a few minutes each); the sections are independent except `stacks`,
 # which reads oracle5's runs.
 set -uo pipefail
@@ -31,6 +31,9 @@ cmd() {
 oracle5() {  # Closed loop, oracle perception: the paper's protocol
   cmd "$S" bench --scene-set paper --folds 5 --scenes 240 --seed 1 \
     --methods simip,simip-greedy,best-first,random --jobs 2 --out "$OUT/paper5"
+  # the restarts' ablation: dfs as one run
+  cmd "$S" bench --scene-set paper --folds 5 --scenes 240 --seed 1 \
+    --methods simip-norestart --jobs 2 --no-timing --out "$OUT/paper5_norestart"
 }
 fold0() {  # the 240 scenes of fold 0, simip alone, and its whole-process time
   cmd /usr/bin/time -f "%e s wall" "$S" bench --scene-set paper --scenes 240 --seed 1 \
