@@ -1,5 +1,6 @@
 #include "core/sha256.h"
 
+#include <cpuid.h>
 #include <immintrin.h>
 
 #include <cstdio>
@@ -65,8 +66,14 @@ __attribute__((target("sha,sse4.1,ssse3"))) void BlocksNi(uint32_t h[8], const u
   _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), state1);
 }
 
+/// CPUID: SHA (leaf 7, EBX bit 29), SSSE3 and SSE4.1 (leaf 1, ECX bits 9 and 19).
 bool HasShaNi() {
-  static const bool has = __builtin_cpu_supports("sha") && __builtin_cpu_supports("sse4.1");
+  static const bool has = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & (1u << 9)) || !(c & (1u << 19))) return false;
+    if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
+    return (b & (1u << 29)) != 0;
+  }();
   return has;
 }
 

@@ -28,9 +28,14 @@ SIMIP_TORCH_PLUGIN="$work/bad_plugin.so" "$simip" eval --data "$work/none" --out
   2>"$work/err" >/dev/null
 check "a file that is not the plugin exits 2" "[ $? -eq 2 ]"
 check "and says it cannot load it" "grep -q '^error: .*bad_plugin.so: cannot load' '$work/err'"
+# PNGs are written by simip's own encoder: render needs no codecs plugin. Reading an image does.
 SIMIP_CODECS_PLUGIN="$work/no_codecs.so" "$simip" render "$src/scenes/design_example.json" \
   --out "$work/render2" --quiet 2>"$work/err" >/dev/null
-check "no image codecs: exit 2 naming the plugin" \
+check "render writes its PNGs without the codecs plugin" \
+  "[ $? -eq 0 ] && [ -f '$work/render2/top/rgb.png' ]"
+SIMIP_CODECS_PLUGIN="$work/no_codecs.so" "$simip" plan --rgb "$work/render/top/rgb.png" \
+  --out "$work/plan" --quiet 2>"$work/err" >/dev/null
+check "reading an image without the codecs plugin: exit 2 naming the plugin" \
   "[ $? -eq 2 ] && grep -q '^error: .*no_codecs.so: ' '$work/err'"
-check "and nothing half-written" "[ ! -e '$work/render2/top/rgb.png' ]"
+check "and nothing half-written" "[ ! -e '$work/plan/plan.json' ]"
 finish
