@@ -22,7 +22,7 @@ bool EncodeImage(const std::string& ext, const cv::Mat& image, std::vector<uchar
 
 /// The parameters of a PNG at zlib `level` 0-9, libpng choosing a filter per row; level
 /// kFastPng (no parameters): simip's own encoder (core/png_writer.h) — the up filter on every
-/// row, libdeflate at level 1 — for 8- and 16-bit images of 1, 3 or 4 channels, several times
+/// row, libdeflate at level 1 or 2 — for 8- and 16-bit images of 1, 3 or 4 channels, several times
 /// faster than level 1 with libpng's choice (bench/dataset_bench --benchmark_filter=Encode),
 /// the same pixels.
 constexpr int kFastPng = -1;

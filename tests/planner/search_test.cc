@@ -143,12 +143,17 @@ TEST(Search, DfsFirstDescentIsTheGreedyPlan) {
   }
 }
 
-TEST(Search, DfsBacktracksWhereGreedyGetsStuck) {
-  // One small compartment: the cup must go in before the apple (which then goes into the cup).
-  // Greedy stops when it puts the apple in first; dfs backtracks.
+// One small compartment: the cup must go in before the apple (which then goes into the cup).
+SynthScene CupBeforeAppleScene() {
   SynthScene sc = DefaultBoxScene();
   sc.floors = {cv::Rect(90, 130, 100, 100)};
   sc.objects = {Apple({620, 180}), Cup({780, 180})};
+  return sc;
+}
+
+TEST(Search, DfsBacktracksWhereGreedyGetsStuck) {
+  // Greedy stops when it puts the apple in first; dfs backtracks.
+  const SynthScene sc = CupBeforeAppleScene();
   int greedy_stuck = 0;
   for (uint64_t seed = 0; seed < 8; ++seed) {
     const Plan g = PlanFor(sc, SearchMethod::kGreedy, seed, nullptr);
@@ -165,9 +170,7 @@ TEST(Search, DfsBacktracksWhereGreedyGetsStuck) {
 // with other random choices; the plan still packs both objects, within the budget of expanded
 // scenes, and the same seed gives the same plan. Without restarts there is one run.
 TEST(Search, DfsRestartsARunAtItsCutoffWithinTheBudget) {
-  SynthScene sc = DefaultBoxScene();
-  sc.floors = {cv::Rect(90, 130, 100, 100)};
-  sc.objects = {Apple({620, 180}), Cup({780, 180})};
+  const SynthScene sc = CupBeforeAppleScene();
   int restarted = 0;
   for (uint64_t seed = 0; seed < 8; ++seed) {
     PlannerOptions o;
