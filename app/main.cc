@@ -136,6 +136,7 @@ constexpr const char* kLookKinds =
 }  // namespace
 
 int main(int argc, char** argv) {
+  simip::RestartWithHugePages(argv);
   simip::ConfigureRuntime();
   CLI::App app{"simip — a physics-backed testbed for image-based task planning"};
   app.require_subcommand(1);

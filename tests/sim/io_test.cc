@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/rng.h"
+#include "core/runtime.h"
 #include "core/sha256.h"
 
 namespace simip {
@@ -50,6 +51,23 @@ TEST(Io, AtomicWriteLeavesNoTemporaryFile) {
   }
   EXPECT_EQ(files, 1);
   std::filesystem::remove_all(dir);
+}
+
+TEST(Runtime, RestartsForHugePagesOnlyWhereTheTunableIsMissingAndWouldWork) {
+  const char* madvise = "always [madvise] never\n";
+  EXPECT_TRUE(WantsHugePageRestart(nullptr, "2.36", madvise));
+  EXPECT_TRUE(WantsHugePageRestart("glibc.malloc.arena_max=2", "2.35", madvise));
+  // Set already (by the user, or by the restart itself): never again.
+  EXPECT_FALSE(WantsHugePageRestart("glibc.malloc.hugetlb=1", "2.36", madvise));
+  EXPECT_FALSE(
+      WantsHugePageRestart("glibc.malloc.arena_max=2:glibc.malloc.hugetlb=0", "2.36", madvise));
+  // glibc before 2.35 has no such tunable; the kernel gives huge pages anyway, or never.
+  EXPECT_FALSE(WantsHugePageRestart(nullptr, "2.31", madvise));
+  EXPECT_FALSE(WantsHugePageRestart(nullptr, "1.99", madvise));
+  EXPECT_FALSE(WantsHugePageRestart(nullptr, "unknown", madvise));
+  EXPECT_FALSE(WantsHugePageRestart(nullptr, "2.36", "[always] madvise never\n"));
+  EXPECT_FALSE(WantsHugePageRestart(nullptr, "2.36", "always madvise [never]\n"));
+  EXPECT_FALSE(WantsHugePageRestart(nullptr, "2.36", ""));  // no such file
 }
 
 TEST(Rng, SameSeedSameSequenceAndUniformInRange) {
