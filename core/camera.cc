@@ -6,15 +6,11 @@
 namespace simip {
 
 std::optional<Eigen::Vector3d> Camera::Project(const Eigen::Vector3d& p_W) const {
-  const Eigen::Vector3d p_C = X_WC.inverse() * p_W;
-  if (p_C.z() <= 1e-9) return std::nullopt;
-  const Eigen::Vector3d uvw = K * p_C;
-  return Eigen::Vector3d(uvw.x() / uvw.z(), uvw.y() / uvw.z(), p_C.z());
+  return Projector(*this)(p_W);
 }
 
 Eigen::Vector3d Camera::Unproject(double u, double v, double depth_m) const {
-  const Eigen::Vector3d ray_C = K.inverse() * Eigen::Vector3d(u, v, 1.0);
-  return X_WC * (ray_C * depth_m);
+  return Unprojector(*this)(u, v, depth_m);
 }
 
 std::optional<Eigen::Vector3d> Camera::IntersectPlaneZ(double u, double v, double z_W) const {

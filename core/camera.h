@@ -32,6 +32,38 @@ struct Camera {
                        const Eigen::Vector3d& up_W);
 };
 
+/// Camera::Unproject for many pixels of one camera: K's inverse computed once. Gives exactly
+/// the points Unproject gives (Unproject is this).
+class Unprojector {
+ public:
+  explicit Unprojector(const Camera& camera) : K_inv_(camera.K.inverse()), X_WC_(camera.X_WC) {}
+  Eigen::Vector3d operator()(double u, double v, double depth_m) const {
+    const Eigen::Vector3d ray_C = K_inv_ * Eigen::Vector3d(u, v, 1.0);
+    return X_WC_ * (ray_C * depth_m);
+  }
+
+ private:
+  Eigen::Matrix3d K_inv_;
+  Eigen::Isometry3d X_WC_;
+};
+
+/// Camera::Project for many points of one camera: the camera's inverse pose computed once.
+/// Gives exactly what Project gives (Project is this).
+class Projector {
+ public:
+  explicit Projector(const Camera& camera) : X_CW_(camera.X_WC.inverse()), K_(camera.K) {}
+  std::optional<Eigen::Vector3d> operator()(const Eigen::Vector3d& p_W) const {
+    const Eigen::Vector3d p_C = X_CW_ * p_W;
+    if (p_C.z() <= 1e-9) return std::nullopt;
+    const Eigen::Vector3d uvw = K_ * p_C;
+    return Eigen::Vector3d(uvw.x() / uvw.z(), uvw.y() / uvw.z(), p_C.z());
+  }
+
+ private:
+  Eigen::Isometry3d X_CW_;
+  Eigen::Matrix3d K_;
+};
+
 /// The default rig of docs/outputs.md: the top camera 1.0 m above the table centre (image x
 /// along world +x, image down along world −y), and four elevated side cameras at azimuths
 /// 45°, 135°, 225°, 315° looking at the centre. `scale` multiplies the resolution.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 
 #include "core/rng.h"
@@ -21,6 +22,7 @@ bool FreeFloorCentre(const ParsedScene& s, const std::vector<cv::Point>& region_
                      const cv::Mat& region_mask, cv::Point region_tl, cv::Point* out) {
   if (region_px.size() < 16) return false;
   const Camera& cam = s.camera;
+  const Unprojector unproject(cam);
   const cv::Rect image(0, 0, s.width(), s.height());
   cv::Rect bb = cv::boundingRect(region_px);
   const int grow = std::max(bb.width, bb.height) / 3 + 20;
@@ -33,7 +35,7 @@ bool FreeFloorCentre(const ParsedScene& s, const std::vector<cv::Point>& region_
   for (const cv::Point& p : region_px) {
     const float d = depth.at<float>(p - around.tl());
     if (!(d > 0)) return false;
-    const Eigen::Vector3d q = cam.Unproject(p.x, p.y, d);
+    const Eigen::Vector3d q = unproject(p.x, p.y, d);
     floor_pts.emplace_back(q.x(), q.y());
     zs.push_back(q.z());
   }
@@ -65,7 +67,7 @@ bool FreeFloorCentre(const ParsedScene& s, const std::vector<cv::Point>& region_
     for (int x = 0; x < around.width; ++x) {
       const float d = depth.at<float>(y, x);
       if (!(aff.at<uchar>(y, x) & kObstruct) || !(d > 0)) continue;
-      const Eigen::Vector3d q = cam.Unproject(around.x + x, around.y + y, d);
+      const Eigen::Vector3d q = unproject(around.x + x, around.y + y, d);
       if (q.z() < floor_z + 0.01) continue;
       const cv::Point c = cell(q.x(), q.y());
       if (c.x >= 0 && c.y >= 0 && c.x < gw && c.y < gh) blocked.at<uchar>(c) = 255;
@@ -223,11 +225,49 @@ const cv::Mat& Imagination::AffordanceWithout(int id) {
   return aff_without_.emplace(id, std::move(aff)).first->second;
 }
 
+void Imagination::ComposeWhole() const {
+  if (!whole_depth_.empty()) return;
+  scene_.ComposeRoi(cv::Rect(0, 0, scene_.width(), scene_.height()), {}, nullptr, nullptr, nullptr,
+                    &whole_instance_, &whole_depth_);
+}
+
+const Imagination::Without& Imagination::WithoutMaps(int id) const {
+  auto it = without_.find(id);
+  if (it != without_.end()) return it->second;
+  const std::vector<int> sub = scene_.Subtree(id);
+  Without w;
+  for (int s : sub) {
+    if (const Layer* l = scene_.Find(s)) w.roi = w.roi.area() ? (w.roi | l->bbox) : l->bbox;
+  }
+  w.roi &= cv::Rect(0, 0, scene_.width(), scene_.height());
+  if (w.roi.area() > 0) {
+    scene_.ComposeRoi(w.roi, sub, nullptr, nullptr, nullptr, &w.instance, &w.depth);
+  }
+  return without_.emplace(id, std::move(w)).first->second;
+}
+
+cv::Mat Imagination::DepthWithoutRoi(int id, cv::Rect roi) const {
+  ComposeWhole();
+  cv::Mat out = whole_depth_(roi).clone();
+  const Without& w = WithoutMaps(id);
+  const cv::Rect inter = roi & w.roi;
+  if (inter.area() > 0) w.depth(inter - w.roi.tl()).copyTo(out(inter - roi.tl()));
+  return out;
+}
+
 double Imagination::DepthWithout(int id, cv::Point p) const {
-  cv::Mat d;
-  scene_.ComposeRoi(cv::Rect(p, cv::Size(1, 1)), scene_.Subtree(id), nullptr, nullptr, nullptr,
-                    nullptr, &d);
-  return d.empty() ? 0.0 : d.at<float>(0, 0);
+  if (!cv::Rect(0, 0, scene_.width(), scene_.height()).contains(p)) return 0.0;
+  const Without& w = WithoutMaps(id);
+  if (w.roi.contains(p)) return w.depth.at<float>(p - w.roi.tl());
+  ComposeWhole();
+  return whole_depth_.at<float>(p);
+}
+
+int Imagination::InstanceWithout(int id, cv::Point p) const {
+  const Without& w = WithoutMaps(id);
+  if (w.roi.contains(p)) return w.instance.at<uint16_t>(p - w.roi.tl());
+  ComposeWhole();
+  return whole_instance_.at<uint16_t>(p);
 }
 
 ActionCheck Imagination::Check(const Action& a, bool exact) {
@@ -243,13 +283,9 @@ ActionCheck Imagination::Check(const Action& a, bool exact) {
     c.verdict = Verdict::kOutsideImage;
     return c;
   }
-  const std::vector<int> sub = scene_.Subtree(a.object_id);
   const cv::Mat& aff = AffordanceWithout(a.object_id);
   const uchar v = aff.at<uchar>(a.target_px);
-  cv::Mat inst;
-  scene_.ComposeRoi(cv::Rect(a.target_px, cv::Size(1, 1)), sub, nullptr, nullptr, nullptr, &inst,
-                    nullptr);
-  c.target_layer = inst.at<uint16_t>(0, 0);
+  c.target_layer = InstanceWithout(a.object_id, a.target_px);
   c.target_part = c.target_layer ? 0 : scene_.background_part.at<uchar>(a.target_px);
   c.into_hole = c.target_layer != 0 && (v & kHole);
   cv::Point2d centroid;
@@ -341,8 +377,7 @@ int Imagination::CountConflict3D(const SurfaceModel& model, const Eigen::Vector3
   roi = cv::Rect(roi.x - 2, roi.y - 2, roi.width + 4, roi.height + 4) &
         cv::Rect(0, 0, scene_.width(), scene_.height());
   if (roi.area() == 0) return 0;
-  cv::Mat depth;
-  scene_.ComposeRoi(roi, scene_.Subtree(id), nullptr, nullptr, nullptr, nullptr, &depth);
+  const cv::Mat depth = DepthWithoutRoi(id, roi);
   std::vector<cv::Point2f> foot = model.FootprintW(origin, yaw);
   if (clearance_m > 0 && !foot.empty()) {
     cv::Point2f c(0, 0);
@@ -370,20 +405,51 @@ int Imagination::CountConflict3D(const SurfaceModel& model, const Eigen::Vector3
   constexpr uchar kSolid = kObstruct | kPlaceOn | kGrasp;
   const double z_lo = origin.z() + 0.002;
   int count = 0;
+  constexpr uint64_t kSolid8 = 0x0101010101010101ull * kSolid;
   for (int y = 0; y < roi.height; ++y) {
     const uchar* a = aff.ptr<uchar>(roi.y + y) + roi.x;
     const float* d = depth.ptr<float>(y);
     for (int x = 0; x < roi.width; ++x) {
+      // Eight pixels with nothing solid (table, holes) at once.
+      uint64_t eight;
+      while (x + 8 <= roi.width && (std::memcpy(&eight, a + x, 8), (eight & kSolid8) == 0)) {
+        x += 8;
+      }
+      if (x >= roi.width) break;
       if (!(a[x] & kSolid) || !(d[x] > 0)) continue;
       const Eigen::Vector3d p = o + M * Eigen::Vector3d(roi.x + x, roi.y + y, 1.0) * d[x];
       const cv::Point2f q(static_cast<float>(p.x()), static_cast<float>(p.y()));
       if (p.z() < z_lo) continue;
       if (q.x < x0 || q.x > x1 || q.y < y0 || q.y > y1) continue;
-      if (cv::pointPolygonTest(foot, q, false) < 0) continue;
+      if (!InsideOrOnPolygon(foot, q)) continue;
       if (++count > limit && limit >= 0) return count;
     }
   }
   return count;
+}
+
+bool InsideOrOnPolygon(const std::vector<cv::Point2f>& poly, cv::Point2f q) {
+  if (poly.empty()) return false;
+  int crossings = 0;
+  cv::Point2f b = poly.back();
+  for (const cv::Point2f& next : poly) {
+    const cv::Point2f a = b;  // the edge a -> b
+    b = next;
+    if ((a.y <= q.y && b.y <= q.y) || (a.y > q.y && b.y > q.y) || (a.x < q.x && b.x < q.x)) {
+      // The edge does not cross the ray to +x; q may still be its end or lie on it (horizontal).
+      if (q.y == b.y && (q.x == b.x || (q.y == a.y && ((a.x <= q.x && q.x <= b.x) ||
+                                                       (b.x <= q.x && q.x <= a.x))))) {
+        return true;
+      }
+      continue;
+    }
+    double side =
+        static_cast<double>(q.y - a.y) * (b.x - a.x) - static_cast<double>(q.x - a.x) * (b.y - a.y);
+    if (side == 0) return true;
+    if (b.y < a.y) side = -side;
+    crossings += side > 0;
+  }
+  return crossings % 2 == 1;
 }
 
 ParsedScene Imagination::Apply(const Action& a) const {

@@ -108,6 +108,8 @@ class Imagination {
   const cv::Mat& AffordanceWithout(int id);
   /// Depth (m) at a pixel of the scene without `id`'s subtree.
   double DepthWithout(int id, cv::Point p) const;
+  /// The layer seen at a pixel of the scene without `id`'s subtree (0: the background).
+  int InstanceWithout(int id, cv::Point p) const;
   /// The model an action moves, where its origin goes and its yaw (`c`: the target found by
   /// Check); null for a flat layer.
   const SurfaceModel* Placed(const Action& a, const ActionCheck& c, Eigen::Vector3d* origin,
@@ -119,6 +121,17 @@ class Imagination {
                       double clearance_m) const;
   void BuildRegions();
   void BuildRegionsIn(cv::Rect roi);
+  /// The scene without one object's subtree over `roi`, the subtree's bounding box: outside it
+  /// the scene without the subtree is the whole scene (ComposeRoi composites pixel by pixel).
+  struct Without {
+    cv::Rect roi;
+    cv::Mat depth, instance;
+  };
+  const Without& WithoutMaps(int id) const;
+  /// The whole scene's composited depth and instance maps, made on first use.
+  void ComposeWhole() const;
+  /// Depth of the scene without `id`'s subtree over `roi` (inside the image): a fresh buffer.
+  cv::Mat DepthWithoutRoi(int id, cv::Rect roi) const;
 
   const ParsedScene& scene_;
   const PoseDictionary* dictionary_;
@@ -129,10 +142,17 @@ class Imagination {
   PoseCache own_cache_;
   PoseCache* cache_;
   std::map<int, cv::Mat> aff_without_;
-  std::map<int, cv::Mat> inst_without_;
+  // Lazily filled caches of pure functions of the scene (const queries fill them).
+  mutable std::map<int, Without> without_;
+  mutable cv::Mat whole_depth_, whole_instance_;
   bool regions_built_ = false;
   std::vector<PlaceRegion> regions_;
 };
+
+/// Whether `q` lies inside the polygon or on its boundary: the same answer as
+/// cv::pointPolygonTest(poly, q, false) >= 0 (the even-odd crossing rule, boundary points
+/// included, in the same arithmetic), without its per-call conversion of the polygon.
+bool InsideOrOnPolygon(const std::vector<cv::Point2f>& poly, cv::Point2f q);
 
 /// Number of conflict pixels: mask pixels (patch placed with its top-left at `tl`) on which
 /// `aff` has the obstruct bit. Stops once the count exceeds `limit` (< 0: never).

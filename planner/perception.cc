@@ -237,11 +237,12 @@ namespace {
 double TopHeight(const Camera& camera, const cv::Mat& depth, const cv::Mat& mask, cv::Point tl,
                  double support_z) {
   std::vector<double> z;
+  const Unprojector unproject(camera);
   for (int y = 0; y < mask.rows; ++y) {
     for (int x = 0; x < mask.cols; ++x) {
       if (!mask.at<uchar>(y, x)) continue;
       const float d = depth.at<float>(y, x);
-      if (d > 0) z.push_back(camera.Unproject(tl.x + x, tl.y + y, d).z());
+      if (d > 0) z.push_back(unproject(tl.x + x, tl.y + y, d).z());
     }
   }
   if (z.empty()) return 0.0;

@@ -306,9 +306,10 @@ cv::Rect SurfaceModel::ImageBox(const Eigen::Vector3d& origin_W, double yaw_rad,
                                 double column_m) const {
   double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
   const double top = origin_W.z() + (column_m >= 0 ? column_m : height);
+  const Projector project(camera);
   for (const cv::Point2f& q : FootprintW(origin_W, yaw_rad)) {
     for (double z : {origin_W.z(), top}) {
-      const auto uv = camera.Project(Eigen::Vector3d(q.x, q.y, z));
+      const auto uv = project(Eigen::Vector3d(q.x, q.y, z));
       if (!uv) continue;
       x0 = std::min(x0, uv->x());
       y0 = std::min(y0, uv->y());

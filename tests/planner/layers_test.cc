@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "core/rng.h"
 #include "planner/imagination.h"
 #include "planner/scene.h"
 #include "test_util.h"
@@ -101,6 +103,51 @@ TEST(CountConflict, HandMadeMasksWithKnownOverlap) {
   EXPECT_LE(CountConflict(big, {18, 0}, aff, 10), 30);
   // Partly outside the map: only the inside counts.
   EXPECT_EQ(CountConflict(cv::Mat(10, 10, CV_8UC1, cv::Scalar(255)), {20, 45}, aff, -1), 15);
+}
+
+TEST(InsideOrOnPolygon, AnswersAsOpenCvsPointPolygonTestOnAndOffTheBoundary) {
+  // Footprints as the validity check makes them (rotated rectangles and convex hulls, float
+  // metres), and points inside, outside, on vertices, on edges and on horizontal edges.
+  Rng rng(5);
+  int inside = 0, boundary = 0, total = 0;
+  for (int n = 0; n < 300; ++n) {
+    std::vector<cv::Point2f> poly;
+    const int corners = 3 + static_cast<int>(rng.Below(6));
+    const float cx = static_cast<float>(rng.Uniform(-0.4, 0.4));
+    const float cy = static_cast<float>(rng.Uniform(-0.4, 0.4));
+    for (int i = 0; i < corners; ++i) {
+      const double t = 2 * CV_PI * i / corners + (n % 3 == 0 ? 0.0 : rng.Uniform(0, 0.3));
+      const double r = rng.Uniform(0.02, 0.12);
+      poly.emplace_back(cx + static_cast<float>(r * std::cos(t)),
+                        cy + static_cast<float>(r * std::sin(t)));
+    }
+    if (n % 5 == 0) {  // axis-aligned rectangles have horizontal edges
+      poly = {{cx, cy}, {cx + 0.05f, cy}, {cx + 0.05f, cy + 0.03f}, {cx, cy + 0.03f}};
+    }
+    std::vector<cv::Point2f> probes = poly;
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const cv::Point2f& a = poly[i];
+      const cv::Point2f& b = poly[(i + 1) % poly.size()];
+      probes.push_back((a + b) * 0.5f);
+    }
+    for (int i = 0; i < 60; ++i) {
+      probes.emplace_back(cx + static_cast<float>(rng.Uniform(-0.15, 0.15)),
+                          cy + static_cast<float>(rng.Uniform(-0.15, 0.15)));
+    }
+    for (const cv::Point2f& q : probes) {
+      const double cv_answer = cv::pointPolygonTest(poly, q, false);
+      ASSERT_EQ(InsideOrOnPolygon(poly, q), cv_answer >= 0)
+          << "polygon " << n << " point (" << q.x << ", " << q.y << ")";
+      inside += cv_answer > 0;
+      boundary += cv_answer == 0;
+      ++total;
+    }
+  }
+  // Every kind of answer was asked for.
+  EXPECT_GT(inside, total / 10);
+  EXPECT_GT(boundary, 300);
+  EXPECT_GT(total - inside - boundary, total / 10);
+  EXPECT_FALSE(InsideOrOnPolygon({}, {0, 0}));
 }
 
 TEST(MoveSubtree, ChildrenFollowTheirParent) {
