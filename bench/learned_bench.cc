@@ -135,7 +135,7 @@ BENCHMARK(BM_LearnedPerception)
     ->UseRealTime();
 
 // DepthFromModels alone (what RGB-only perception adds to find the 3-D shape), on the
-// renderer's label maps of the same scenes, one thread.
+// renderer's label maps of the same scenes; the objects' fits on ARG threads.
 void BM_DepthFromModels(benchmark::State& state) {
   cv::setNumThreads(1);
   const auto& caps = PaperCaptures();
@@ -148,11 +148,12 @@ void BM_DepthFromModels(benchmark::State& state) {
     maps.class_id = c.views[0].class_id;
     maps.affordance = c.views[0].affordance;
     maps.identity = loop::IdentityFromLabels(c.labels);
-    benchmark::DoNotOptimize(planner::DepthFromModels(maps, c.views[0].camera, dictionary));
+    benchmark::DoNotOptimize(planner::DepthFromModels(maps, c.views[0].camera, dictionary, nullptr,
+                                                      static_cast<int>(state.range(0))));
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_DepthFromModels)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DepthFromModels)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace simip

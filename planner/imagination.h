@@ -149,11 +149,6 @@ class Imagination {
   std::vector<PlaceRegion> regions_;
 };
 
-/// Whether `q` lies inside the polygon or on its boundary: the same answer as
-/// cv::pointPolygonTest(poly, q, false) >= 0 (the even-odd crossing rule, boundary points
-/// included, in the same arithmetic), without its per-call conversion of the polygon.
-bool InsideOrOnPolygon(const std::vector<cv::Point2f>& poly, cv::Point2f q);
-
 /// Number of conflict pixels: mask pixels (patch placed with its top-left at `tl`) on which
 /// `aff` has the obstruct bit. Stops once the count exceeds `limit` (< 0: never).
 int CountConflict(const cv::Mat& mask, cv::Point tl, const cv::Mat& aff, int limit);

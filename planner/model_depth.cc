@@ -1,12 +1,15 @@
 #include "planner/model_depth.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <opencv2/imgproc.hpp>
 #include <set>
+#include <thread>
 
+#include "planner/polygon.h"
 #include "planner/rays.h"
 
 namespace simip::planner {
@@ -398,8 +401,8 @@ void PaintModel(const Image& im, int id, const Obj& o, const SurfaceModel& m, co
       return 0.0f;
     for (double z = o.support_z + m.height; z > o.support_z; z -= 0.001) {
       const Eigen::Vector2d w = ray.At(z);
-      if (cv::pointPolygonTest(
-              foot, cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())), false) >= 0)
+      if (InsideOrOnPolygon(foot,
+                            cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y()))))
         return static_cast<float>(ray.DepthAt(z));
     }
     return 0.0f;
@@ -424,8 +427,8 @@ void PaintModel(const Image& im, int id, const Obj& o, const SurfaceModel& m, co
     double z = o.support_z + m.height;
     for (; z > floor; z -= 0.001) {
       const Eigen::Vector2d w = ray.At(z);
-      if (cv::pointPolygonTest(
-              hole, cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y())), false) < 0)
+      if (!InsideOrOnPolygon(hole,
+                             cv::Point2f(static_cast<float>(w.x()), static_cast<float>(w.y()))))
         break;
     }
     return static_cast<float>(ray.DepthAt(std::max(z, floor)));
@@ -455,7 +458,8 @@ void PaintModel(const Image& im, int id, const Obj& o, const SurfaceModel& m, co
 }  // namespace
 
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
-                        const PoseDictionary& dictionary, std::map<int, Eigen::Vector2d>* axes) {
+                        const PoseDictionary& dictionary, std::map<int, Eigen::Vector2d>* axes,
+                        int threads) {
   const cv::Mat& inst = maps.instance;
   const cv::Size size = inst.size();
   const cv::Rect full(cv::Point(0, 0), size);
@@ -557,22 +561,46 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   cv::Mat under = height.clone();
   for (const auto& [id, o] : objs) under(o.box).setTo(static_cast<float>(o.support_z), o.mask);
   cv::Mat depth = DepthOfHeights(camera, under);
-  if (box_id) BoxWallDepth(pixels[box_id], inst, aff, camera, rays, depth);
+  const std::vector<cv::Point>& box_px = pixels[box_id];
   const Image image{camera, rays, inst, aff, box_id};
-  for (auto& [id, o] : objs) {
-    if (!o.entry) continue;
-    const SurfaceModel& m = *o.entry->model;
-    const ObjectClass cls = o.entry->cls;
+  // The box's walls and the objects' fits (neither reads the depth image, nor writes the
+  // other's pixels) in parallel, then the objects painted in id order, as one thread would.
+  struct Fitted {
+    int id;
+    const Obj* o;
+    RoundProfile profile;
+    ModelPose pose;
+  };
+  std::vector<Fitted> fits;
+  for (const auto& [id, o] : objs) {
+    if (o.entry) fits.push_back({id, &o, {}, {}});
+  }
+  const auto fit = [&](Fitted& f) {
+    const SurfaceModel& m = *f.o->entry->model;
+    const ObjectClass cls = f.o->entry->cls;
     const bool round = cls == ObjectClass::kCan || cls == ObjectClass::kCup ||
                        cls == ObjectClass::kBowl || cls == ObjectClass::kPlate;
-    const RoundProfile profile = round ? RoundProfile::Of(m) : RoundProfile();
-    ModelPose pose = FitByEntry(image, id, o, m, cls == ObjectClass::kCuboid);
-    if (!profile.empty()) pose.origin = RefitRound(image, id, o, m, profile, pose);
-    if (axes) (*axes)[id] = pose.origin.head<2>();
-    if (!profile.empty()) {
-      PaintRound(image, id, o, profile, pose.origin, depth);
+    if (round) f.profile = RoundProfile::Of(m);
+    f.pose = FitByEntry(image, f.id, *f.o, m, cls == ObjectClass::kCuboid);
+    if (!f.profile.empty()) f.pose.origin = RefitRound(image, f.id, *f.o, m, f.profile, f.pose);
+  };
+  const size_t workers = std::min(fits.size(), static_cast<size_t>(std::max(1, threads) - 1));
+  std::atomic<size_t> next{0};
+  std::vector<std::thread> pool;
+  for (size_t w = 0; w < workers; ++w) {
+    pool.emplace_back([&] {
+      for (size_t k; (k = next++) < fits.size();) fit(fits[k]);
+    });
+  }
+  if (box_id) BoxWallDepth(box_px, inst, aff, camera, rays, depth);
+  for (size_t k; (k = next++) < fits.size();) fit(fits[k]);
+  for (std::thread& t : pool) t.join();
+  for (const Fitted& f : fits) {
+    if (axes) (*axes)[f.id] = f.pose.origin.head<2>();
+    if (!f.profile.empty()) {
+      PaintRound(image, f.id, *f.o, f.profile, f.pose.origin, depth);
     } else {
-      PaintModel(image, id, o, m, pose, depth);
+      PaintModel(image, f.id, *f.o, *f.o->entry->model, f.pose, depth);
     }
   }
   return depth;

@@ -26,9 +26,10 @@ constexpr double kBoxWallTopM = 0.070, kBoxFloorTopM = 0.005;
 /// the layer builder treats them as background (PerceptionOptions::mask_margin_px). Objects
 /// without a dictionary model stay flat at their support. `axes` (optional) receives each
 /// fitted model's origin (world xy) by instance id, for LabelMaps::axis; entries of other ids
-/// are left as they are.
+/// are left as they are. The objects' fits run on up to `threads` threads (each object's fit
+/// reads only the label maps); the result does not depend on the count.
 cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
                         const PoseDictionary& dictionary,
-                        std::map<int, Eigen::Vector2d>* axes = nullptr);
+                        std::map<int, Eigen::Vector2d>* axes = nullptr, int threads = 1);
 
 }  // namespace simip::planner

@@ -1,5 +1,7 @@
 #include "planner/learned/learned_perception.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <map>
@@ -284,7 +286,8 @@ ParsedScene LearnedPerception::Parse(const Observation& observation) const {
     }
   }
   if (model_depth_)
-    maps.depth = DepthFromModels(maps, view.camera, *options_.dictionary, &maps.axis);
+    maps.depth =
+        DepthFromModels(maps, view.camera, *options_.dictionary, &maps.axis, at::get_num_threads());
   // `--completion oracle`: the renderer's amodal masks, each given to the learned instance it
   // covers most of (at least half of the instance's pixels).
   std::map<int, cv::Mat> amodal;

@@ -471,6 +471,17 @@ torch::Tensor MeanOverFlips(const torch::Tensor& out,
 
 // ---------------------------------------------------------------------------------------------
 
+void ToChannelsLast(torch::nn::Module& net) {
+  torch::NoGradGuard g;
+  for (auto& p : net.parameters()) {
+    if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+  }
+}
+
+torch::Tensor ChannelsLast(const torch::Tensor& x) {
+  return x.contiguous(at::MemoryFormat::ChannelsLast);
+}
+
 void SetTorchThreads(int threads) { at::set_num_threads(std::max(1, threads)); }
 
 cv::Rect CropAround(const cv::Rect2f& b) {
@@ -504,6 +515,7 @@ Detector::Detector(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->net = DetectorNet(w, static_cast<int>(impl_->classes.size()));
   LoadWeights(*impl_->net, NetKind::kDetector, path);
   impl_->net->eval();
+  ToChannelsLast(*impl_->net);
 }
 
 Detector::~Detector() = default;
@@ -513,7 +525,8 @@ const std::vector<ObjectClass>& Detector::classes() const { return impl_->classe
 std::vector<Detection> Detector::Detect(const cv::Mat& bgr, float min_score, int max_dets) const {
   CV_Assert(bgr.type() == CV_8UC3);
   torch::NoGradGuard ng;
-  const auto out = impl_->net->forward(DetectorInput(bgr).unsqueeze(0))[0];
+  const auto out =
+      impl_->net->forward(ChannelsLast(DetectorInput(bgr).unsqueeze(0)))[0].contiguous();
   const DetHeads& hd = impl_->net->heads;
   const auto heat = torch::sigmoid(out.slice(0, hd.hm(), hd.hm() + hd.classes));
   const auto peak = torch::max_pool2d(heat.unsqueeze(0), {3, 3}, {1, 1}, {1, 1})[0];
@@ -570,6 +583,7 @@ Segmenter::Segmenter(const std::string& path, bool box) : impl_(std::make_unique
   impl_->box = box;
   LoadWeights(*impl_->net, kind, path);
   impl_->net->eval();
+  ToChannelsLast(*impl_->net);
 }
 
 Segmenter::~Segmenter() = default;
@@ -607,8 +621,8 @@ std::vector<CropMasks> Segmenter::Segment(const cv::Mat& bgr,
     const size_t to = std::min(inputs.size(), from + kSegmentChunk);
     const std::vector<torch::Tensor> part(inputs.begin() + static_cast<std::ptrdiff_t>(from),
                                           inputs.begin() + static_cast<std::ptrdiff_t>(to));
-    chunks.push_back(
-        MeanOverFlips(impl_->net->forward(WithFlips(torch::stack(part), flips)), flips));
+    chunks.push_back(MeanOverFlips(
+        impl_->net->forward(ChannelsLast(WithFlips(torch::stack(part), flips))), flips));
   }
   const torch::Tensor logits = (chunks.size() == 1 ? chunks[0] : torch::cat(chunks)).contiguous();
   for (size_t i = 0; i < dets.size(); ++i) {

@@ -146,6 +146,14 @@ void LoadWeights(torch::nn::Module& module, NetKind kind, const std::string& pat
 void InitWeights(torch::nn::Module& net, NetKind kind, int width, int in_channels,
                  const std::string& path);
 
+/// Inference in channels-last memory: the network's 4-D parameters are re-laid out once, and
+/// inputs given to it in ChannelsLast() are convolved by oneDNN. Debian's libtorch (no MKL)
+/// convolves contiguous NCHW tensors with its slow im2col path: a 32-channel 3×3 convolution
+/// of 12 crops of 96×96 takes 39 ms that way and 4.8 ms channels-last on this machine's two
+/// cores. Results agree to float rounding, not bit for bit.
+void ToChannelsLast(torch::nn::Module& net);
+torch::Tensor ChannelsLast(const torch::Tensor& x);
+
 /// Detector input: BGR image resized to 256×192, CHW float in [-0.5, 0.5].
 torch::Tensor DetectorInput(const cv::Mat& bgr);
 /// Segmenter RGB crop: `crop` of the BGR image (zero outside), resized to size×size.

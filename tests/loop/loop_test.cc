@@ -535,6 +535,14 @@ TEST(Perception, DepthFromModelsMatchesRenderedHeights) {
   std::map<int, Eigen::Vector2d> axes;
   const cv::Mat depth = planner::DepthFromModels(maps, view.camera, Dict(), &axes);
   ASSERT_EQ(depth.size(), view.depth.size());
+  // The fits on two and three threads: the same depth and origins to the bit.
+  for (int threads : {2, 3}) {
+    std::map<int, Eigen::Vector2d> axes_n;
+    const cv::Mat depth_n = planner::DepthFromModels(maps, view.camera, Dict(), &axes_n, threads);
+    EXPECT_EQ(cv::norm(depth, depth_n, cv::NORM_INF), 0.0) << threads << " threads";
+    ASSERT_EQ(axes_n.size(), axes.size());
+    for (const auto& [id, a] : axes) EXPECT_EQ(axes_n.at(id), a) << id;
+  }
   // Where the models were fitted (the layers' models are built about it): every object has an
   // origin, within 3 mm of the centre of its top surface as the true depth shows it (the
   // models' convention; 0.3–1.2 mm when this was written. Not the body frame: a standing

@@ -5,6 +5,7 @@
 
 #include "core/rng.h"
 #include "planner/imagination.h"
+#include "planner/polygon.h"
 #include "planner/scene.h"
 #include "test_util.h"
 
