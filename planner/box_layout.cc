@@ -313,10 +313,14 @@ BoxLayout FitBoxLayout(const LabelMaps& maps, int box_id, const Camera& camera) 
       fv.push_back(pts.back().b.y());
     }
   }
-  auto extent = [](std::vector<double>& c) {
-    std::sort(c.begin(), c.end());
+  auto extent = [](std::vector<double>& c) {  // the 0.2% and 99.8% order statistics
     const size_t n = c.size();
-    return Span{c[n / 500], c[n - 1 - n / 500]};
+    const auto lo = c.begin() + static_cast<std::ptrdiff_t>(n / 500);
+    const auto hi = c.begin() + static_cast<std::ptrdiff_t>(n - 1 - n / 500);
+    std::nth_element(c.begin(), lo, c.end());
+    const double low = *lo;
+    std::nth_element(lo, hi, c.end());  // what follows lo is not below it
+    return Span{low, *hi};
   };
   base.u = extent(fu);
   base.v = extent(fv);
