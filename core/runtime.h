@@ -18,12 +18,14 @@ bool WantsHugePageRestart(const char* tunables, std::string_view glibc_version,
                           std::string_view thp_enabled);
 
 /// A render touches some 300 MB of fresh memory; in 4 KiB pages that is about 60,000 page
-/// faults, four tenths of `simip render`'s wall time. glibc madvises its heap for transparent
+/// faults, about half of `simip render`'s wall time. glibc madvises its heap for transparent
 /// huge pages only when `glibc.malloc.hugetlb=1` is set before the process starts, so when
 /// WantsHugePageRestart() says so this executes the program again (/proc/self/exe, the same
 /// arguments, the environment plus the tunable) and does not return. Otherwise, or when exec
 /// fails, it returns and the process goes on with 4 KiB pages. Outputs do not depend on it;
-/// `GLIBC_TUNABLES=glibc.malloc.hugetlb=0` keeps a process from restarting.
+/// `GLIBC_TUNABLES=glibc.malloc.hugetlb=0` keeps a process from restarting. It restarts once at
+/// most (`SIMIP_HUGE_PAGES_RESTARTED` marks the new process and its children), and never under
+/// a sanitizer, valgrind or in a secure (setuid) process.
 void RestartWithHugePages(char** argv);
 
 }  // namespace simip

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <functional>
 #include <map>
 #include <opencv2/imgproc.hpp>
@@ -272,7 +273,7 @@ struct Image {
 };
 
 struct ModelPose {
-  Eigen::Vector3d origin;  // world, on the support
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // world, on the support
   double yaw = 0;
 };
 
@@ -586,15 +587,29 @@ cv::Mat DepthFromModels(const LabelMaps& maps, const Camera& camera,
   };
   const size_t workers = std::min(fits.size(), static_cast<size_t>(std::max(1, threads) - 1));
   std::atomic<size_t> next{0};
-  std::vector<std::thread> pool;
-  for (size_t w = 0; w < workers; ++w) {
-    pool.emplace_back([&] {
+  // The first exception of any thread reaches the caller, after every thread has stopped.
+  std::vector<std::exception_ptr> errors(workers + 1);
+  const auto drain = [&](size_t slot) {
+    try {
       for (size_t k; (k = next++) < fits.size();) fit(fits[k]);
-    });
+    } catch (...) {
+      errors[slot] = std::current_exception();
+      next = fits.size();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t w = 0; w < workers; ++w) pool.emplace_back(drain, w + 1);
+  try {
+    if (box_id) BoxWallDepth(box_px, inst, aff, camera, rays, depth);
+  } catch (...) {
+    errors[0] = std::current_exception();
+    next = fits.size();
   }
-  if (box_id) BoxWallDepth(box_px, inst, aff, camera, rays, depth);
-  for (size_t k; (k = next++) < fits.size();) fit(fits[k]);
+  if (!errors[0]) drain(0);
   for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
   for (const Fitted& f : fits) {
     if (axes) (*axes)[f.id] = f.pose.origin.head<2>();
     if (!f.profile.empty()) {
