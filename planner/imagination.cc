@@ -211,18 +211,9 @@ const Appearance& Imagination::Pose(int id, bool flip, int rotate_deg) {
 const cv::Mat& Imagination::AffordanceWithout(int id) {
   auto it = aff_without_.find(id);
   if (it != aff_without_.end()) return it->second;
-  const std::vector<int> sub = scene_.Subtree(id);
-  cv::Rect roi;
-  for (int s : sub) {
-    if (const Layer* l = scene_.Find(s)) roi = roi.area() ? (roi | l->bbox) : l->bbox;
-  }
-  roi &= cv::Rect(0, 0, scene_.width(), scene_.height());
+  const Without& w = WithoutMaps(id);
   cv::Mat aff = scene_.affordance.clone();
-  if (roi.area() > 0) {
-    cv::Mat patch;
-    scene_.ComposeRoi(roi, sub, nullptr, &patch, nullptr, nullptr, nullptr);
-    patch.copyTo(aff(roi));
-  }
+  if (w.roi.area() > 0) w.affordance.copyTo(aff(w.roi));
   return aff_without_.emplace(id, std::move(aff)).first->second;
 }
 
@@ -242,7 +233,7 @@ const Imagination::Without& Imagination::WithoutMaps(int id) const {
   }
   w.roi &= cv::Rect(0, 0, scene_.width(), scene_.height());
   if (w.roi.area() > 0) {
-    scene_.ComposeRoi(w.roi, sub, nullptr, nullptr, nullptr, &w.instance, &w.depth);
+    scene_.ComposeRoi(w.roi, sub, nullptr, &w.affordance, nullptr, &w.instance, &w.depth);
   }
   return without_.emplace(id, std::move(w)).first->second;
 }

@@ -125,7 +125,7 @@ class Imagination {
   /// the scene without the subtree is the whole scene (ComposeRoi composites pixel by pixel).
   struct Without {
     cv::Rect roi;
-    cv::Mat depth, instance;
+    cv::Mat affordance, depth, instance;
   };
   const Without& WithoutMaps(int id) const;
   /// The whole scene's composited depth and instance maps, made on first use.
